@@ -1,0 +1,102 @@
+//! `acego-view graph URDF`: the morphology graph of SPEC §8 as a table or JSON.
+
+use std::process::ExitCode;
+
+use acego_core::morphology::{ChainLinks, FEATURE_NAMES, MorphologyGraph};
+use anyhow::Context;
+use serde::Serialize;
+
+use crate::cli::GraphArgs;
+
+#[derive(Serialize)]
+struct NodeJson<'a> {
+    name: &'a str,
+    #[serde(rename = "type")]
+    kind: &'a str,
+    parent: &'a str,
+    child: &'a str,
+}
+
+#[derive(Serialize)]
+struct GraphJson<'a> {
+    robot: &'a str,
+    root_link: &'a str,
+    nodes: Vec<NodeJson<'a>>,
+    actuated_joints: Vec<&'a str>,
+    feature_names: &'a [&'a str],
+    features: &'a [[f64; 29]],
+    left_chain: Vec<&'a str>,
+    right_chain: Vec<&'a str>,
+    normalized_adjacency: Vec<Vec<f64>>,
+}
+
+pub fn run(args: &GraphArgs) -> anyhow::Result<ExitCode> {
+    let path = &args.urdf;
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let robot =
+        urdf_rs::read_from_string(&text).with_context(|| format!("{}: not a valid URDF", path.display()))?;
+    let chains = ChainLinks {
+        base_link: args.base_link.as_deref(),
+        left_ee: args.left_ee.as_deref(),
+        right_ee: args.right_ee.as_deref(),
+    };
+    let graph = MorphologyGraph::build(&robot, chains).with_context(|| format!("{}", path.display()))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&to_json(&graph))?);
+    } else {
+        print_tables(&graph);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn chain_names<'a>(g: &'a MorphologyGraph, chain: &[usize]) -> Vec<&'a str> {
+    chain.iter().map(|&i| g.nodes[i].name.as_str()).collect()
+}
+
+fn to_json(g: &MorphologyGraph) -> GraphJson<'_> {
+    let adjacency = g.normalized_adjacency();
+    GraphJson {
+        robot: &g.robot,
+        root_link: &g.root_link,
+        nodes: g
+            .nodes
+            .iter()
+            .map(|n| NodeJson {
+                name: &n.name,
+                kind: n.kind.name(),
+                parent: &n.parent_link,
+                child: &n.child_link,
+            })
+            .collect(),
+        actuated_joints: g.actuated_joints().map(|n| n.name.as_str()).collect(),
+        feature_names: &FEATURE_NAMES,
+        features: &g.features,
+        left_chain: chain_names(g, &g.left_chain),
+        right_chain: chain_names(g, &g.right_chain),
+        normalized_adjacency: adjacency.row_iter().map(|r| r.iter().copied().collect()).collect(),
+    }
+}
+
+fn print_tables(g: &MorphologyGraph) {
+    println!("robot          {}", g.robot);
+    println!("root link      {}", g.root_link);
+    println!("nodes          {} joints", g.nodes.len());
+    println!("actuated       {}", g.actuated_joints().count());
+    for (side, chain) in [("left", &g.left_chain), ("right", &g.right_chain)] {
+        println!("{side:<6} chain   {} joints: {}", chain.len(), chain_names(g, chain).join(" → "));
+    }
+    println!();
+    let width = g.nodes.iter().map(|n| n.name.len()).max().unwrap_or(4).max(5);
+    print!("{:<width$} {:<10}", "joint", "type");
+    for name in FEATURE_NAMES {
+        print!(" {name:>8.8}");
+    }
+    println!();
+    for (node, row) in g.nodes.iter().zip(&g.features) {
+        print!("{:<width$} {:<10}", node.name, node.kind.name());
+        for v in row {
+            print!(" {v:>8.3}");
+        }
+        println!();
+    }
+}

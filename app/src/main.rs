@@ -1,0 +1,27 @@
+//! `acego-view`: audit mixed-source robot and egocentric human datasets.
+
+mod cli;
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            // One line, whatever the chain of causes: CI logs and shells read it.
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Exit status: 0 success, 1 a quality gate failed, 2 bad input or usage (SPEC §11).
+fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        cli::Command::Graph(args) => commands::graph::run(&args),
+    }
+}

@@ -1,0 +1,93 @@
+//! Time-aligned action chunking (paper §3.1.3, SPEC §6): chunks span a physical duration T*,
+//! and batches group samples by (task cluster, phase bucket, horizon bucket).
+
+use std::collections::BTreeMap;
+
+/// Chunking choices; defaults are the paper's T* = 2 s and SPEC's [ours] bucket sizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChunkingParams {
+    /// T*, the physical duration every chunk covers (s).
+    pub target_s: f64,
+    /// B_φ, number of phase buckets.
+    pub phase_buckets: usize,
+    /// w_H, width of a horizon bucket in steps.
+    pub horizon_bucket_steps: usize,
+}
+
+impl Default for ChunkingParams {
+    fn default() -> Self {
+        Self { target_s: 2.0, phase_buckets: 10, horizon_bucket_steps: 10 }
+    }
+}
+
+/// H_d = round(f_d · T*), rounding half away from zero.
+pub fn horizon_steps(fps_hz: f64, target_s: f64) -> usize {
+    (fps_hz * target_s).round().max(0.0) as usize
+}
+
+/// φ = clip((t + H_d/2) / L_e, 0, 1); an empty episode has phase 0.
+pub fn phase(start_step: usize, horizon_steps: usize, episode_len: usize) -> f64 {
+    if episode_len == 0 {
+        return 0.0;
+    }
+    ((start_step as f64 + horizon_steps as f64 / 2.0) / episode_len as f64).clamp(0.0, 1.0)
+}
+
+/// b_φ = min(floor(φ · B_φ), B_φ − 1).
+pub fn phase_bucket(phase: f64, buckets: usize) -> usize {
+    ((phase * buckets as f64).floor() as usize).min(buckets.saturating_sub(1))
+}
+
+/// b_H = floor(H_d / w_H).
+pub fn horizon_bucket(horizon_steps: usize, bucket_steps: usize) -> usize {
+    horizon_steps / bucket_steps.max(1)
+}
+
+/// The batch key k = (c_task, b_φ, b_H).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BatchKey {
+    pub task_cluster: usize,
+    pub phase_bucket: usize,
+    pub horizon_bucket: usize,
+}
+
+impl ChunkingParams {
+    pub fn batch_key(
+        &self,
+        task_cluster: usize,
+        start_step: usize,
+        horizon: usize,
+        episode_len: usize,
+    ) -> BatchKey {
+        BatchKey {
+            task_cluster,
+            phase_bucket: phase_bucket(phase(start_step, horizon, episode_len), self.phase_buckets),
+            horizon_bucket: horizon_bucket(horizon, self.horizon_bucket_steps),
+        }
+    }
+}
+
+/// Σ(H_max,batch − H_i) / Σ H_i over batches of chunk horizons; 0 for no samples.
+pub fn padding_overhead<'a>(batches: impl IntoIterator<Item = &'a [usize]>) -> f64 {
+    let (mut pad, mut total) = (0usize, 0usize);
+    for batch in batches {
+        let max = batch.iter().copied().max().unwrap_or(0);
+        pad += batch.iter().map(|h| max - h).sum::<usize>();
+        total += batch.iter().sum::<usize>();
+    }
+    if total == 0 { 0.0 } else { pad as f64 / total as f64 }
+}
+
+/// Padding overhead of naive batching (samples in the given order, `batch_size` at a time)
+/// and of key-grouped batching (the same samples grouped by key first).
+pub fn padding_overhead_naive_vs_grouped(samples: &[(BatchKey, usize)], batch_size: usize) -> (f64, f64) {
+    let batch_size = batch_size.max(1);
+    let horizons: Vec<usize> = samples.iter().map(|s| s.1).collect();
+    let naive = padding_overhead(horizons.chunks(batch_size));
+    let mut groups: BTreeMap<BatchKey, Vec<usize>> = BTreeMap::new();
+    for (key, h) in samples {
+        groups.entry(*key).or_default().push(*h);
+    }
+    let grouped = padding_overhead(groups.values().flat_map(|g| g.chunks(batch_size)));
+    (naive, grouped)
+}

@@ -1,0 +1,14 @@
+//! Pure computation behind acego-view, in the terms of the ACE-Ego-0 paper.
+//!
+//! Everything here works on plain slices and nalgebra types: no file or network I/O, no GUI,
+//! no threads, so the same code runs natively, in the headless report and in the browser.
+
+pub mod action;
+pub mod camera;
+pub mod chunking;
+pub mod morphology;
+pub mod reliability;
+pub mod rotation;
+pub mod transform;
+
+pub use nalgebra::{Matrix3, Vector3};

@@ -1,0 +1,41 @@
+use acego_core::chunking::*;
+
+#[test]
+fn horizon_steps_cover_two_seconds() {
+    for (hz, h) in [(10.0, 20), (15.0, 30), (20.0, 40), (30.0, 60)] {
+        assert_eq!(horizon_steps(hz, 2.0), h, "{hz} Hz");
+    }
+    assert_eq!(horizon_steps(12.5, 1.0), 13, "12.5 rounds half away from zero");
+    assert_eq!(horizon_steps(29.97, 2.0), 60);
+}
+
+#[test]
+fn phase_and_buckets_at_the_edges() {
+    // φ = clip((t + H/2)/L, 0, 1) with H = 60, L = 300.
+    assert_eq!(phase(0, 60, 300), 0.1);
+    assert_eq!(phase(270, 60, 300), 1.0, "t + H/2 = L exactly");
+    assert_eq!(phase(299, 60, 300), 1.0, "clipped at 1");
+    assert_eq!(phase(0, 0, 0), 0.0, "empty episode");
+    assert_eq!(phase_bucket(0.0, 10), 0);
+    assert_eq!(phase_bucket(0.0999, 10), 0);
+    assert_eq!(phase_bucket(0.1, 10), 1);
+    assert_eq!(phase_bucket(0.95, 10), 9);
+    assert_eq!(phase_bucket(1.0, 10), 9, "φ = 1 stays in the last bucket");
+    assert_eq!(horizon_bucket(40, 10), 4);
+    assert_eq!(horizon_bucket(39, 10), 3);
+    assert_eq!(horizon_bucket(60, 10), 6);
+    let key = ChunkingParams::default().batch_key(3, 120, 40, 200);
+    assert_eq!(key, BatchKey { task_cluster: 3, phase_bucket: 7, horizon_bucket: 4 });
+}
+
+#[test]
+fn padding_overhead_of_grouped_and_naive_batches() {
+    // One batch [40, 60]: pad 20 over 100 steps.
+    assert_eq!(padding_overhead([&[40usize, 60][..]]), 0.2);
+    assert_eq!(padding_overhead(std::iter::empty::<&[usize]>()), 0.0);
+    let k = |h: usize| BatchKey { task_cluster: 0, phase_bucket: 0, horizon_bucket: h / 10 };
+    let samples: Vec<(BatchKey, usize)> = [40, 60, 40, 60].into_iter().map(|h| (k(h), h)).collect();
+    let (naive, grouped) = padding_overhead_naive_vs_grouped(&samples, 2);
+    assert_eq!(naive, 40.0 / 200.0);
+    assert_eq!(grouped, 0.0);
+}
