@@ -1,0 +1,214 @@
+//! Byte access behind one small trait, so parsing never touches `std::fs` and the same
+//! readers work on local folders, in-memory trees (tests, drag-and-drop, zip) and HTTP.
+//!
+//! Paths are always `/`-separated and relative to the source's root.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::sync::Arc;
+
+/// A failure to read bytes, naming the path.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum ByteError {
+    #[error("{path}: not found")]
+    NotFound { path: String },
+    #[error("{path}: bytes {start}..{end} requested but the file has {len}")]
+    OutOfRange { path: String, start: u64, end: u64, len: u64 },
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error("{path}: escapes the dataset root")]
+    Escapes { path: String },
+}
+
+/// Read-only access to a tree of files.
+pub trait ByteSource: Send + Sync + std::fmt::Debug {
+    /// Size of a file in bytes.
+    fn len(&self, path: &str) -> Result<u64, ByteError>;
+    /// Bytes `range` of a file.
+    fn read_range(&self, path: &str, range: Range<u64>) -> Result<Vec<u8>, ByteError>;
+    /// Names (not paths) of the entries directly inside a folder, sorted; empty if none.
+    fn list(&self, dir: &str) -> Result<Vec<String>, ByteError>;
+
+    /// The whole file.
+    fn read_all(&self, path: &str) -> Result<Vec<u8>, ByteError> {
+        let len = self.len(path)?;
+        self.read_range(path, 0..len)
+    }
+
+    fn exists(&self, path: &str) -> bool {
+        self.len(path).is_ok()
+    }
+
+    /// A human-readable location of a path, for error messages (e.g. the full local path).
+    fn describe(&self, path: &str) -> String {
+        path.to_owned()
+    }
+}
+
+/// Join `/`-separated path pieces, refusing `..` that would climb out of the root.
+pub fn join(base: &str, rel: &str) -> Result<String, ByteError> {
+    let mut parts: Vec<&str> = base.split('/').filter(|p| !p.is_empty() && *p != ".").collect();
+    for p in rel.split('/') {
+        match p {
+            "" | "." => {}
+            ".." => {
+                if parts.pop().is_none() {
+                    return Err(ByteError::Escapes { path: format!("{base}/{rel}") });
+                }
+            }
+            p => parts.push(p),
+        }
+    }
+    Ok(parts.join("/"))
+}
+
+/// Folder part of a path (`a/b/c.txt` → `a/b`).
+pub fn parent(path: &str) -> &str {
+    path.rfind('/').map_or("", |i| &path[..i])
+}
+
+/// A source holding every file in memory.
+#[derive(Debug, Clone, Default)]
+pub struct MemorySource {
+    files: BTreeMap<String, Arc<Vec<u8>>>,
+}
+
+impl MemorySource {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn insert(&mut self, path: &str, bytes: Vec<u8>) {
+        self.files.insert(path.trim_start_matches('/').to_owned(), Arc::new(bytes));
+    }
+
+    /// Every file and its bytes, in path order.
+    pub fn files(&self) -> impl Iterator<Item = (&str, &[u8])> {
+        self.files.iter().map(|(k, v)| (k.as_str(), v.as_slice()))
+    }
+}
+
+impl ByteSource for MemorySource {
+    fn len(&self, path: &str) -> Result<u64, ByteError> {
+        self.files
+            .get(path)
+            .map(|b| b.len() as u64)
+            .ok_or_else(|| ByteError::NotFound { path: path.to_owned() })
+    }
+
+    fn read_range(&self, path: &str, range: Range<u64>) -> Result<Vec<u8>, ByteError> {
+        let bytes = self.files.get(path).ok_or_else(|| ByteError::NotFound { path: path.to_owned() })?;
+        let len = bytes.len() as u64;
+        if range.start > range.end || range.end > len {
+            return Err(ByteError::OutOfRange {
+                path: path.to_owned(),
+                start: range.start,
+                end: range.end,
+                len,
+            });
+        }
+        Ok(bytes[range.start as usize..range.end as usize].to_vec())
+    }
+
+    fn list(&self, dir: &str) -> Result<Vec<String>, ByteError> {
+        let prefix = if dir.is_empty() { String::new() } else { format!("{}/", dir.trim_end_matches('/')) };
+        let mut names: Vec<String> = self
+            .files
+            .keys()
+            .filter_map(|k| k.strip_prefix(&prefix))
+            .map(|rest| rest.split('/').next().unwrap_or(rest).to_owned())
+            .collect();
+        names.dedup();
+        Ok(names)
+    }
+}
+
+#[cfg(feature = "native")]
+pub use local::LocalSource;
+
+#[cfg(feature = "native")]
+mod local {
+    use std::io::{Read, Seek, SeekFrom};
+    use std::ops::Range;
+    use std::path::{Path, PathBuf};
+
+    use super::{ByteError, ByteSource};
+
+    /// Files under a local folder.
+    #[derive(Debug, Clone)]
+    pub struct LocalSource {
+        root: PathBuf,
+    }
+
+    impl LocalSource {
+        pub fn new(root: impl Into<PathBuf>) -> Self {
+            Self { root: root.into() }
+        }
+
+        pub fn root(&self) -> &Path {
+            &self.root
+        }
+
+        fn full(&self, path: &str) -> PathBuf {
+            self.root.join(path)
+        }
+
+        fn io(&self, path: &str, e: &std::io::Error) -> ByteError {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                ByteError::NotFound { path: self.describe(path) }
+            } else {
+                ByteError::Io { path: self.describe(path), message: e.to_string() }
+            }
+        }
+    }
+
+    impl ByteSource for LocalSource {
+        fn len(&self, path: &str) -> Result<u64, ByteError> {
+            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
+            if meta.is_file() {
+                Ok(meta.len())
+            } else {
+                Err(ByteError::NotFound { path: self.describe(path) })
+            }
+        }
+
+        fn read_range(&self, path: &str, range: Range<u64>) -> Result<Vec<u8>, ByteError> {
+            let mut f = std::fs::File::open(self.full(path)).map_err(|e| self.io(path, &e))?;
+            let len = f.metadata().map_err(|e| self.io(path, &e))?.len();
+            if range.start > range.end || range.end > len {
+                return Err(ByteError::OutOfRange {
+                    path: self.describe(path),
+                    start: range.start,
+                    end: range.end,
+                    len,
+                });
+            }
+            let mut buf = vec![0; (range.end - range.start) as usize];
+            f.seek(SeekFrom::Start(range.start)).map_err(|e| self.io(path, &e))?;
+            f.read_exact(&mut buf).map_err(|e| self.io(path, &e))?;
+            Ok(buf)
+        }
+
+        fn read_all(&self, path: &str) -> Result<Vec<u8>, ByteError> {
+            std::fs::read(self.full(path)).map_err(|e| self.io(path, &e))
+        }
+
+        fn list(&self, dir: &str) -> Result<Vec<String>, ByteError> {
+            let entries = match std::fs::read_dir(self.full(dir)) {
+                Ok(entries) => entries,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+                Err(e) => return Err(self.io(dir, &e)),
+            };
+            let mut names: Vec<String> = entries
+                .filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            Ok(names)
+        }
+
+        fn describe(&self, path: &str) -> String {
+            self.full(path).display().to_string()
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! Readers for everything acego-view opens: LeRobot v2.x/v3.0 datasets (lazily), camera
+//! frames from mp4 video or parquet image bytes, mixture configs, the five action layouts,
+//! the robot registry with URDFs and meshes; and the writer of the built-in demo mixture.
+//!
+//! Parsing goes through [`bytes_source::ByteSource`], never `std::fs`, so everything but the
+//! `native` pieces (local files, ffmpeg) builds for wasm32.
+
+pub mod bytes_source;
+pub mod columns;
+pub mod error;
+pub mod lerobot;
+mod parquet_io;
+pub mod robot;
+#[cfg(feature = "native")]
+pub mod video;
+
+pub use bytes_source::{ByteError, ByteSource, MemorySource};
+pub use error::LoadError;

@@ -1,0 +1,225 @@
+//! Parquet through a [`ByteSource`]: only the footer and the column chunks of the row groups
+//! that overlap a requested row range are fetched, so opening one episode of a consolidated
+//! v3.0 file reads that episode's bytes, not the file's.
+
+use std::io::Read;
+use std::ops::Range;
+use std::sync::Arc;
+
+use arrow_array::RecordBatch;
+use bytes::Bytes;
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection, RowSelector,
+};
+use parquet::errors::ParquetError;
+use parquet::file::reader::{ChunkReader, Length};
+
+use crate::bytes_source::ByteSource;
+use crate::error::LoadError;
+
+/// Block size of the sequential reader parquet uses for page headers.
+const READ_BLOCK: u64 = 64 * 1024;
+
+/// One parquet file in a byte source, with the column chunks about to be decoded fetched
+/// up front (one read per contiguous run) so page reads never go back to the source.
+#[derive(Debug, Clone)]
+pub struct SourceFile {
+    source: Arc<dyn ByteSource>,
+    path: String,
+    len: u64,
+    prefetched: Arc<Vec<(u64, Bytes)>>,
+}
+
+impl SourceFile {
+    pub fn open(source: Arc<dyn ByteSource>, path: &str) -> Result<Self, LoadError> {
+        let len = source.len(path)?;
+        Ok(Self { source, path: path.to_owned(), len, prefetched: Arc::default() })
+    }
+
+    /// Fetch `ranges` (merged where they touch) and serve later reads inside them from memory.
+    fn prefetch(&mut self, mut ranges: Vec<Range<u64>>) -> Result<(), ParquetError> {
+        ranges.sort_by_key(|r| r.start);
+        let mut merged: Vec<Range<u64>> = Vec::new();
+        for r in ranges {
+            match merged.last_mut() {
+                Some(last) if r.start <= last.end => last.end = last.end.max(r.end),
+                _ => merged.push(r),
+            }
+        }
+        let mut chunks = Vec::with_capacity(merged.len());
+        for r in merged {
+            chunks.push((r.start, Bytes::from(self.fetch(r)?)));
+        }
+        self.prefetched = Arc::new(chunks);
+        Ok(())
+    }
+
+    /// The prefetched bytes from `start` to the end of the chunk holding it.
+    fn cached_from(&self, start: u64) -> Option<Bytes> {
+        self.prefetched.iter().find_map(|(s, b)| {
+            (start >= *s && start < s + b.len() as u64).then(|| b.slice((start - s) as usize..))
+        })
+    }
+
+    fn fetch(&self, range: Range<u64>) -> Result<Vec<u8>, ParquetError> {
+        self.source.read_range(&self.path, range).map_err(|e| ParquetError::External(Box::new(e)))
+    }
+}
+
+impl Length for SourceFile {
+    fn len(&self) -> u64 {
+        self.len
+    }
+}
+
+/// Sequential reads fetched block by block.
+pub struct BlockReader {
+    file: SourceFile,
+    pos: u64,
+    buf: Vec<u8>,
+    buf_pos: usize,
+}
+
+impl Read for BlockReader {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        if self.buf_pos == self.buf.len() {
+            if self.pos >= self.file.len {
+                return Ok(0);
+            }
+            let end = (self.pos + READ_BLOCK).min(self.file.len);
+            self.buf = self.file.fetch(self.pos..end).map_err(std::io::Error::other)?;
+            self.buf_pos = 0;
+            self.pos = end;
+        }
+        let n = out.len().min(self.buf.len() - self.buf_pos);
+        out[..n].copy_from_slice(&self.buf[self.buf_pos..self.buf_pos + n]);
+        self.buf_pos += n;
+        Ok(n)
+    }
+}
+
+impl ChunkReader for SourceFile {
+    type T = BlockReader;
+
+    fn get_read(&self, start: u64) -> parquet::errors::Result<BlockReader> {
+        let (buf, pos) = match self.cached_from(start) {
+            Some(b) => {
+                let end = start + b.len() as u64;
+                (b.to_vec(), end)
+            }
+            None => (Vec::new(), start),
+        };
+        Ok(BlockReader { file: self.clone(), pos, buf, buf_pos: 0 })
+    }
+
+    fn get_bytes(&self, start: u64, length: usize) -> parquet::errors::Result<Bytes> {
+        let end = start + length as u64;
+        if end > self.len {
+            return Err(ParquetError::EOF(format!(
+                "{}: bytes {start}..{end} past the end ({})",
+                self.path, self.len
+            )));
+        }
+        if let Some(b) = self.cached_from(start).filter(|b| b.len() >= length) {
+            return Ok(b.slice(..length));
+        }
+        Ok(Bytes::from(self.fetch(start..end)?))
+    }
+}
+
+/// Read the named top-level columns (all when `columns` is `None`; names not in the file are
+/// skipped) of rows `rows` (all when `None`), decoding only the row groups that overlap.
+pub fn read_rows(
+    source: Arc<dyn ByteSource>,
+    path: &str,
+    columns: Option<&[&str]>,
+    rows: Option<Range<usize>>,
+) -> Result<Vec<RecordBatch>, LoadError> {
+    let describe = source.describe(path);
+    let bad = |e: ParquetError| LoadError::file(&describe, format!("not a readable parquet file: {e}"));
+    let mut file = SourceFile::open(source.clone(), path)?;
+    let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::default()).map_err(bad)?;
+    let parquet_meta = meta.metadata().clone();
+    let roots: Vec<usize> = match columns {
+        Some(columns) => meta
+            .schema()
+            .fields()
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| columns.contains(&f.name().as_str()))
+            .map(|(i, _)| i)
+            .collect(),
+        None => (0..meta.schema().fields().len()).collect(),
+    };
+    let total = parquet_meta.file_metadata().num_rows() as usize;
+    let rows = rows.unwrap_or(0..total);
+    if rows.end > total {
+        return Err(LoadError::file(
+            &describe,
+            format!("rows {}..{} requested but the file has {total}", rows.start, rows.end),
+        ));
+    }
+    let (groups, first_row) =
+        overlapping_row_groups(parquet_meta.row_groups().iter().map(|g| g.num_rows() as usize), &rows);
+    let schema = parquet_meta.file_metadata().schema_descr();
+    let leaves: Vec<usize> =
+        (0..schema.num_columns()).filter(|&l| roots.contains(&schema.get_column_root_idx(l))).collect();
+    let ranges = groups
+        .iter()
+        .flat_map(|&g| leaves.iter().map(move |&l| (g, l)))
+        .map(|(g, l)| {
+            let (start, len) = parquet_meta.row_group(g).column(l).byte_range();
+            start..start + len
+        })
+        .collect();
+    file.prefetch(ranges).map_err(bad)?;
+    let selected: usize = groups.iter().map(|&g| parquet_meta.row_group(g).num_rows() as usize).sum();
+    let skip = rows.start - first_row;
+    let take = rows.end - rows.start;
+    let selection = RowSelection::from(vec![
+        RowSelector::skip(skip),
+        RowSelector::select(take),
+        RowSelector::skip(selected - skip - take),
+    ]);
+    let mask = ProjectionMask::roots(schema, roots);
+    let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
+        .with_projection(mask)
+        .with_row_groups(groups)
+        .with_row_selection(selection)
+        .with_batch_size(8192)
+        .build()
+        .map_err(bad)?;
+    reader
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| LoadError::file(&describe, format!("not a readable parquet file: {e}")))
+}
+
+/// Indices of the row groups (given their sizes) overlapping `rows`, and the first row of the
+/// first of them.
+fn overlapping_row_groups(sizes: impl Iterator<Item = usize>, rows: &Range<usize>) -> (Vec<usize>, usize) {
+    let (mut groups, mut first_row, mut start) = (Vec::new(), None, 0);
+    for (i, n) in sizes.enumerate() {
+        let end = start + n;
+        if end > rows.start && start < rows.end.max(rows.start + 1) {
+            groups.push(i);
+            first_row.get_or_insert(start);
+        }
+        start = end;
+    }
+    (groups, first_row.unwrap_or(rows.start))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::overlapping_row_groups;
+
+    #[test]
+    fn row_group_overlap() {
+        let sizes = [150usize, 157, 164];
+        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(150..307)), (vec![1], 150));
+        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(100..200)), (vec![0, 1], 0));
+        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(306..308)), (vec![1, 2], 150));
+        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(0..471)), (vec![0, 1, 2], 0));
+    }
+}

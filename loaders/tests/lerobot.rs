@@ -1,0 +1,232 @@
+//! The LeRobot reader on the datasets written by the LeRobot library itself.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use acego_loaders::bytes_source::LocalSource;
+use acego_loaders::columns::Column;
+use acego_loaders::lerobot::{CodebaseVersion, Dataset};
+use acego_loaders::{ByteError, ByteSource, LoadError, MemorySource};
+
+fn shared(name: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("skipping: {} is absent", p.display());
+        None
+    }
+}
+
+fn open(name: &str) -> Option<Dataset> {
+    let root = shared(name)?;
+    Some(Dataset::open(Arc::new(LocalSource::new(root)), "").expect("dataset opens"))
+}
+
+/// Every file of a folder, in memory, so a test can break a copy.
+fn in_memory(dir: &Path) -> MemorySource {
+    fn walk(base: &Path, dir: &Path, out: &mut MemorySource) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                let rel = p.strip_prefix(base).unwrap().to_string_lossy().replace('\\', "/");
+                out.insert(&rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut m = MemorySource::new();
+    walk(dir, dir, &mut m);
+    m
+}
+
+#[test]
+fn both_versions_list_the_same_episodes() {
+    for (name, version) in
+        [("synthetic_bimanual_v21", CodebaseVersion::V2_1), ("synthetic_bimanual_v30", CodebaseVersion::V3_0)]
+    {
+        let Some(ds) = open(name) else { return };
+        assert_eq!(ds.info.codebase_version, version);
+        assert_eq!(ds.info.fps, 30.0);
+        assert_eq!(ds.episodes.len(), 3, "{name}");
+        assert_eq!(ds.info.total_frames, 471);
+        assert_eq!(ds.episodes.iter().map(|e| e.length).collect::<Vec<_>>(), [150, 157, 164], "{name}");
+        assert_eq!(ds.episodes.iter().map(|e| e.length).sum::<usize>(), 471);
+        assert_eq!(ds.episodes[0].tasks, ["pick up the red cube"]);
+        assert_eq!(ds.episodes[1].tasks, ["fold the towel"]);
+        assert_eq!(ds.episodes[2].tasks, ["pick up the red cube"]);
+        assert_eq!(ds.tasks, [(0, "pick up the red cube".to_owned()), (1, "fold the towel".to_owned())]);
+        assert_eq!(ds.episodes[1].task_index, Some(1));
+        assert_eq!(ds.episodes[1].dataset_rows, 150..307);
+        assert!(ds.problems.is_empty(), "{:?}", ds.problems);
+        let state = ds.info.feature("observation.state").unwrap();
+        assert_eq!((state.dtype.as_str(), state.shape.as_slice()), ("float32", &[16usize][..]));
+        assert_eq!(state.names[0], "left_joint_0");
+        assert_eq!(state.names[7], "left_gripper");
+        assert_eq!(state.names[15], "right_gripper");
+        let cams: Vec<&str> = ds.info.cameras().map(|(k, _)| k).collect();
+        assert_eq!(cams, ["observation.images.cam_high"]);
+        assert_eq!(ds.info.feature("observation.images.cam_high").unwrap().image_size(), Some((240, 320)));
+        let video = &ds.episodes[1].videos["observation.images.cam_high"];
+        match version {
+            CodebaseVersion::V3_0 => {
+                assert_eq!(video.path, "videos/observation.images.cam_high/chunk-000/file-000.mp4");
+                assert_eq!(video.from_timestamp_s, 5.0);
+                assert!((video.to_timestamp_s - 10.233333).abs() < 1e-5);
+            }
+            _ => {
+                assert_eq!(video.path, "videos/chunk-000/observation.images.cam_high/episode_000001.mp4");
+                assert_eq!(video.from_timestamp_s, 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn episode_rows_are_identical_across_versions() {
+    let (Some(v21), Some(v30)) = (open("synthetic_bimanual_v21"), open("synthetic_bimanual_v30")) else {
+        return;
+    };
+    for pos in 0..3 {
+        let a = v21.read_episode(pos, None).unwrap();
+        let b = v30.read_episode(pos, None).unwrap();
+        assert_eq!(a.len, v21.episodes[pos].length);
+        for name in [
+            "observation.state",
+            "action",
+            "timestamp",
+            "frame_index",
+            "episode_index",
+            "index",
+            "task_index",
+        ] {
+            assert_eq!(a.get(name), b.get(name), "episode {pos}, column {name}");
+        }
+        let (state, width) = b.numeric("observation.state").unwrap();
+        assert_eq!((state.len(), width), (b.len * 16, 16));
+        let (frames, _) = b.numeric("frame_index").unwrap();
+        assert!(frames.iter().enumerate().all(|(i, f)| *f == i as f64));
+        let (index, _) = b.numeric("index").unwrap();
+        assert_eq!(index[0] as usize, v30.episodes[pos].dataset_rows.start);
+    }
+    let only = v30.read_episode(2, Some(&["timestamp"])).unwrap();
+    assert_eq!(only.columns.keys().collect::<Vec<_>>(), ["timestamp"]);
+    let Some(Column::Numeric { values, .. }) = only.get("timestamp") else { panic!() };
+    assert!((values[163] - 163.0 / 30.0).abs() < 1e-5);
+}
+
+/// Counts the bytes read from parquet data files.
+#[derive(Debug)]
+struct Counting {
+    inner: LocalSource,
+    data_bytes: AtomicU64,
+}
+
+impl ByteSource for Counting {
+    fn len(&self, path: &str) -> Result<u64, ByteError> {
+        self.inner.len(path)
+    }
+    fn read_range(&self, path: &str, range: std::ops::Range<u64>) -> Result<Vec<u8>, ByteError> {
+        if path.starts_with("data/") {
+            self.data_bytes.fetch_add(range.end - range.start, Ordering::Relaxed);
+        }
+        self.inner.read_range(path, range)
+    }
+    fn list(&self, dir: &str) -> Result<Vec<String>, ByteError> {
+        self.inner.list(dir)
+    }
+}
+
+#[test]
+fn opening_reads_no_rows_and_an_episode_reads_only_its_row_group() {
+    let Some(root) = shared("synthetic_bimanual_v30") else { return };
+    let counting = Arc::new(Counting { inner: LocalSource::new(&root), data_bytes: AtomicU64::new(0) });
+    let ds = Dataset::open(counting.clone(), "").unwrap();
+    assert_eq!(counting.data_bytes.load(Ordering::Relaxed), 0, "open touches metadata only");
+    ds.read_episode(1, None).unwrap();
+    let read = counting.data_bytes.load(Ordering::Relaxed);
+    let file_len = std::fs::metadata(root.join("data/chunk-000/file-000.parquet")).unwrap().len();
+    // Footer + one of three row groups: well under the whole file.
+    assert!(read < file_len * 3 / 4, "read {read} of {file_len} bytes");
+}
+
+fn broken(name: &str, edit: impl FnOnce(&mut MemorySource)) -> Option<Result<Dataset, LoadError>> {
+    let mut m = in_memory(&shared(name)?);
+    edit(&mut m);
+    Some(Dataset::open(Arc::new(m), ""))
+}
+
+fn edit_info(m: &mut MemorySource, f: impl FnOnce(&mut serde_json::Value)) {
+    let bytes = m.read_all("meta/info.json").unwrap();
+    let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    f(&mut v);
+    m.insert("meta/info.json", serde_json::to_vec(&v).unwrap());
+}
+
+#[test]
+fn bad_metadata_gives_errors_naming_file_and_field() {
+    let Some(missing) = broken("synthetic_bimanual_v30", |m| m.insert("meta/info.json", Vec::new())) else {
+        return;
+    };
+    let e = missing.unwrap_err().to_string();
+    assert!(e.contains("meta/info.json") && e.contains("not valid JSON"), "{e}");
+
+    let empty = Dataset::open(Arc::new(MemorySource::new()), "").unwrap_err();
+    assert_eq!(empty, LoadError::Bytes(ByteError::NotFound { path: "meta/info.json".into() }));
+
+    let version =
+        broken("synthetic_bimanual_v30", |m| edit_info(m, |v| v["codebase_version"] = "v9.9".into()))
+            .unwrap();
+    let e = version.unwrap_err().to_string();
+    assert!(e.contains("meta/info.json") && e.contains("`codebase_version`") && e.contains("v9.9"), "{e}");
+
+    let frames = broken("synthetic_bimanual_v21", |m| edit_info(m, |v| v["total_frames"] = 500.into()))
+        .unwrap()
+        .unwrap();
+    let p = frames.problems.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ");
+    assert!(p.contains("meta/info.json") && p.contains("`total_frames`") && p.contains("471"), "{p}");
+    assert_eq!(frames.episodes.len(), 3, "a metadata mismatch does not refuse the dataset");
+}
+
+#[test]
+fn bad_data_files_fail_only_their_episode() {
+    let data = "data/chunk-000/file-000.parquet";
+    let Some(truncated) = broken("synthetic_bimanual_v30", |m| {
+        let bytes = m.read_all(data).unwrap();
+        m.insert(data, bytes[..bytes.len() / 2].to_vec());
+    }) else {
+        return;
+    };
+    let ds = truncated.unwrap();
+    let e = ds.read_episode(0, None).unwrap_err().to_string();
+    assert!(e.contains(data) && e.contains("parquet"), "{e}");
+
+    let shape = broken("synthetic_bimanual_v21", |m| {
+        edit_info(m, |v| v["features"]["action"]["shape"] = serde_json::json!([15]))
+    })
+    .unwrap()
+    .unwrap();
+    let e = shape.read_episode(1, None).unwrap_err().to_string();
+    assert!(
+        e.contains("episode_000001.parquet")
+            && e.contains("`action`")
+            && e.contains("[15]")
+            && e.contains("16"),
+        "{e}"
+    );
+
+    let gone = broken("synthetic_bimanual_v21", |m| {
+        let mut kept = MemorySource::new();
+        for (p, b) in m.files().filter(|(p, _)| !p.ends_with("episode_000002.parquet")) {
+            kept.insert(p, b.to_vec());
+        }
+        *m = kept;
+    })
+    .unwrap()
+    .unwrap();
+    assert!(gone.read_episode(0, None).is_ok(), "other episodes still read");
+    let e = gone.read_episode(2, None).unwrap_err().to_string();
+    assert!(e.contains("episode_000002.parquet") && e.contains("not found"), "{e}");
+}
