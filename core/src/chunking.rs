@@ -4,7 +4,8 @@
 use std::collections::BTreeMap;
 
 /// Chunking choices; defaults are the paper's T* = 2 s and SPEC's [ours] bucket sizes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ChunkingParams {
     /// T*, the physical duration every chunk covers (s).
     pub target_s: f64,

@@ -7,6 +7,7 @@ pub mod action;
 pub mod camera;
 pub mod chunking;
 pub mod morphology;
+pub mod qc;
 pub mod reliability;
 pub mod rotation;
 pub mod transform;

@@ -7,7 +7,8 @@ use crate::action::{ACTION_DIM, Arm, ChannelGroup, UnifiedAction};
 use crate::rotation;
 
 /// Every reliability hyperparameter; defaults from the paper's table and SPEC §7.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ReliabilityParams {
     /// ρ for the 6 wrist-position channels.
     pub rho_position: f64,

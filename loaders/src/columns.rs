@@ -117,20 +117,20 @@ fn convert(arrays: &[ArrayRef]) -> Result<Option<Column>, String> {
         }
         return Ok(Some(Column::Text { values }));
     }
-    if let DataType::List(inner) | DataType::LargeList(inner) = &dt {
-        if matches!(inner.data_type(), DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View) {
-            let mut values = Vec::new();
-            for a in arrays {
-                for r in 0..a.len() {
-                    let items = match a.data_type() {
-                        DataType::List(_) => a.as_list::<i32>().value(r),
-                        _ => a.as_list::<i64>().value(r),
-                    };
-                    values.push(arrow_cast_string(items.as_ref()).into_iter().flatten().collect());
-                }
+    if let DataType::List(inner) | DataType::LargeList(inner) = &dt
+        && matches!(inner.data_type(), DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View)
+    {
+        let mut values = Vec::new();
+        for a in arrays {
+            for r in 0..a.len() {
+                let items = match a.data_type() {
+                    DataType::List(_) => a.as_list::<i32>().value(r),
+                    _ => a.as_list::<i64>().value(r),
+                };
+                values.push(arrow_cast_string(items.as_ref()).into_iter().flatten().collect());
             }
-            return Ok(Some(Column::TextList { values }));
         }
+        return Ok(Some(Column::TextList { values }));
     }
     if matches!(dt, DataType::Binary | DataType::LargeBinary | DataType::BinaryView) {
         let bytes = arrays.iter().flat_map(|a| (0..a.len()).map(|r| binary_value(a.as_ref(), r))).collect();
@@ -199,12 +199,12 @@ fn append_flat(a: &dyn Array, out: &mut Vec<f64>) -> Option<usize> {
         }
         match a.data_type() {
             DataType::Float32 => {
-                out.extend(a.as_primitive::<Float32Type>().values().iter().map(|v| f64::from(*v)))
+                out.extend(a.as_primitive::<Float32Type>().values().iter().map(|v| f64::from(*v)));
             }
             DataType::Float64 => out.extend_from_slice(a.as_primitive::<Float64Type>().values()),
             DataType::Int64 => out.extend(a.as_primitive::<Int64Type>().values().iter().map(|v| *v as f64)),
             DataType::Int32 => {
-                out.extend(a.as_primitive::<Int32Type>().values().iter().map(|v| f64::from(*v)))
+                out.extend(a.as_primitive::<Int32Type>().values().iter().map(|v| f64::from(*v)));
             }
             _ => return false,
         }
@@ -226,6 +226,8 @@ fn flatten_row(a: &dyn Array, r: usize, out: &mut Vec<f64>) -> Result<(), String
     macro_rules! prim {
         ($t:ty) => {{
             let p = a.as_primitive::<$t>();
+            // One macro for every width: i64/u64 may round above 2^53, fine for dataset values.
+            #[allow(clippy::cast_lossless)]
             out.push(if p.is_null(r) { f64::NAN } else { p.value(r) as f64 });
         }};
     }

@@ -7,8 +7,12 @@
 
 pub mod bytes_source;
 pub mod columns;
+pub mod config;
+pub mod demo;
 pub mod error;
+pub mod layout;
 pub mod lerobot;
+pub mod mixture;
 mod parquet_io;
 pub mod robot;
 #[cfg(feature = "native")]

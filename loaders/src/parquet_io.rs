@@ -131,14 +131,14 @@ impl ChunkReader for SourceFile {
 /// Read the named top-level columns (all when `columns` is `None`; names not in the file are
 /// skipped) of rows `rows` (all when `None`), decoding only the row groups that overlap.
 pub fn read_rows(
-    source: Arc<dyn ByteSource>,
+    source: &Arc<dyn ByteSource>,
     path: &str,
     columns: Option<&[&str]>,
     rows: Option<Range<usize>>,
 ) -> Result<Vec<RecordBatch>, LoadError> {
     let describe = source.describe(path);
     let bad = |e: ParquetError| LoadError::file(&describe, format!("not a readable parquet file: {e}"));
-    let mut file = SourceFile::open(source.clone(), path)?;
+    let mut file = SourceFile::open(Arc::clone(source), path)?;
     let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::default()).map_err(bad)?;
     let parquet_meta = meta.metadata().clone();
     let roots: Vec<usize> = match columns {

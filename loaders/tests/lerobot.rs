@@ -204,7 +204,7 @@ fn bad_data_files_fail_only_their_episode() {
     assert!(e.contains(data) && e.contains("parquet"), "{e}");
 
     let shape = broken("synthetic_bimanual_v21", |m| {
-        edit_info(m, |v| v["features"]["action"]["shape"] = serde_json::json!([15]))
+        edit_info(m, |v| v["features"]["action"]["shape"] = serde_json::json!([15]));
     })
     .unwrap()
     .unwrap();

@@ -39,7 +39,8 @@ pub const BONES: [(usize, usize); 20] = [
 ];
 
 /// Thresholds of the hand parameterization (paper Table "Egocentric pipeline hyperparameters").
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HandParams {
     /// Thumb–palm distance mapped to g = 0 (m).
     pub stroke_min_m: f64,

@@ -3,6 +3,7 @@
 //! an episode's rows are read on demand (SPEC §3.1).
 
 mod info;
+pub mod writer;
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -128,7 +129,7 @@ impl Dataset {
             CodebaseVersion::V3_0 => Some(ep.file_rows.clone()),
             _ => None,
         };
-        let batches = parquet_io::read_rows(self.source.clone(), &ep.data_path, columns, rows)?;
+        let batches = parquet_io::read_rows(&self.source, &ep.data_path, columns, rows)?;
         let data = columns::from_batches(&batches).map_err(|(field, m)| LoadError::field(&file, field, m))?;
         if data.len != ep.length {
             return Err(LoadError::field(
@@ -140,29 +141,24 @@ impl Dataset {
                 ),
             ));
         }
-        if let Some(Column::Numeric { values, .. }) = data.get("episode_index") {
-            if let Some(bad) = values.iter().find(|v| **v != ep.episode_index as f64) {
-                return Err(LoadError::field(
-                    &file,
-                    "episode_index",
-                    format!("rows of episode {} hold episode_index {bad}", ep.episode_index),
-                ));
-            }
+        if let Some(Column::Numeric { values, .. }) = data.get("episode_index")
+            && let Some(bad) = values.iter().find(|v| **v != ep.episode_index as f64)
+        {
+            return Err(LoadError::field(
+                &file,
+                "episode_index",
+                format!("rows of episode {} hold episode_index {bad}", ep.episode_index),
+            ));
         }
         for (name, column) in &data.columns {
             let Some(spec) = self.info.feature(name) else { continue };
-            if let Column::Numeric { width, .. } = column {
-                if !spec.is_camera() && *width != spec.width() {
-                    return Err(LoadError::field(
-                        &file,
-                        name,
-                        format!(
-                            "declared shape {:?} ({} values) but rows hold {width}",
-                            spec.shape,
-                            spec.width()
-                        ),
-                    ));
-                }
+            if let Column::Numeric { width, .. } = column
+                && !spec.is_camera()
+                && *width != spec.width()
+            {
+                let (shape, declared) = (&spec.shape, spec.width());
+                let message = format!("declared shape {shape:?} ({declared} values) but rows hold {width}");
+                return Err(LoadError::field(&file, name, message));
             }
         }
         Ok(data)
@@ -193,7 +189,7 @@ fn read_tasks_jsonl(source: &dyn ByteSource, path: &str) -> Result<Vec<(usize, S
 /// `tasks.parquet`: not ordered by `task_index`; the text may sit in a pandas index column.
 fn read_tasks_parquet(source: &Arc<dyn ByteSource>, path: &str) -> Result<Vec<(usize, String)>, LoadError> {
     let file = source.describe(path);
-    let batches = parquet_io::read_rows(source.clone(), path, None, None)?;
+    let batches = parquet_io::read_rows(source, path, None, None)?;
     let data = columns::from_batches(&batches).map_err(|(f, m)| LoadError::field(&file, f, m))?;
     let (index, _) = data
         .numeric("task_index")
@@ -339,7 +335,7 @@ fn read_episodes_v3(
     let mut out = Vec::new();
     for path in episode_meta_files(source.as_ref(), root)? {
         let file = source.describe(&path);
-        let batches = parquet_io::read_rows(source.clone(), &path, Some(&wanted_refs), None)?;
+        let batches = parquet_io::read_rows(source, &path, Some(&wanted_refs), None)?;
         let data = columns::from_batches(&batches).map_err(|(f, m)| LoadError::field(&file, f, m))?;
         let ints = |name: &str| -> Result<Vec<usize>, LoadError> {
             let (v, _) =

@@ -1,0 +1,332 @@
+//! The mixture configuration file (SPEC §2): sources, cameras, robot registry, QC,
+//! reliability and chunking. The keys are a contract; unknown keys are errors naming the key.
+
+use std::collections::BTreeMap;
+
+use acego_core::action::hand::HandParams;
+use acego_core::chunking::ChunkingParams;
+use acego_core::qc::{QcOverrides, QcThresholds};
+use acego_core::reliability::ReliabilityParams;
+use serde::{Deserialize, Serialize};
+
+use crate::error::LoadError;
+use crate::robot::RobotEntry;
+
+/// The whole file.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixtureConfig {
+    #[serde(default, rename = "source", skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<SourceConfig>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub robots: BTreeMap<String, RobotEntry>,
+    #[serde(default)]
+    pub qc: QcConfig,
+    #[serde(default)]
+    pub reliability: ReliabilityParams,
+    #[serde(default)]
+    pub chunking: ChunkingConfig,
+}
+
+impl MixtureConfig {
+    /// Parse TOML text; `file` names it in errors (toml's message names the key and line).
+    pub fn parse(file: &str, text: &str) -> Result<Self, LoadError> {
+        let config: Self = toml::from_str(text).map_err(|e| {
+            let message = e.message().to_owned();
+            let at =
+                e.span().map(|s| line_of(text, s.start)).map(|l| format!(" (line {l})")).unwrap_or_default();
+            LoadError::file(file, format!("{message}{at}"))
+        })?;
+        let mut seen = std::collections::BTreeSet::new();
+        for s in &config.sources {
+            if !seen.insert(s.name.as_str()) {
+                return Err(LoadError::field(
+                    file,
+                    "source.name",
+                    format!("`{}` is used by two sources", s.name),
+                ));
+            }
+        }
+        for name in config.qc.source.keys() {
+            if !seen.contains(name.as_str()) {
+                return Err(LoadError::field(file, format!("qc.source.{name}"), "names no source"));
+            }
+        }
+        Ok(config)
+    }
+
+    /// The TOML text of this config (what the GUI saves).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Thresholds in force for a source: `[qc]` with `[qc.source.NAME]` applied.
+    pub fn thresholds_for(&self, source: &str) -> QcThresholds {
+        self.qc
+            .source
+            .get(source)
+            .map_or_else(|| self.qc.global.clone(), |o| self.qc.global.with_overrides(o))
+    }
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// `[qc]`: global thresholds plus `[qc.source.NAME]` overrides.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "toml::Table", into = "toml::Table")]
+pub struct QcConfig {
+    pub global: QcThresholds,
+    pub source: BTreeMap<String, QcOverrides>,
+}
+
+impl TryFrom<toml::Table> for QcConfig {
+    type Error = String;
+
+    fn try_from(mut table: toml::Table) -> Result<Self, String> {
+        let source = match table.remove("source") {
+            None => BTreeMap::new(),
+            Some(v) => v.try_into().map_err(|e: toml::de::Error| format!("qc.source: {}", e.message()))?,
+        };
+        let global = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("qc: {}", e.message()))?;
+        Ok(Self { global, source })
+    }
+}
+
+impl From<QcConfig> for toml::Table {
+    fn from(c: QcConfig) -> Self {
+        let mut t = toml::Table::try_from(&c.global).unwrap_or_default();
+        if !c.source.is_empty()
+            && let Ok(s) = toml::Table::try_from(&c.source)
+        {
+            t.insert("source".into(), toml::Value::Table(s));
+        }
+        t
+    }
+}
+
+/// `[chunking]`: the time-aligned chunking choices and the batch size used for the padding
+/// summary.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ChunkingConfig {
+    pub target_s: f64,
+    pub phase_buckets: usize,
+    pub horizon_bucket_steps: usize,
+    pub batch_size: usize,
+}
+
+impl Default for ChunkingConfig {
+    fn default() -> Self {
+        let p = ChunkingParams::default();
+        Self {
+            target_s: p.target_s,
+            phase_buckets: p.phase_buckets,
+            horizon_bucket_steps: p.horizon_bucket_steps,
+            batch_size: 64,
+        }
+    }
+}
+
+impl ChunkingConfig {
+    pub fn params(&self) -> ChunkingParams {
+        ChunkingParams {
+            target_s: self.target_s,
+            phase_buckets: self.phase_buckets,
+            horizon_bucket_steps: self.horizon_bucket_steps,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceKind {
+    HumanVideo,
+    Robot,
+}
+
+impl SourceKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SourceKind::HumanVideo => "human_video",
+            SourceKind::Robot => "robot",
+        }
+    }
+}
+
+/// The five action layouts of SPEC §3.2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LayoutName {
+    Ace16,
+    HandPose,
+    EefCam,
+    EefPose,
+    Arx20,
+}
+
+impl LayoutName {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LayoutName::Ace16 => "ace16",
+            LayoutName::HandPose => "hand_pose",
+            LayoutName::EefCam => "eef_cam",
+            LayoutName::EefPose => "eef_pose",
+            LayoutName::Arx20 => "arx20",
+        }
+    }
+}
+
+/// One `[[source]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SourceConfig {
+    pub name: String,
+    pub kind: SourceKind,
+    /// LeRobot folder, relative to the config file.
+    pub path: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<LayoutName>,
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// Robots: an id or alias from `[robots]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraConfig>,
+    /// Overrides of the layout preset's column names, by role (e.g. `left_position`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub columns: BTreeMap<String, String>,
+    /// `eef_pose`: how orientations are stored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationFormat>,
+    /// Euler convention for `ace16` / `eef_pose` Euler angles (default extrinsic xyz).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler: Option<EulerConfig>,
+    /// `eef_pose`: T_cam←s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extrinsic: Option<ExtrinsicConfig>,
+    /// Robot gripper: linear map from the raw value to openness (1 = open).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gripper: Option<GripperConfig>,
+    /// `hand_pose`: gripper stroke, τ_grip, neutral value, presence threshold.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand: Option<HandParams>,
+    /// Fixed w_data for this source, overriding the estimate (SPEC §7).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_data: Option<f64>,
+    /// Integer column holding the task cluster c_task (default: the task string's index).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_cluster_column: Option<String>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// `[source.camera]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraConfig {
+    /// Camera stream the trajectories are drawn on (default: the first camera feature).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub key: Option<String>,
+    #[serde(default)]
+    pub convention: ConventionName,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fx: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fy: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cx: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cy: Option<f64>,
+    /// Image size when the camera feature does not declare one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f64>,
+    /// Per-episode `[fx, fy, cx, cy, width, height]` column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intrinsics_column: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distortion: Option<DistortionConfig>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConventionName {
+    #[default]
+    Opencv,
+    Opengl,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistortionConfig {
+    pub model: DistortionModel,
+    /// brown_conrady: [k1, k2, p1, p2, k3]; kannala_brandt: [k1, k2, k3, k4].
+    pub k: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistortionModel {
+    BrownConrady,
+    KannalaBrandt,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OrientationFormat {
+    QuatXyzw,
+    QuatWxyz,
+    Rot6d,
+    Euler,
+    /// 3×3 row-major.
+    Matrix,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EulerConfig {
+    /// Axis letters, e.g. "xyz" or "zyx".
+    pub axes: String,
+    #[serde(default = "yes")]
+    pub extrinsic: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[source.extrinsic]`: a static T_cam←s, or a per-frame column.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExtrinsicConfig {
+    /// Row-major 3×3 R_cam←s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation: Option<[f64; 9]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat_xyzw: Option<[f64; 4]>,
+    /// URDF-style roll, pitch, yaw (extrinsic xyz).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpy: Option<[f64; 3]>,
+    #[serde(default)]
+    pub translation: [f64; 3],
+    /// Per-frame column of 12 (3×4) or 16 (4×4) row-major values.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperConfig {
+    /// Raw value of a closed gripper.
+    pub closed: f64,
+    /// Raw value of an open gripper.
+    pub open: f64,
+}

@@ -1,0 +1,272 @@
+//! An opened mixture: its config, the robot registry and one [`Source`] per `[[source]]`,
+//! each with its dataset (or the error that kept it from opening), layout and camera.
+//! A bare LeRobot folder opens as a mixture of one source with the layout auto-detected.
+
+use std::sync::Arc;
+
+use acego_core::camera::{CameraConvention, CameraModel, Distortion, Intrinsics};
+
+use crate::bytes_source::{ByteSource, join, parent};
+use crate::columns::EpisodeColumns;
+use crate::config::{CameraConfig, ConventionName, DistortionModel, MixtureConfig, SourceConfig, SourceKind};
+use crate::error::LoadError;
+use crate::layout::{self, EpisodeActions, Layout};
+use crate::lerobot::{Dataset, EpisodeMeta};
+use crate::robot::Registry;
+
+/// A mixture of sources.
+#[derive(Debug, Clone)]
+pub struct Mixture {
+    pub config: MixtureConfig,
+    /// Where the config lives in `files` (`None` for a bare folder).
+    pub config_path: Option<String>,
+    /// Files, rooted at the config file's folder (or the bare dataset folder).
+    pub files: Arc<dyn ByteSource>,
+    pub registry: Registry,
+    pub sources: Vec<Source>,
+}
+
+/// One source of a mixture.
+#[derive(Debug, Clone)]
+pub struct Source {
+    pub config: SourceConfig,
+    /// The dataset, or why it could not be opened (the rest of the mixture still works).
+    pub dataset: Result<Dataset, LoadError>,
+    /// `None` when the columns match no layout: cameras, raw columns and the
+    /// layout-independent rules still work.
+    pub layout: Option<Layout>,
+    pub camera: Option<SourceCamera>,
+    /// What the user should know (no layout, missing intrinsics, config problems).
+    pub notices: Vec<String>,
+}
+
+/// The camera stream trajectories are drawn on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceCamera {
+    pub key: String,
+    /// (width, height) in pixels, from the feature shape or the config.
+    pub image_size: Option<(f64, f64)>,
+    /// Static intrinsics from the config; per-episode ones come from a column.
+    pub intrinsics: Option<Intrinsics>,
+    pub intrinsics_column: Option<String>,
+    pub distortion: Distortion,
+    pub convention: CameraConvention,
+}
+
+impl SourceCamera {
+    /// The model for an episode: static intrinsics, else the episode's own.
+    pub fn model(&self, episode: Option<Intrinsics>) -> Option<CameraModel> {
+        let mut k = self.intrinsics.or(episode)?;
+        if let Some((w, h)) = self.image_size
+            && (k.width <= 0.0 || k.height <= 0.0)
+        {
+            (k.width, k.height) = (w, h);
+        }
+        Some(CameraModel { intrinsics: k, distortion: self.distortion, convention: self.convention })
+    }
+}
+
+/// An episode read and converted.
+#[derive(Debug, Clone)]
+pub struct LoadedEpisode {
+    pub meta: EpisodeMeta,
+    pub columns: EpisodeColumns,
+    /// `None` for sources without a layout.
+    pub actions: Option<EpisodeActions>,
+    pub camera: Option<CameraModel>,
+}
+
+impl Mixture {
+    /// Open a mixture TOML at `config_path` inside `files`.
+    pub fn open_config(files: Arc<dyn ByteSource>, config_path: &str) -> Result<Self, LoadError> {
+        let file = files.describe(config_path);
+        let bytes = files.read_all(config_path)?;
+        let text = String::from_utf8(bytes).map_err(|e| LoadError::file(&file, format!("not UTF-8: {e}")))?;
+        let config = MixtureConfig::parse(&file, &text)?;
+        let base = parent(config_path).to_owned();
+        let registry = Registry::new(config.robots.clone())
+            .map_err(|e| LoadError::file(&file, format!("robots: {e}")))?;
+        let mut sources = Vec::new();
+        for sc in &config.sources {
+            let root = join(&base, &sc.path)?;
+            let mut source = Source::open(files.clone(), &root, sc.clone());
+            if let Some(id) = &sc.robot
+                && registry.lookup(id).is_none()
+            {
+                source.notices.push(format!("source `{}`: robot `{id}` is not in [robots]", sc.name));
+            }
+            sources.push(source);
+        }
+        Ok(Self { config, config_path: Some(config_path.to_owned()), files, registry, sources })
+    }
+
+    /// Open a bare LeRobot folder (`root` inside `files`) as a one-source mixture.
+    pub fn open_folder(files: Arc<dyn ByteSource>, root: &str, name: &str) -> Result<Self, LoadError> {
+        let dataset = Dataset::open(files.clone(), root)?;
+        let detected = layout::detect_layout(&dataset.info);
+        let kind = if detected == Some(crate::config::LayoutName::HandPose) {
+            SourceKind::HumanVideo
+        } else {
+            SourceKind::Robot
+        };
+        let sc = SourceConfig {
+            name: name.to_owned(),
+            kind,
+            path: root.to_owned(),
+            layout: detected,
+            weight: 1.0,
+            robot: dataset.info.robot_type.clone(),
+            camera: None,
+            columns: Default::default(),
+            orientation: None,
+            euler: None,
+            extrinsic: None,
+            gripper: None,
+            hand: None,
+            w_data: None,
+            task_cluster_column: None,
+        };
+        let source = Source::with_dataset(Ok(dataset), sc);
+        let config = MixtureConfig { sources: vec![source.config.clone()], ..Default::default() };
+        Ok(Self { config, config_path: None, files, registry: Registry::default(), sources: vec![source] })
+    }
+
+    pub fn source(&self, name: &str) -> Option<&Source> {
+        self.sources.iter().find(|s| s.config.name == name)
+    }
+}
+
+impl Source {
+    /// Open a source's dataset; a failure is kept in `dataset`, not returned.
+    pub fn open(files: Arc<dyn ByteSource>, root: &str, config: SourceConfig) -> Self {
+        Self::with_dataset(Dataset::open(files, root), config)
+    }
+
+    fn with_dataset(dataset: Result<Dataset, LoadError>, config: SourceConfig) -> Self {
+        let mut notices = Vec::new();
+        let mut layout = None;
+        let mut camera = None;
+        if let Ok(ds) = &dataset {
+            notices.extend(ds.problems.iter().map(ToString::to_string));
+            let name = config.layout.or_else(|| layout::detect_layout(&ds.info));
+            match name.map(|n| Layout::resolve(n, &config)) {
+                Some(Ok(l)) => layout = Some(l),
+                Some(Err(m)) => notices.push(format!("source `{}`: {m}", config.name)),
+                None => notices.push(layout::no_layout_notice(&config.name)),
+            }
+            camera = resolve_camera(ds, config.camera.as_ref(), layout.as_ref(), &config.name, &mut notices);
+        }
+        Self { config, dataset, layout, camera, notices }
+    }
+
+    pub fn kind(&self) -> SourceKind {
+        self.config.kind
+    }
+
+    /// Read and convert the episode at `position` of the dataset's episode index.
+    pub fn load_episode(&self, position: usize) -> Result<LoadedEpisode, LoadError> {
+        let ds = self.dataset.as_ref().map_err(Clone::clone)?;
+        let meta = ds.episodes.get(position).cloned().ok_or_else(|| {
+            LoadError::file(ds.source().describe(ds.root()), format!("no episode at position {position}"))
+        })?;
+        let columns = ds.read_episode(position, None)?;
+        let file = ds.source().describe(&meta.data_path);
+        let actions = match &self.layout {
+            None => None,
+            Some(l) => Some(l.convert(&columns).map_err(|(field, m)| LoadError::field(&file, field, m))?),
+        };
+        let episode_intrinsics = self
+            .camera
+            .as_ref()
+            .and_then(|c| c.intrinsics_column.as_deref())
+            .and_then(|col| columns.numeric(col))
+            .and_then(|(v, w)| (w == 6).then(|| Intrinsics::from_array(v[0..6].try_into().expect("width 6"))))
+            .or_else(|| actions.as_ref().and_then(|a| a.intrinsics));
+        let camera = self.camera.as_ref().and_then(|c| c.model(episode_intrinsics));
+        Ok(LoadedEpisode { meta, columns, actions, camera })
+    }
+}
+
+fn resolve_camera(
+    ds: &Dataset,
+    config: Option<&CameraConfig>,
+    layout: Option<&Layout>,
+    source: &str,
+    notices: &mut Vec<String>,
+) -> Option<SourceCamera> {
+    let default = CameraConfig::default();
+    let c = config.unwrap_or(&default);
+    let key = match &c.key {
+        Some(k) => {
+            if ds.info.feature(k).is_none_or(|f| !f.is_camera()) {
+                notices.push(format!(
+                    "source `{source}`: camera.key `{k}` is not a camera feature of the dataset"
+                ));
+            }
+            k.clone()
+        }
+        None => ds.info.cameras().next()?.0.to_owned(),
+    };
+    let image_size = ds
+        .info
+        .feature(&key)
+        .and_then(crate::lerobot::FeatureSpec::image_size)
+        .map(|(h, w)| (f64::from(w), f64::from(h)))
+        .or(c.width.zip(c.height));
+    let intrinsics = match (c.fx, c.fy, c.cx, c.cy) {
+        (Some(fx), Some(fy), Some(cx), Some(cy)) => {
+            let (width, height) = image_size.unwrap_or((0.0, 0.0));
+            Some(Intrinsics { fx, fy, cx, cy, width, height })
+        }
+        _ => None,
+    };
+    let layout_column =
+        layout.and_then(|l| l.columns.get("camera")).filter(|col| ds.info.feature(col).is_some());
+    let intrinsics_column = c.intrinsics_column.clone().or_else(|| layout_column.cloned());
+    if layout.is_some() && intrinsics.is_none() && intrinsics_column.is_none() {
+        notices.push(format!(
+            "source `{source}`: no camera intrinsics; set `[source.camera]` fx, fy, cx, cy or intrinsics_column to project trajectories"
+        ));
+    }
+    let distortion = match &c.distortion {
+        None => Distortion::None,
+        Some(d) => match (d.model, d.k.as_slice()) {
+            (DistortionModel::BrownConrady, [k1, k2, p1, p2, k3]) => {
+                Distortion::BrownConrady { k1: *k1, k2: *k2, p1: *p1, p2: *p2, k3: *k3 }
+            }
+            (DistortionModel::KannalaBrandt, [k1, k2, k3, k4]) => {
+                Distortion::KannalaBrandt { k1: *k1, k2: *k2, k3: *k3, k4: *k4 }
+            }
+            (model, k) => {
+                notices.push(format!(
+                    "source `{source}`: camera.distortion.k has {} values, wrong for {model:?}",
+                    k.len()
+                ));
+                Distortion::None
+            }
+        },
+    };
+    let convention = match c.convention {
+        ConventionName::Opencv => CameraConvention::OpenCv,
+        ConventionName::Opengl => CameraConvention::OpenGl,
+    };
+    Some(SourceCamera { key, image_size, intrinsics, intrinsics_column, distortion, convention })
+}
+
+/// Open what a user points at: a mixture TOML file, or a LeRobot folder (local files).
+#[cfg(feature = "native")]
+pub fn open_path(path: &std::path::Path) -> Result<Mixture, LoadError> {
+    use crate::bytes_source::LocalSource;
+    let shown = path.display().to_string();
+    if path.is_dir() {
+        let name =
+            path.file_name().map_or_else(|| "dataset".to_owned(), |n| n.to_string_lossy().into_owned());
+        return Mixture::open_folder(Arc::new(LocalSource::new(path)), "", &name);
+    }
+    if !path.exists() {
+        return Err(LoadError::file(shown, "not found"));
+    }
+    let dir = path.parent().map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
+    let file = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    Mixture::open_config(Arc::new(LocalSource::new(dir)), &file)
+}
