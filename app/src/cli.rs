@@ -19,6 +19,16 @@ pub struct Cli {
 pub enum Command {
     /// Print a robot's joint-centric morphology graph (nodes, chains, 29 features per joint).
     Graph(GraphArgs),
+    /// Write the built-in demo mixture (LeRobot v3.0 folders + mixture.toml), with known
+    /// injected defects.
+    Demo(DemoArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Output folder (replaced if it holds an earlier acego-view output).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Args)]

@@ -23,5 +23,6 @@ fn main() -> ExitCode {
 fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         cli::Command::Graph(args) => commands::graph::run(&args),
+        cli::Command::Demo(args) => commands::demo::run(&args),
     }
 }

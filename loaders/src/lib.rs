@@ -10,9 +10,12 @@ pub mod columns;
 pub mod config;
 pub mod demo;
 pub mod error;
+pub mod frames;
 pub mod layout;
 pub mod lerobot;
 pub mod mixture;
+#[cfg(feature = "native")]
+pub mod output;
 mod parquet_io;
 pub mod robot;
 #[cfg(feature = "native")]

@@ -84,8 +84,7 @@ impl Mixture {
         let text = String::from_utf8(bytes).map_err(|e| LoadError::file(&file, format!("not UTF-8: {e}")))?;
         let config = MixtureConfig::parse(&file, &text)?;
         let base = parent(config_path).to_owned();
-        let registry = Registry::new(config.robots.clone())
-            .map_err(|e| LoadError::file(&file, format!("robots: {e}")))?;
+        let registry = Registry::new_in_file(&file, config.robots.clone())?;
         let mut sources = Vec::new();
         for sc in &config.sources {
             let root = join(&base, &sc.path)?;

@@ -49,49 +49,7 @@ pub struct VideoFrame {
     pub pts_s: f64,
 }
 
-/// PTS-vs-timestamp check for the `sync` QC rule (see [`sync_report`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SyncReport {
-    /// Per row: `nearest_pts - (from_timestamp_s + ts)`, in seconds (signed).
-    pub offsets_s: Vec<f64>,
-    /// Largest `|offset|`; 0 when there are no rows. Infinite when the video has no frames.
-    pub max_abs_offset_s: f64,
-}
-
-/// For each row timestamp (plus `from_timestamp_s`, the episode's offset inside a v3.0
-/// shared mp4), the signed offset to the nearest presentation time: `nearest - (from + ts)`.
-/// `presentation_times_s` must be sorted ascending (as [`VideoStream::presentation_times_s`]
-/// returns them). With no presentation times every offset is infinite.
-pub fn sync_report(
-    presentation_times_s: &[f64],
-    row_timestamps_s: &[f64],
-    from_timestamp_s: f64,
-) -> SyncReport {
-    let offsets_s: Vec<f64> = row_timestamps_s
-        .iter()
-        .map(|&ts| {
-            let t = from_timestamp_s + ts;
-            nearest_index(presentation_times_s, t).map_or(f64::INFINITY, |i| presentation_times_s[i] - t)
-        })
-        .collect();
-    let max_abs_offset_s = offsets_s.iter().fold(0.0_f64, |m, o| m.max(o.abs()));
-    SyncReport { offsets_s, max_abs_offset_s }
-}
-
-/// Index of the value nearest to `t` in a sorted slice (the earlier one on a tie).
-fn nearest_index(sorted: &[f64], t: f64) -> Option<usize> {
-    if sorted.is_empty() || t.is_nan() {
-        return None;
-    }
-    let i = sorted.partition_point(|&v| v < t);
-    if i == 0 {
-        return Some(0);
-    }
-    if i == sorted.len() {
-        return Some(i - 1);
-    }
-    Some(if sorted[i] - t < t - sorted[i - 1] { i } else { i - 1 })
-}
+pub use crate::frames::{SyncReport, nearest_index, sync_report};
 
 /// One video stream of an mp4 (or anything else libavformat opens), with random access to
 /// frames by presentation time.

@@ -152,7 +152,7 @@ fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
             );
         }
         push_f32(&mut rows, "action.hand_pose.camera", steps.iter().flat_map(|_| human::camera_row()));
-        rows.images.insert(HUMAN_CAMERA.into(), steps.iter().map(|s| human::render(s).png()).collect());
+        rows.images.insert(HUMAN_CAMERA.into(), raster::encode_frames(&steps, human::render));
         let degenerate = defect == HumanDefect::ClosedFist;
         demo.push(DemoEpisode {
             source: HUMAN_SOURCE,
@@ -203,7 +203,7 @@ fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
     for (i, (name, task, defect)) in ROBOT_EPISODES.into_iter().enumerate() {
         let mut rows = EpisodeRows { task: task.to_owned(), length: len, ..Default::default() };
         let mut intended = Vec::with_capacity(len);
-        let mut frames = Vec::with_capacity(len);
+        let mut all_poses = Vec::with_capacity(len);
         for k in 0..len {
             let joints = robot::joints_at(k, 0.9 * i as f64);
             let poses = robot::link_poses(&g, &joints);
@@ -216,7 +216,7 @@ fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
                 }
             }
             push_f32(&mut rows, "observation.state", joints);
-            frames.push(robot::render(&poses).png());
+            all_poses.push(poses);
             intended.push(a);
         }
         for arm in acego_core::action::Arm::BOTH {
@@ -237,7 +237,7 @@ fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
             let ts = (0..len).map(|k| k as f64 / robot::FPS + if k >= 60 { 0.25 } else { 0.0 });
             rows.timestamps = Some(ts.map(|t| t as f32).collect());
         }
-        rows.images.insert(ROBOT_CAMERA.into(), frames);
+        rows.images.insert(ROBOT_CAMERA.into(), raster::encode_frames(&all_poses, robot::render));
         demo.push(DemoEpisode {
             source: ROBOT_SOURCE,
             episode_index: i,

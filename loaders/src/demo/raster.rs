@@ -15,15 +15,15 @@ impl Canvas {
     /// The demo scene: a wall, a table edge at `table_v`, and two objects on the table.
     pub fn scene(width: usize, height: usize, table_v: f64) -> Self {
         let mut c = Self { width, height, pixels: vec![0; width * height * 3] };
-        for y in 0..height {
+        for (y, row) in c.pixels.chunks_exact_mut(width * 3).enumerate() {
             let t = y as f64 / height as f64;
             let color: Rgb = if (y as f64) < table_v {
                 [(200.0 - 30.0 * t) as u8, (205.0 - 30.0 * t) as u8, (215.0 - 25.0 * t) as u8]
             } else {
                 [(150.0 - 40.0 * t) as u8, (110.0 - 30.0 * t) as u8, (75.0 - 20.0 * t) as u8]
             };
-            for x in 0..width {
-                c.put(x, y, color);
+            for px in row.chunks_exact_mut(3) {
+                px.copy_from_slice(&color);
             }
         }
         let (w, h) = (width as f64, height as f64);
@@ -138,5 +138,25 @@ impl Canvas {
         )
         .expect("encoding an in-memory RGB8 buffer cannot fail");
         out
+    }
+}
+
+/// Encode one frame per item, on every core natively (the demo renders ~3,000 frames).
+pub fn encode_frames<T: Sync>(items: &[T], frame: impl Fn(&T) -> Canvas + Sync) -> Vec<Vec<u8>> {
+    #[cfg(feature = "native")]
+    {
+        let threads = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        let chunk = items.len().div_ceil(threads).max(1);
+        std::thread::scope(|s| {
+            let handles: Vec<_> = items
+                .chunks(chunk)
+                .map(|part| s.spawn(|| part.iter().map(|i| frame(i).png()).collect::<Vec<_>>()))
+                .collect();
+            handles.into_iter().flat_map(|h| h.join().expect("frame rendering does not panic")).collect()
+        })
+    }
+    #[cfg(not(feature = "native"))]
+    {
+        items.iter().map(|i| frame(i).png()).collect()
     }
 }

@@ -1,0 +1,37 @@
+//! `acego-view demo --out DIR` as a user runs it.
+
+use std::process::Command;
+
+fn demo(out: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_acego-view")).args(["demo", "--out"]).arg(out).output().unwrap()
+}
+
+#[test]
+fn demo_writes_a_mixture_replaces_its_own_output_and_spares_user_folders() {
+    let base = std::env::temp_dir().join(format!("acego-cli-demo-{}", std::process::id()));
+    let out = base.join("demo");
+    let first = demo(&out);
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    for f in [
+        "mixture.toml",
+        "ego_demo/meta/info.json",
+        "robot_demo/data/chunk-000/file-000.parquet",
+        "robots/acego_bimanual/acego_bimanual.urdf",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let toml = std::fs::read(out.join("mixture.toml")).unwrap();
+    // Deterministic, and a re-run replaces the folder cleanly (a stray file disappears).
+    std::fs::write(out.join("stray.txt"), b"x").unwrap();
+    assert!(demo(&out).status.success());
+    assert!(!out.join("stray.txt").exists());
+    assert_eq!(std::fs::read(out.join("mixture.toml")).unwrap(), toml);
+    let user = base.join("mine");
+    std::fs::create_dir_all(&user).unwrap();
+    std::fs::write(user.join("notes.txt"), b"keep me").unwrap();
+    let refused = demo(&user);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("refusing to replace"));
+    assert_eq!(std::fs::read(user.join("notes.txt")).unwrap(), b"keep me");
+    std::fs::remove_dir_all(&base).ok();
+}

@@ -1,0 +1,174 @@
+//! Camera frames of an episode, whatever stores them: `image` features (PNG/JPEG bytes in
+//! the parquet rows) decode with the `image` crate; `video` features (mp4) decode natively
+//! through [`crate::video`]. Rows are matched to video frames by presentation time
+//! (`from_timestamp` + the row's `timestamp`, nearest PTS), never by uniform spacing.
+
+use std::collections::HashMap;
+
+use crate::columns::Column;
+use crate::error::LoadError;
+use crate::mixture::{LoadedEpisode, Source};
+
+/// A decoded RGB8 picture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbImage {
+    pub width: u32,
+    pub height: u32,
+    /// `width * height * 3` bytes, row-major.
+    pub rgb: Vec<u8>,
+}
+
+/// Decode PNG/JPEG bytes; errors name the file and the camera field.
+pub fn decode_image(file: &str, field: &str, bytes: &[u8]) -> Result<RgbImage, LoadError> {
+    let img = image::load_from_memory(bytes)
+        .map_err(|e| LoadError::field(file, field, format!("undecodable image: {e}")))?;
+    let rgb = img.to_rgb8();
+    Ok(RgbImage { width: rgb.width(), height: rgb.height(), rgb: rgb.into_raw() })
+}
+
+/// A frame and the time it was shown at (video PTS, or the row's timestamp for images).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraFrame {
+    pub image: RgbImage,
+    pub time_s: f64,
+}
+
+/// Opens and keeps video streams between frame requests (the GOP caches live in them).
+#[derive(Debug, Default)]
+pub struct FrameReader {
+    #[cfg(feature = "native")]
+    streams: HashMap<String, crate::video::VideoStream>,
+    #[cfg(not(feature = "native"))]
+    streams: HashMap<String, ()>,
+}
+
+fn row_timestamp(episode: &LoadedEpisode, row: usize) -> f64 {
+    episode.columns.numeric("timestamp").and_then(|(v, _)| v.get(row).copied()).unwrap_or(f64::NAN)
+}
+
+impl FrameReader {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of open video streams.
+    pub fn open_streams(&self) -> usize {
+        self.streams.len()
+    }
+
+    /// The frame of `camera` for row `row` of an episode.
+    pub fn frame(
+        &mut self,
+        source: &Source,
+        episode: &LoadedEpisode,
+        camera: &str,
+        row: usize,
+    ) -> Result<CameraFrame, LoadError> {
+        let file = source
+            .dataset
+            .as_ref()
+            .map_or_else(|_| String::new(), |d| d.source().describe(&episode.meta.data_path));
+        if let Some(Column::Image { bytes }) = episode.columns.get(camera) {
+            let b = bytes.get(row).and_then(Option::as_ref).ok_or_else(|| {
+                LoadError::field(
+                    &file,
+                    camera,
+                    format!("row {row} has no image (episode has {} rows)", bytes.len()),
+                )
+            })?;
+            return Ok(CameraFrame {
+                image: decode_image(&file, camera, b)?,
+                time_s: row_timestamp(episode, row),
+            });
+        }
+        let window = episode
+            .meta
+            .videos
+            .get(camera)
+            .ok_or_else(|| LoadError::field(&file, camera, "not a camera of this episode"))?;
+        let t = window.from_timestamp_s + row_timestamp(episode, row);
+        self.video_frame(source, &window.path, t)
+    }
+
+    #[cfg(feature = "native")]
+    fn stream(&mut self, source: &Source, path: &str) -> Result<&mut crate::video::VideoStream, LoadError> {
+        let ds = source.dataset.as_ref().map_err(Clone::clone)?;
+        if !self.streams.contains_key(path) {
+            let stream = crate::video::VideoStream::open(ds.source().as_ref(), path)?;
+            self.streams.insert(path.to_owned(), stream);
+        }
+        Ok(self.streams.get_mut(path).expect("inserted above"))
+    }
+
+    #[cfg(feature = "native")]
+    fn video_frame(&mut self, source: &Source, path: &str, t_s: f64) -> Result<CameraFrame, LoadError> {
+        let f = self.stream(source, path)?.frame_at(t_s)?;
+        Ok(CameraFrame { image: RgbImage { width: f.width, height: f.height, rgb: f.rgb }, time_s: f.pts_s })
+    }
+
+    #[cfg(not(feature = "native"))]
+    fn video_frame(&mut self, source: &Source, path: &str, _t_s: f64) -> Result<CameraFrame, LoadError> {
+        let ds = source.dataset.as_ref().map_err(Clone::clone)?;
+        Err(LoadError::file(ds.source().describe(path), "video decoding is not built into this target"))
+    }
+
+    /// Presentation times vs row timestamps of a video camera (the `sync` rule's data);
+    /// `None` for `image` cameras, whose frames are the rows themselves.
+    #[cfg(feature = "native")]
+    pub fn sync(
+        &mut self,
+        source: &Source,
+        episode: &LoadedEpisode,
+        camera: &str,
+    ) -> Result<Option<SyncReport>, LoadError> {
+        let Some(window) = episode.meta.videos.get(camera) else { return Ok(None) };
+        let rows: Vec<f64> = (0..episode.meta.length).map(|r| row_timestamp(episode, r)).collect();
+        let from = window.from_timestamp_s;
+        let stream = self.stream(source, &window.path)?;
+        Ok(Some(sync_report(stream.presentation_times_s(), &rows, from)))
+    }
+}
+
+/// PTS-vs-timestamp check for the `sync` QC rule (see [`sync_report`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SyncReport {
+    /// Per row: `nearest_pts - (from_timestamp_s + ts)`, in seconds (signed).
+    pub offsets_s: Vec<f64>,
+    /// Largest `|offset|`; 0 when there are no rows. Infinite when the video has no frames.
+    pub max_abs_offset_s: f64,
+}
+
+/// For each row timestamp (plus `from_timestamp_s`, the episode's offset inside a v3.0
+/// shared mp4), the signed offset to the nearest presentation time: `nearest - (from + ts)`.
+/// `presentation_times_s` must be sorted ascending (as `VideoStream::presentation_times_s`
+/// returns them). With no presentation times every offset is infinite.
+pub fn sync_report(
+    presentation_times_s: &[f64],
+    row_timestamps_s: &[f64],
+    from_timestamp_s: f64,
+) -> SyncReport {
+    let offsets_s: Vec<f64> = row_timestamps_s
+        .iter()
+        .map(|&ts| {
+            let t = from_timestamp_s + ts;
+            nearest_index(presentation_times_s, t).map_or(f64::INFINITY, |i| presentation_times_s[i] - t)
+        })
+        .collect();
+    let max_abs_offset_s = offsets_s.iter().fold(0.0_f64, |m, o| m.max(o.abs()));
+    SyncReport { offsets_s, max_abs_offset_s }
+}
+
+/// Index of the value nearest to `t` in a sorted slice (the earlier one on a tie).
+pub fn nearest_index(sorted: &[f64], t: f64) -> Option<usize> {
+    if sorted.is_empty() || t.is_nan() {
+        return None;
+    }
+    let i = sorted.partition_point(|&v| v < t);
+    if i == 0 {
+        return Some(0);
+    }
+    if i == sorted.len() {
+        return Some(i - 1);
+    }
+    Some(if sorted[i] - t < t - sorted[i - 1] { i } else { i - 1 })
+}

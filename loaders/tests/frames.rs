@@ -1,0 +1,140 @@
+//! Camera frames and mixture opening on the LeRobot-written datasets and on broken copies.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use acego_loaders::bytes_source::LocalSource;
+use acego_loaders::frames::FrameReader;
+use acego_loaders::mixture::Mixture;
+use acego_loaders::{ByteSource, LoadError, MemorySource};
+
+const CAM: &str = "observation.images.cam_high";
+
+fn shared(name: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
+    p.exists().then_some(p).or_else(|| {
+        eprintln!("skipping: ../shared/data/lerobot/{name} is absent");
+        None
+    })
+}
+
+fn folder(name: &str) -> Option<Mixture> {
+    Some(Mixture::open_folder(Arc::new(LocalSource::new(shared(name)?)), "", name).expect("opens"))
+}
+
+fn mean_abs_diff(a: &[u8], b: &[u8]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| f64::from(x.abs_diff(*y))).sum::<f64>() / a.len() as f64
+}
+
+#[test]
+fn av1_frames_of_both_versions_decode_and_agree() {
+    let (Some(v21), Some(v30)) = (folder("synthetic_bimanual_v21"), folder("synthetic_bimanual_v30")) else {
+        return;
+    };
+    let mut frames100 = Vec::new();
+    for m in [&v21, &v30] {
+        let source = &m.sources[0];
+        let ep = source.load_episode(1).unwrap();
+        let mut reader = FrameReader::new();
+        let f0 = reader.frame(source, &ep, CAM, 0).unwrap();
+        let f100 = reader.frame(source, &ep, CAM, 100).unwrap();
+        for f in [&f0, &f100] {
+            assert_eq!((f.image.width, f.image.height, f.image.rgb.len()), (320, 240, 320 * 240 * 3));
+        }
+        assert!(mean_abs_diff(&f0.image.rgb, &f100.image.rgb) > 5.0, "frames 0 and 100 differ");
+        // Frame 100 of episode 1 is at 100/30 s into the episode: +5 s in the shared v3.0 file.
+        let from = ep.meta.videos[CAM].from_timestamp_s;
+        assert!((f100.time_s - (from + 100.0 / 30.0)).abs() < 1e-3, "{}", f100.time_s);
+        let sync = reader.sync(source, &ep, CAM).unwrap().expect("a video camera");
+        assert_eq!(sync.offsets_s.len(), 157);
+        assert!(sync.max_abs_offset_s < 1.0 / 60.0, "{}", sync.max_abs_offset_s);
+        frames100.push(f100.image.rgb);
+    }
+    // The same content encoded twice (per-episode file vs shared file): close, not equal.
+    assert!(mean_abs_diff(&frames100[0], &frames100[1]) < 5.0);
+}
+
+#[test]
+fn a_folder_without_a_layout_still_opens_with_a_notice() {
+    let Some(m) = folder("synthetic_bimanual_v30") else { return };
+    let s = &m.sources[0];
+    assert!(s.layout.is_none(), "joint-space actions match no layout");
+    let notice = s.notices.join("\n");
+    assert!(
+        notice.contains("`layout`") && notice.contains("[source.camera]") && notice.contains("fx"),
+        "{notice}"
+    );
+    let camera = s.camera.as_ref().expect("the camera is still known");
+    assert_eq!((camera.key.as_str(), camera.image_size), (CAM, Some((320.0, 240.0))));
+    let ep = s.load_episode(2).unwrap();
+    assert!(ep.actions.is_none());
+    assert_eq!(ep.columns.numeric("action").unwrap().1, 16, "raw columns are there");
+}
+
+fn memory_copy(dir: &Path) -> MemorySource {
+    let local = LocalSource::new(dir);
+    let mut m = MemorySource::new();
+    let mut stack = vec![String::new()];
+    while let Some(d) = stack.pop() {
+        for name in local.list(&d).unwrap() {
+            let p = if d.is_empty() { name } else { format!("{d}/{name}") };
+            match local.read_all(&p) {
+                Ok(b) => m.insert(&p, b),
+                Err(_) => stack.push(p),
+            }
+        }
+    }
+    m
+}
+
+#[test]
+fn missing_and_corrupt_videos_fail_only_their_episode() {
+    let Some(dir) = shared("synthetic_bimanual_v21") else { return };
+    let base = memory_copy(&dir);
+    let ep1 = "videos/chunk-000/observation.images.cam_high/episode_000001.mp4";
+    let mut missing = MemorySource::new();
+    for (p, b) in base.files().filter(|(p, _)| *p != ep1) {
+        missing.insert(p, b.to_vec());
+    }
+    let mut corrupt = base.clone();
+    corrupt.insert(ep1, b"\0\0\0\x18ftypisom this is not a video".to_vec());
+    for (files, needle) in [(missing, "not found"), (corrupt, "episode_000001.mp4")] {
+        let m = Mixture::open_folder(Arc::new(files), "", "broken").unwrap();
+        let s = &m.sources[0];
+        let mut reader = FrameReader::new();
+        let bad = s.load_episode(1).unwrap();
+        let e = reader.frame(s, &bad, CAM, 0).unwrap_err().to_string();
+        assert!(e.contains("episode_000001.mp4") && e.contains(needle), "{e}");
+        let good = s.load_episode(0).unwrap();
+        assert!(reader.frame(s, &good, CAM, 10).is_ok(), "other episodes still decode");
+    }
+}
+
+#[test]
+fn mixture_keys_are_a_contract() {
+    let parse = |text: &str| acego_loaders::config::MixtureConfig::parse("mix.toml", text);
+    let source = "[[source]]\nname = \"a\"\nkind = \"robot\"\npath = \"a\"\n";
+    assert!(parse(source).is_ok());
+    for (text, key) in [
+        (format!("{source}colour = \"red\"\n"), "colour"),
+        (format!("{source}[source.camera]\nfx = 1.0\nfocal = 2.0\n"), "focal"),
+        (format!("{source}[qc]\nspike_sigmaa = 3.0\n"), "spike_sigmaa"),
+        (format!("{source}[qc.source.a]\nstatic_energyy = 1.0\n"), "static_energyy"),
+        (format!("{source}[robots.r]\nurdf = \"r.urdf\"\nleft_hand = \"x\"\n"), "left_hand"),
+        (format!("{source}[chunking]\ntarget = 2.0\n"), "target"),
+        ("[mixture]\nname = \"x\"\n".to_owned(), "mixture"),
+    ] {
+        let e = parse(&text).unwrap_err();
+        let LoadError::File { file, message } = &e else { panic!("{e:?}") };
+        assert_eq!(file, "mix.toml");
+        assert!(message.contains(key), "{key}: {message}");
+    }
+    let e = parse(&format!("{source}[qc.source.b]\nspike_sigma = 2.0\n")).unwrap_err().to_string();
+    assert!(e.contains("qc.source.b") && e.contains("names no source"), "{e}");
+    let c =
+        parse(&format!("{source}[qc]\nspike_sigma = 2.5\n[qc.source.a]\nspike_fraction = 0.1\n")).unwrap();
+    let t = c.thresholds_for("a");
+    assert_eq!((t.spike_sigma, t.spike_fraction, t.duration_min_s), (2.5, 0.1, 4.0));
+    // What the GUI saves parses back to the same config.
+    assert_eq!(parse(&c.to_toml()).unwrap(), c);
+}
