@@ -22,6 +22,26 @@ pub enum Command {
     /// Write the built-in demo mixture (LeRobot v3.0 folders + mixture.toml), with known
     /// injected defects.
     Demo(DemoArgs),
+    /// Run every QC rule over a mixture: per-source table, summary.json (--json), manifest.
+    Qc(QcArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct QcArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// Mixture TOML whose [qc], [reliability] and [chunking] apply instead of PATH's.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Print summary.json (SPEC §11) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the manifest as OUT.jsonl and OUT.parquet.
+    #[arg(long, value_name = "OUT")]
+    pub manifest: Option<PathBuf>,
+    /// Exit 1 when any of these rules fired (e.g. spike, complete.finite).
+    #[arg(long, value_name = "RULE", num_args = 1..)]
+    pub fail_on: Vec<String>,
 }
 
 #[derive(Debug, Args)]

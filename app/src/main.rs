@@ -2,6 +2,7 @@
 
 mod cli;
 mod commands;
+mod open;
 
 use std::process::ExitCode;
 
@@ -24,5 +25,6 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         cli::Command::Graph(args) => commands::graph::run(&args),
         cli::Command::Demo(args) => commands::demo::run(&args),
+        cli::Command::Qc(args) => commands::qc::run(&args),
     }
 }

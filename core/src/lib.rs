@@ -6,6 +6,7 @@
 pub mod action;
 pub mod camera;
 pub mod chunking;
+pub mod coverage;
 pub mod morphology;
 pub mod qc;
 pub mod reliability;

@@ -221,6 +221,13 @@ impl Layout {
             t.as_ref().map(|(t, _)| (t.gripper_spread_m, t.gripper_degenerate))
         };
         let [left, right] = [summary(&tracks[0]), summary(&tracks[1])];
+        let presence_of = |h: &str| self.require(data, &format!("{h}_presence"), 1);
+        let (pl, pr) = (presence_of("left")?, presence_of("right")?);
+        let seen = |present: bool, p: Option<&[f64]>, t: usize| {
+            present && p.is_none_or(|p| p[t] >= self.hand.presence_min)
+        };
+        let (has_l, has_r) = (tracks[0].is_some(), tracks[1].is_some());
+        let observed = (0..len).map(|t| [seen(has_l, pl, t), seen(has_r, pr, t)]).collect();
         let mut tracks = tracks.into_iter();
         let joints = [tracks.next().flatten().map(|t| t.1), tracks.next().flatten().map(|t| t.1)];
         Ok(EpisodeActions {
@@ -229,6 +236,7 @@ impl Layout {
             gripper: [left, right],
             intrinsics,
             quat_norm_error: None,
+            observed,
         })
     }
 
@@ -376,11 +384,16 @@ pub struct EpisodeActions {
     pub intrinsics: Option<Intrinsics>,
     /// Where quaternions are stored: |‖q‖ − 1| per step and arm.
     pub quat_norm_error: Option<Vec<[f64; 2]>>,
+    /// Per step and arm: the source says the arm is there (hand presence ≥ threshold; the
+    /// arm's columns exist; the stored activity flag). Observed but non-finite is a defect.
+    pub observed: Vec<[bool; 2]>,
 }
 
 impl EpisodeActions {
     fn plain(actions: Vec<UnifiedAction>) -> Self {
+        let observed = actions.iter().map(|a| [a.is_active(Arm::Left), a.is_active(Arm::Right)]).collect();
         Self {
+            observed,
             actions,
             hand_joints: [None, None],
             gripper: [None, None],

@@ -13,11 +13,14 @@ pub mod error;
 pub mod frames;
 pub mod layout;
 pub mod lerobot;
+pub mod manifest;
 pub mod mixture;
 #[cfg(feature = "native")]
 pub mod output;
 mod parquet_io;
 pub mod robot;
+pub mod scan;
+pub mod summary;
 #[cfg(feature = "native")]
 pub mod video;
 

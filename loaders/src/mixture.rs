@@ -89,6 +89,10 @@ impl Mixture {
         for sc in &config.sources {
             let root = join(&base, &sc.path)?;
             let mut source = Source::open(files.clone(), &root, sc.clone());
+            // One τ_grip: the QC threshold decides both the fix-up verdict and the neutral gripper.
+            if let Some(l) = source.layout.as_mut() {
+                l.hand.tau_grip_m = config.thresholds_for(&sc.name).gripper_spread_min_m;
+            }
             if let Some(id) = &sc.robot
                 && registry.lookup(id).is_none()
             {

@@ -2,3 +2,4 @@
 
 pub mod demo;
 pub mod graph;
+pub mod qc;

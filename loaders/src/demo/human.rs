@@ -113,16 +113,18 @@ fn orientation(forward: Vector3<f64>) -> Matrix3<f64> {
 pub fn hands_at(k: usize, defect: HumanDefect, phase: f64) -> [HandPose; 2] {
     let t = k as f64 / FPS;
     let amp = if defect == HumanDefect::Static { 0.0003 } else { 1.0 };
-    let side_x = match defect {
-        HumanDefect::OffImage => 0.62,
-        HumanDefect::SwappedHands => -0.12,
-        _ => 0.12,
+    // Wrist x of the left (sign −1) and right (+1) hand: both far right for off-image (still
+    // a plausible 25 cm apart, so only `projection` fires), mirrored when swapped.
+    let base_x = |sign: f64| match defect {
+        HumanDefect::OffImage => 0.675 + sign * 0.125,
+        HumanDefect::SwappedHands => -sign * 0.12,
+        _ => sign * 0.12,
     };
     let spike = defect == HumanDefect::Spikes && k % 25 == 12;
     let pose = |sign: f64, arm: Arm| {
         let w = TAU * t;
         let mut wrist = Vector3::new(
-            sign * side_x + amp * 0.05 * (w / 3.1 + phase + sign).sin(),
+            base_x(sign) + amp * 0.05 * (w / 3.1 + phase + sign).sin(),
             0.09 + amp * 0.025 * (w / 2.3 + 2.0 * phase).sin(),
             0.45 + amp * 0.04 * (w / 3.7 + phase * sign).sin(),
         );

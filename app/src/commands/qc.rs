@@ -1,0 +1,166 @@
+//! `acego-view qc [PATH]`: scan a mixture, print the per-source table (or summary.json),
+//! write the manifest, and exit 1 when a `--fail-on` rule fired.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use acego_core::qc::{Evaluation, Rule, evaluate};
+use acego_loaders::manifest;
+use acego_loaders::mixture::Mixture;
+use acego_loaders::output::write_file_atomic;
+use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
+
+use crate::cli::QcArgs;
+
+pub const TOOL_VERSION: &str = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
+
+/// A scanned and evaluated mixture.
+pub struct Checked {
+    pub mixture: Mixture,
+    pub scan: MixtureScan,
+    pub evaluation: Evaluation,
+    pub rows: Vec<manifest::ManifestRow>,
+}
+
+/// Rule ids of `--fail-on`, checked before any work.
+pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
+    ids.iter()
+        .map(|id| {
+            Rule::from_id(id).ok_or_else(|| {
+                let known: Vec<&str> = Rule::ALL.iter().map(|r| r.id()).collect();
+                anyhow::anyhow!("--fail-on {id}: unknown rule (rules: {})", known.join(", "))
+            })
+        })
+        .collect()
+}
+
+/// Scan with a progress bar on a terminal.
+pub fn check(mixture: Mixture, options: &ScanOptions) -> Checked {
+    let tty = std::io::stderr().is_terminal();
+    let mut last = std::time::Instant::now();
+    let scan = scan(&mixture, options, &mut |done, total| {
+        if tty && (done == total || last.elapsed().as_millis() > 100) {
+            last = std::time::Instant::now();
+            let width = 30;
+            let filled = (done * width).checked_div(total).unwrap_or(width);
+            eprint!("\rscanning [{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(width - filled));
+            if done == total {
+                eprintln!();
+            }
+            let _ = std::io::stderr().flush();
+        }
+    });
+    let thresholds = manifest::thresholds(&mixture);
+    let evaluation = evaluate(&scan.table, &thresholds);
+    let rows = manifest::rows(&mixture, &scan.table, &evaluation, &thresholds);
+    Checked { mixture, scan, evaluation, rows }
+}
+
+/// 1 when any `fail_on` rule fired, else 0.
+pub fn gate(evaluation: &Evaluation, fail_on: &[Rule]) -> ExitCode {
+    if fail_on.iter().any(|r| evaluation.fired(*r) > 0) { ExitCode::from(1) } else { ExitCode::SUCCESS }
+}
+
+/// Refuse to write outputs inside a source dataset (the user's data is never modified).
+pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> anyhow::Result<()> {
+    let root = PathBuf::from(mixture.files.describe(""));
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let out_dir = abs(out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")));
+    for s in &mixture.sources {
+        let Ok(ds) = &s.dataset else { continue };
+        let ds_root = abs(&root.join(ds.root()));
+        if out_dir.starts_with(&ds_root) {
+            anyhow::bail!(
+                "{}: inside source dataset `{}` ({}); write outputs elsewhere",
+                out.display(),
+                s.config.name,
+                ds_root.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Write `<stem>.jsonl` and `<stem>.parquet` for `--manifest OUT` (any extension of OUT is
+/// replaced).
+pub fn write_manifest(c: &Checked, out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
+    ensure_outside_sources(&c.mixture, out)?;
+    let (jsonl, parquet) = (out.with_extension("jsonl"), out.with_extension("parquet"));
+    write_file_atomic(&jsonl, &manifest::manifest_jsonl(&c.mixture, &c.rows, TOOL_VERSION))?;
+    let bytes = manifest::manifest_parquet(&c.mixture, &c.rows, TOOL_VERSION)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", parquet.display()))?;
+    write_file_atomic(&parquet, &bytes)?;
+    Ok((jsonl, parquet))
+}
+
+fn print_table(c: &Checked) {
+    let fired: Vec<Rule> = Rule::ALL.into_iter().filter(|r| c.evaluation.fired(*r) > 0).collect();
+    print!(
+        "{:<16} {:<12} {:>8} {:>8} {:>6} {:>8} {:>6}",
+        "source", "kind", "episodes", "hours", "kept", "rejected", "fixup"
+    );
+    for r in &fired {
+        print!(" {:>w$}", r.id(), w = r.id().len().max(4));
+    }
+    println!();
+    for (s, counts) in c.mixture.sources.iter().zip(&c.evaluation.sources) {
+        print!(
+            "{:<16} {:<12} {:>8} {:>8.3} {:>6} {:>8} {:>6}",
+            s.config.name,
+            s.kind().as_str(),
+            counts.episodes,
+            counts.hours,
+            counts.kept,
+            counts.rejected,
+            counts.fixup
+        );
+        for r in &fired {
+            print!(" {:>w$}", counts.per_rule[*r as usize], w = r.id().len().max(4));
+        }
+        println!();
+    }
+    let summary = acego_loaders::summary::summarize(&c.mixture, &c.scan, &c.evaluation);
+    println!();
+    for s in &summary.sources {
+        let mut line = format!("{:<16} f = {} Hz, H_d = {} steps", s.name, s.fps_hz, s.horizon_steps);
+        if let Some(r) = &s.reliability {
+            line += &format!(
+                ", w_data = {:.2}/{:.2}, effective position weight = {:.3}, signal share = {:.1}%",
+                r.w_data[0],
+                r.w_data[1],
+                r.effective[0],
+                100.0 * r.signal_share
+            );
+        }
+        let areas = s.coverage.each_ref().map(|c| c.area_m2);
+        line += &format!(", coverage L/R = {:.4}/{:.4} m²", areas[0], areas[1]);
+        println!("{line}");
+    }
+    println!(
+        "padding overhead: naive {:.1}%, key-grouped {:.1}%",
+        100.0 * summary.padding_naive,
+        100.0 * summary.padding_grouped
+    );
+    for s in &c.mixture.sources {
+        for n in &s.notices {
+            println!("note: {n}");
+        }
+    }
+}
+
+pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
+    let fail_on = parse_fail_on(&args.fail_on)?;
+    let mixture = crate::open::open(args.path.as_deref(), args.config.as_deref())?;
+    let c = check(mixture, &ScanOptions::default());
+    if let Some(out) = &args.manifest {
+        let (jsonl, parquet) = write_manifest(&c, out)?;
+        eprintln!("manifest: {} and {}", jsonl.display(), parquet.display());
+    }
+    if args.json {
+        println!("{}", manifest::summary_json(&c.mixture, &c.evaluation, &c.rows, TOOL_VERSION));
+    } else {
+        print_table(&c);
+    }
+    Ok(gate(&c.evaluation, &fail_on))
+}

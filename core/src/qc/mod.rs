@@ -1,0 +1,14 @@
+//! Quality control (SPEC §9): per-episode statistics computed once, rules that turn them
+//! into verdicts for any thresholds, and the live re-verdict used by the GUI.
+//!
+//! The split is the live-editing contract: [`stats`] reads an episode's data once; [`rules`]
+//! never sees frames, so changing a threshold re-derives every verdict from the statistics
+//! alone, and that equals a full recomputation exactly.
+
+pub mod rules;
+pub mod stats;
+mod thresholds;
+
+pub use rules::{Check, Evaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok, evaluate};
+pub use stats::{EpisodeInput, EpisodeStats, SPIKE_FRACTION_CAP, SpikeStat, StatsTable};
+pub use thresholds::{QcOverrides, QcThresholds};
