@@ -136,6 +136,9 @@ fn convert(arrays: &[ArrayRef]) -> Result<Option<Column>, String> {
         let bytes = arrays.iter().flat_map(|a| (0..a.len()).map(|r| binary_value(a.as_ref(), r))).collect();
         return Ok(Some(Column::Image { bytes }));
     }
+    if !numeric_leaf(&dt) {
+        return Ok(None);
+    }
     let mut values = Vec::new();
     let mut width = None;
     for a in arrays {
@@ -187,6 +190,21 @@ fn arrow_cast_string(a: &dyn Array) -> Vec<Option<String>> {
         })
     };
     (0..a.len()).map(get).collect()
+}
+
+/// Numbers (or booleans), possibly in nested lists: what [`Column::Numeric`] holds. Other
+/// column types (structs in lists, maps...) are skipped, never a reason to fail an episode.
+fn numeric_leaf(dt: &DataType) -> bool {
+    match dt {
+        DataType::List(f) | DataType::LargeList(f) | DataType::FixedSizeList(f, _) => {
+            numeric_leaf(f.data_type())
+        }
+        DataType::Boolean => true,
+        d => {
+            d.is_numeric()
+                && !matches!(d, DataType::Float16 | DataType::Decimal128(..) | DataType::Decimal256(..))
+        }
+    }
 }
 
 /// Fast path for the common layouts (a float/int scalar, or a fixed-size list of floats)

@@ -57,7 +57,7 @@ pub fn rows(
                     rule: r.rule.id(),
                     value: r.value,
                     threshold: r.threshold,
-                    detail: table.unreadable[i].clone().unwrap_or_else(|| r.detail.to_owned()),
+                    detail: table.error(i).map_or_else(|| r.detail.to_owned(), str::to_owned),
                 })
                 .collect();
             ManifestRow {

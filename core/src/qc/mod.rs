@@ -9,6 +9,8 @@ pub mod rules;
 pub mod stats;
 mod thresholds;
 
-pub use rules::{Check, Evaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok, evaluate};
+pub use rules::{
+    Check, Evaluation, LiveEvaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok, evaluate,
+};
 pub use stats::{EpisodeInput, EpisodeStats, SPIKE_FRACTION_CAP, SpikeStat, StatsTable};
 pub use thresholds::{QcOverrides, QcThresholds};

@@ -172,13 +172,21 @@ pub fn caption_ok(text: &str, t: &QcThresholds) -> bool {
     has(&t.caption_verbs) && has(&t.caption_nouns)
 }
 
+/// The spike decision alone (no measured fraction), as the live passes need it.
+#[inline]
+fn spike_fires(table: &StatsTable, i: usize, t: &QcThresholds) -> bool {
+    table.spike_exceeds(i, 0, t.spike_sigma, t.spike_fraction)
+        | table.spike_exceeds(i, 1, t.spike_sigma, t.spike_fraction)
+}
+
 fn fire_if(bad: bool, value: f64, threshold: f64, detail: &'static str) -> Check {
     if bad { Check::Fire { value, threshold, detail } } else { Check::Pass { value, threshold } }
 }
 
 /// One rule on row `i`. `caption_ok` is the caption verdict of the row's task.
+#[inline(always)]
 pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption_ok: bool) -> Check {
-    let unreadable = table.unreadable[i].is_some();
+    let unreadable = table.unreadable[i];
     if unreadable {
         return if rule == Rule::Unreadable {
             fire_if(true, 1.0, 0.0, "unreadable")
@@ -241,7 +249,7 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
                 return Check::NotApplicable;
             }
             let f = table.spike_fraction(i, 0, t.spike_sigma).max(table.spike_fraction(i, 1, t.spike_sigma));
-            fire_if(f > t.spike_fraction, f, t.spike_fraction, "fraction of steps with v > μ + κσ")
+            fire_if(spike_fires(table, i, t), f, t.spike_fraction, "fraction of steps with v > μ + κσ")
         }
         Rule::Bimanual => {
             let d = table.inter_hand_median_m[i];
@@ -330,30 +338,6 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
     }
 }
 
-/// Verdict of row `i` under thresholds `t`.
-pub fn evaluate_row(table: &StatsTable, i: usize, t: &QcThresholds, caption_ok: bool) -> RowVerdict {
-    let (mut fired, mut not_applicable) = (0u16, 0u16);
-    let (mut reject, mut fixup) = (false, false);
-    for rule in Rule::ALL {
-        match check(table, i, rule, t, caption_ok) {
-            Check::NotApplicable => not_applicable |= rule.bit(),
-            Check::Pass { .. } => {}
-            Check::Fire { .. } => {
-                fired |= rule.bit();
-                if rule.is_fixup() { fixup = true } else { reject = true }
-            }
-        }
-    }
-    let verdict = if reject {
-        Verdict::Reject
-    } else if fixup {
-        Verdict::Fixup
-    } else {
-        Verdict::Keep
-    };
-    RowVerdict { verdict, fired, not_applicable }
-}
-
 /// The reasons behind row `i`'s verdict, in rule order.
 pub fn reasons(table: &StatsTable, i: usize, t: &QcThresholds, caption_ok: bool) -> Vec<Reason> {
     Rule::ALL
@@ -394,38 +378,238 @@ impl Evaluation {
     }
 }
 
-/// The live re-verdict: every row under the thresholds of its source (`thresholds[source]`).
-pub fn evaluate(table: &StatsTable, thresholds: &[QcThresholds]) -> Evaluation {
-    let captions: Vec<Vec<bool>> =
-        thresholds.iter().map(|t| table.tasks.iter().map(|task| caption_ok(task, t)).collect()).collect();
-    let mut sources = vec![SourceCounts::default(); thresholds.len().max(table.source_fps_hz.len())];
-    let rows = (0..table.len())
-        .map(|i| {
-            let s = usize::from(table.source[i]);
-            let t = &thresholds[s.min(thresholds.len() - 1)];
-            let caption =
-                captions[s.min(captions.len() - 1)].get(table.task[i] as usize).copied().unwrap_or(false);
-            let v = evaluate_row(table, i, t, caption);
-            let c = &mut sources[s];
-            let hours = table.duration_s[i] / 3600.0;
-            c.episodes += 1;
-            c.hours += hours;
-            match v.verdict {
-                Verdict::Keep => c.kept += 1,
-                Verdict::Reject => c.rejected += 1,
-                Verdict::Fixup => c.fixup += 1,
+/// Whether a threshold change can change `rule`'s outcome (the fields `check` reads for it).
+fn inputs_changed(rule: Rule, a: &QcThresholds, b: &QcThresholds) -> bool {
+    match rule {
+        Rule::Unreadable | Rule::CompleteFinite => false,
+        Rule::Duration => {
+            (a.duration_min_s, a.duration_max_s, a.duration_applies_to_robots)
+                != (b.duration_min_s, b.duration_max_s, b.duration_applies_to_robots)
+        }
+        Rule::CompleteContiguous => a.timestamp_tolerance_frac != b.timestamp_tolerance_frac,
+        Rule::CompleteQuat => a.quat_tolerance != b.quat_tolerance,
+        Rule::Static => a.static_energy != b.static_energy,
+        Rule::Spike => (a.spike_sigma, a.spike_fraction) != (b.spike_sigma, b.spike_fraction),
+        Rule::Bimanual => {
+            (
+                a.bimanual_distance_min_m,
+                a.bimanual_distance_max_m,
+                a.bimanual_order_fraction,
+                a.bimanual_speed_correlation_min,
+            ) != (
+                b.bimanual_distance_min_m,
+                b.bimanual_distance_max_m,
+                b.bimanual_order_fraction,
+                b.bimanual_speed_correlation_min,
+            )
+        }
+        Rule::GripperDegenerate => a.gripper_spread_min_m != b.gripper_spread_min_m,
+        Rule::Projection => a.projection_min_fraction != b.projection_min_fraction,
+        Rule::Sync => a.sync_max_offset_frac != b.sync_max_offset_frac,
+        Rule::Caption => {
+            (a.caption_required, &a.caption_verbs, &a.caption_nouns)
+                != (b.caption_required, &b.caption_verbs, &b.caption_nouns)
+        }
+        Rule::FaceConf => a.face_conf_max != b.face_conf_max,
+    }
+}
+
+/// One rule over every row, writing its bit. Monomorphized per rule (`R` constant), so
+/// `check` folds to that rule's branch; the spike pass uses the O(1) decision alone.
+fn pass<const R: usize>(
+    table: &StatsTable,
+    thresholds: &[QcThresholds],
+    captions: &[Vec<bool>],
+    bits: &mut Bits,
+) {
+    let rule = Rule::ALL[R];
+    let bit = rule.bit();
+    let last = thresholds.len().saturating_sub(1);
+    for i in 0..table.len() {
+        let s = usize::from(table.source[i]).min(last);
+        let t = &thresholds[s];
+        let (na, fire) = if R == Rule::Spike as usize {
+            let na = table.unreadable[i] || table.spike[i].iter().all(|h| h.2 < 2);
+            (na, !na && spike_fires(table, i, t))
+        } else {
+            let caption = R == Rule::Caption as usize
+                && captions[s].get(table.task[i] as usize).copied().unwrap_or(false);
+            match check(table, i, rule, t, caption) {
+                Check::NotApplicable => (true, false),
+                Check::Pass { .. } => (false, false),
+                Check::Fire { .. } => (false, true),
             }
-            if v.verdict == Verdict::Reject {
-                c.rejected_hours += hours;
-            } else {
-                c.kept_hours += hours;
+        };
+        bits.fired[i] = (bits.fired[i] & !bit) | if fire { bit } else { 0 };
+        bits.not_applicable[i] = (bits.not_applicable[i] & !bit) | if na { bit } else { 0 };
+    }
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Bits {
+    fired: Vec<u16>,
+    not_applicable: Vec<u16>,
+}
+
+/// Re-run `rules` (a bit set) over every row.
+fn run_rules(table: &StatsTable, thresholds: &[QcThresholds], rules: u16, bits: &mut Bits) {
+    let captions: Vec<Vec<bool>> = if rules & Rule::Caption.bit() != 0 {
+        thresholds.iter().map(|t| table.tasks.iter().map(|task| caption_ok(task, t)).collect()).collect()
+    } else {
+        vec![Vec::new(); thresholds.len()]
+    };
+    macro_rules! passes {
+        ($($r:literal)*) => { $( if rules & (1 << $r) != 0 { pass::<$r>(table, thresholds, &captions, bits); } )* };
+    }
+    passes!(0 1 2 3 4 5 6 7 8 9 10 11 12);
+}
+
+/// Verdicts and per-source counts from the rule bits. Rows are counted per (source,
+/// fired-bit pattern) — at most 2^13 patterns, a table that stays in cache — and the
+/// patterns are expanded into per-rule counts once at the end.
+fn tally(table: &StatsTable, sources_len: usize, bits: &Bits) -> Evaluation {
+    const PATTERNS: usize = 1 << Rule::ALL.len();
+    let fixup_bits = Rule::GripperDegenerate.bit();
+    let verdict_of = |f: u16| {
+        if f & !fixup_bits != 0 {
+            Verdict::Reject
+        } else if f != 0 {
+            Verdict::Fixup
+        } else {
+            Verdict::Keep
+        }
+    };
+    let n_sources = sources_len.max(table.source_fps_hz.len());
+    let mut count = vec![0u32; n_sources * PATTERNS];
+    let mut seconds = vec![0.0f64; n_sources * PATTERNS];
+    let mut rows = Vec::with_capacity(table.len());
+    for i in 0..table.len() {
+        let f = bits.fired[i];
+        let slot = usize::from(table.source[i]) * PATTERNS + usize::from(f);
+        count[slot] += 1;
+        seconds[slot] += table.duration_s[i];
+        rows.push(RowVerdict { verdict: verdict_of(f), fired: f, not_applicable: bits.not_applicable[i] });
+    }
+    let sources = (0..n_sources)
+        .map(|s| {
+            let mut c = SourceCounts::default();
+            for f in 0..PATTERNS {
+                let (n, secs) = (count[s * PATTERNS + f] as usize, seconds[s * PATTERNS + f]);
+                if n == 0 {
+                    continue;
+                }
+                let hours = secs / 3600.0;
+                c.episodes += n;
+                c.hours += hours;
+                match verdict_of(f as u16) {
+                    Verdict::Keep => c.kept += n,
+                    Verdict::Reject => c.rejected += n,
+                    Verdict::Fixup => c.fixup += n,
+                }
+                if verdict_of(f as u16) == Verdict::Reject {
+                    c.rejected_hours += hours;
+                } else {
+                    c.kept_hours += hours;
+                }
+                for r in 0..Rule::ALL.len() {
+                    if f & (1 << r) != 0 {
+                        c.per_rule[r] += n;
+                        c.per_rule_hours[r] += hours;
+                    }
+                }
             }
-            for rule in v.fired_rules() {
-                c.per_rule[rule as usize] += 1;
-                c.per_rule_hours[rule as usize] += hours;
-            }
-            v
+            c
         })
         .collect();
     Evaluation { rows, sources }
+}
+
+/// Every row under the thresholds of its source (`thresholds[source]`).
+///
+/// Rule-major: each rule runs over every row in its own pass, reading one or two statistics
+/// columns (the table is a struct of arrays). It uses the same [`check`] as [`reasons`], so
+/// verdicts and reasons cannot disagree.
+pub fn evaluate(table: &StatsTable, thresholds: &[QcThresholds]) -> Evaluation {
+    LiveEvaluation::new(table, thresholds).1
+}
+
+/// The live re-verdict for the GUI: keeps every rule's bits, so a threshold change re-runs
+/// only the rules that read the changed thresholds and then re-counts. The result equals
+/// [`evaluate`] with the new thresholds exactly (tested).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveEvaluation {
+    thresholds: Vec<QcThresholds>,
+    bits: Bits,
+    /// Per row and hand: the k-th largest z for the row's current ρ (k = ⌊ρ·n⌋ + 1; −∞ when
+    /// k > n). A κ change then compares one number per hand instead of reading the z-scores.
+    spike_kth: Vec<[f32; 2]>,
+}
+
+/// The k-th largest z of row `i`, hand `h`, for fraction ρ (see [`StatsTable::spike_exceeds`]).
+fn spike_kth(table: &StatsTable, i: usize, h: usize, rho: f64) -> f32 {
+    let (start, len, steps) = table.spike[i][h];
+    let k = spike_k(rho, steps);
+    if k > steps as usize {
+        return f32::NEG_INFINITY;
+    }
+    let z = &table.spike_z[start as usize..(start + len) as usize];
+    z.get(k - 1).or(z.last()).copied().unwrap_or(f32::NEG_INFINITY)
+}
+
+fn spike_k(rho: f64, steps: u32) -> usize {
+    (rho * f64::from(steps)).floor().max(0.0) as usize + 1
+}
+
+impl LiveEvaluation {
+    pub fn new(table: &StatsTable, thresholds: &[QcThresholds]) -> (Self, Evaluation) {
+        let mut bits = Bits { fired: vec![0; table.len()], not_applicable: vec![0; table.len()] };
+        run_rules(table, thresholds, u16::MAX, &mut bits);
+        let evaluation = tally(table, thresholds.len(), &bits);
+        let rho =
+            |i: usize| thresholds[usize::from(table.source[i]).min(thresholds.len() - 1)].spike_fraction;
+        let spike_kth = (0..table.len()).map(|i| [0, 1].map(|h| spike_kth(table, i, h, rho(i)))).collect();
+        (Self { thresholds: thresholds.to_vec(), bits, spike_kth }, evaluation)
+    }
+
+    /// The spike pass from the cached k-th z-scores: rows whose k did not change keep their
+    /// cached value; the others read their z-scores again.
+    fn spike_pass(&mut self, table: &StatsTable, thresholds: &[QcThresholds]) {
+        let bit = Rule::Spike.bit();
+        let last = thresholds.len() - 1;
+        for i in 0..table.len() {
+            let s = usize::from(table.source[i]).min(last);
+            let (old, new) = (self.thresholds[s].spike_fraction, thresholds[s].spike_fraction);
+            let kth = &mut self.spike_kth[i];
+            for (h, z) in kth.iter_mut().enumerate() {
+                if old != new && spike_k(old, table.spike[i][h].2) != spike_k(new, table.spike[i][h].2) {
+                    *z = spike_kth(table, i, h, new);
+                }
+            }
+            let kappa = thresholds[s].spike_sigma as f32;
+            let fire = (kth[0] > kappa) | (kth[1] > kappa);
+            let na = self.bits.not_applicable[i] & bit != 0;
+            self.bits.fired[i] = (self.bits.fired[i] & !bit) | if fire && !na { bit } else { 0 };
+        }
+    }
+
+    /// Re-verdict under new thresholds (same table).
+    pub fn update(&mut self, table: &StatsTable, thresholds: &[QcThresholds]) -> Evaluation {
+        if thresholds.len() != self.thresholds.len() || self.bits.fired.len() != table.len() {
+            let (fresh, evaluation) = Self::new(table, thresholds);
+            *self = fresh;
+            return evaluation;
+        }
+        let mut changed = 0u16;
+        for rule in Rule::ALL {
+            if self.thresholds.iter().zip(thresholds).any(|(a, b)| inputs_changed(rule, a, b)) {
+                changed |= rule.bit();
+            }
+        }
+        if changed & Rule::Spike.bit() != 0 {
+            self.spike_pass(table, thresholds);
+        }
+        run_rules(table, thresholds, changed & !Rule::Spike.bit(), &mut self.bits);
+        self.thresholds = thresholds.to_vec();
+        tally(table, thresholds.len(), &self.bits)
+    }
 }

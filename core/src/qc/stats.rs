@@ -296,8 +296,10 @@ pub struct StatsTable {
     pub tasks: Vec<String>,
     pub source: Vec<u16>,
     pub episode_index: Vec<u32>,
-    /// Why an episode could not be read (rows with an entry have default statistics).
-    pub unreadable: Vec<Option<String>>,
+    /// The episode could not be read (its statistics are defaults); the error is in `errors`.
+    pub unreadable: Vec<bool>,
+    /// Row → why it could not be read (sparse: most rows read fine).
+    pub errors: std::collections::BTreeMap<u32, String>,
     pub length: Vec<u32>,
     pub duration_s: Vec<f64>,
     pub is_human: Vec<bool>,
@@ -342,7 +344,7 @@ impl StatsTable {
     pub fn push(&mut self, source: u16, episode_index: u32, s: &EpisodeStats) {
         self.source.push(source);
         self.episode_index.push(episode_index);
-        self.unreadable.push(None);
+        self.unreadable.push(false);
         self.length.push(s.length);
         self.duration_s.push(s.duration_s);
         self.is_human.push(s.is_human);
@@ -385,7 +387,36 @@ impl StatsTable {
         });
         s.timestamp_step_error_s = f64::NAN;
         self.push(source, episode_index, &s);
-        *self.unreadable.last_mut().expect("just pushed") = Some(error);
+        *self.unreadable.last_mut().expect("just pushed") = true;
+        self.errors.insert((self.len() - 1) as u32, error);
+    }
+
+    /// Whether more than a fraction ρ of row `i`'s steps (hand `h`) have z > κ, i.e.
+    /// count > ρ·n, in O(1): that holds exactly when the k-th largest z exceeds κ with
+    /// k = ⌊ρ·n⌋ + 1 (an integer count exceeds ρ·n iff it reaches ⌊ρ·n⌋ + 1). Exact for every
+    /// κ and every ρ ≤ [`SPIKE_FRACTION_CAP`] (then k ≤ the kept count).
+    #[inline]
+    pub fn spike_exceeds(&self, i: usize, h: usize, kappa: f64, rho: f64) -> bool {
+        let (start, len, steps) = self.spike[i][h];
+        let k = (rho * f64::from(steps)).floor().max(0.0) as usize + 1;
+        if k > steps as usize {
+            return false;
+        }
+        let z = &self.spike_z[start as usize..(start + len) as usize];
+        // k beyond the kept z-scores only when ρ > cap: then "all kept exceed κ" is the bound.
+        z.get(k - 1).or(z.last()).is_some_and(|zk| *zk > kappa as f32)
+    }
+
+    /// Number of row `i`'s steps (hand `h`) with z > κ, and the step count.
+    pub fn spike_count(&self, i: usize, h: usize, kappa: f64) -> (usize, u32) {
+        let (start, len, steps) = self.spike[i][h];
+        let k = kappa as f32;
+        (self.spike_z[start as usize..(start + len) as usize].partition_point(|v| *v > k), steps)
+    }
+
+    /// Why row `i` could not be read.
+    pub fn error(&self, i: usize) -> Option<&str> {
+        self.errors.get(&(i as u32)).map(String::as_str)
     }
 
     /// The spike statistic of row `i`, hand `h`.

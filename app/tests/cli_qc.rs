@@ -1,0 +1,93 @@
+//! `acego-view qc` as a user and a CI job run it.
+
+use std::process::{Command, Output};
+
+fn qc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_acego-view"))
+        .arg("qc")
+        .args(args)
+        // The demo is generated once per target dir, not in the user's cache.
+        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+        .output()
+        .expect("run acego-view")
+}
+
+#[test]
+fn json_matches_the_summary_contract() {
+    let out = qc(&["--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert!(v["tool_version"].as_str().unwrap().starts_with("acego-view "));
+    assert_eq!(v["config"]["qc"]["spike_sigma"], 3.0);
+    let sources = v["sources"].as_array().unwrap();
+    assert_eq!(sources.len(), 2);
+    for key in ["name", "kind", "episodes", "hours", "kept", "rejected", "fixup"] {
+        assert!(sources.iter().all(|s| !s[key].is_null()), "{key}");
+    }
+    assert_eq!(
+        (sources[0]["name"].as_str(), sources[0]["kind"].as_str()),
+        (Some("ego_demo"), Some("human_video"))
+    );
+    assert_eq!(
+        (sources[0]["kept"].as_u64(), sources[0]["rejected"].as_u64(), sources[0]["fixup"].as_u64()),
+        (Some(4), Some(8), Some(1))
+    );
+    let episodes = v["episodes"].as_array().unwrap();
+    assert_eq!(episodes.len(), 17);
+    let spike = episodes.iter().find(|e| e["source"] == "ego_demo" && e["episode_index"] == 7).unwrap();
+    assert_eq!(spike["verdict"], "reject");
+    let reason = &spike["reasons"][0];
+    assert_eq!(reason["rule"], "spike");
+    assert!(reason["value"].as_f64().unwrap() > reason["threshold"].as_f64().unwrap());
+    let fist = episodes.iter().find(|e| e["source"] == "ego_demo" && e["episode_index"] == 10).unwrap();
+    assert_eq!(fist["verdict"], "fixup");
+}
+
+#[test]
+fn table_gate_manifest_and_bad_input() {
+    let out = qc(&[]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let header = text.lines().next().unwrap();
+    for col in ["episodes", "hours", "kept", "rejected", "fixup", "spike", "duration"] {
+        assert!(header.contains(col), "{header}");
+    }
+    assert!(text.lines().any(|l| l.starts_with("ego_demo ") && l.contains("human_video")));
+    assert_eq!(qc(&["--fail-on", "spike"]).status.code(), Some(1));
+    assert_eq!(qc(&["--fail-on", "sync"]).status.code(), Some(0), "sync never fires on image cameras");
+    let bad_rule = qc(&["--fail-on", "nonsense"]);
+    assert_eq!(bad_rule.status.code(), Some(2));
+    let missing = qc(&["/definitely/not/here"]);
+    assert_eq!(missing.status.code(), Some(2));
+    let err = String::from_utf8(missing.stderr).unwrap();
+    assert!(err.contains("/definitely/not/here") && err.trim_end().lines().count() == 1, "{err}");
+
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("qc-manifest");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stem = dir.join("manifest");
+    let out = qc(&["--manifest", stem.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let jsonl = std::fs::read_to_string(dir.join("manifest.jsonl")).unwrap();
+    assert_eq!(jsonl.lines().count(), 18, "header + 17 episodes");
+    assert!(std::fs::metadata(dir.join("manifest.parquet")).unwrap().len() > 100);
+    // Never inside a source dataset.
+    let demo = std::path::PathBuf::from(concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"));
+    let inside = std::fs::read_dir(&demo).unwrap().next().unwrap().unwrap().path().join("ego_demo/manifest");
+    let refused = qc(&["--manifest", inside.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
+    assert!(!inside.with_extension("jsonl").exists());
+}
+
+#[test]
+fn lerobot_written_datasets_pass_the_layout_independent_rules() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/lerobot/synthetic_bimanual_v21");
+    if !std::path::Path::new(dir).exists() {
+        eprintln!("skipping: {dir} is absent");
+        return;
+    }
+    let out = qc(&[dir, "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["sources"][0]["kept"], 3);
+    assert!(v["episodes"].as_array().unwrap().iter().all(|e| e["reasons"].as_array().unwrap().is_empty()));
+}
