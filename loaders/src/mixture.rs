@@ -208,7 +208,12 @@ fn resolve_camera(
             }
             k.clone()
         }
-        None => ds.info.cameras().next()?.0.to_owned(),
+        // No camera stream: projections still work from configured intrinsics (no frames).
+        None => match ds.info.cameras().next() {
+            Some((k, _)) => k.to_owned(),
+            None if c.fx.is_some() => String::new(),
+            None => return None,
+        },
     };
     let image_size = ds
         .info

@@ -3,11 +3,14 @@
 
 use std::collections::BTreeMap;
 
+use acego_core::action::UnifiedAction;
 use acego_core::action::{ARM_DIM, ChannelGroup};
 use acego_core::chunking::{BatchKey, padding_overhead_naive_vs_grouped};
 use acego_core::coverage::HullAccumulator;
 use acego_core::qc::{Evaluation, SourceCounts, Verdict};
-use acego_core::reliability::{ReliabilityParams, StepThresholds, dataset_ratio, percentile};
+use acego_core::reliability::{
+    ReliabilityParams, StepThresholds, dataset_ratio, percentile, reliability_matrix, robot_weights,
+};
 
 use crate::config::SourceKind;
 use crate::mixture::Mixture;
@@ -65,6 +68,22 @@ pub struct MixtureSummary {
     pub padding_grouped: f64,
     /// Per arm: pooled human hull area / pooled robot hull area.
     pub coverage_ratio: [Option<f64>; 2],
+}
+
+impl SourceSummary {
+    /// W_{t,j} of one episode of this source, for the viewers: human sources from their
+    /// τ and w_data, robots W = M (the validity mask per step and arm).
+    pub fn weights(
+        &self,
+        actions: &[UnifiedAction],
+        mask: &[[bool; 2]],
+        params: &ReliabilityParams,
+    ) -> Vec<[f64; 22]> {
+        match (&self.reliability, self.kind) {
+            (Some(r), SourceKind::HumanVideo) => reliability_matrix(actions, r.tau, r.w_data, params).weights,
+            _ => robot_weights(mask),
+        }
+    }
 }
 
 /// Summaries of every source under `evaluation`'s verdicts.

@@ -235,3 +235,71 @@ fn lerobot_written_datasets_scan_without_errors() {
         assert_eq!(eval.sources[0].kept, 3);
     }
 }
+
+#[test]
+fn an_unreadable_episode_is_rejected_and_the_scan_goes_on() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/data/lerobot/synthetic_bimanual_v21");
+    if !dir.exists() {
+        eprintln!("skipping: {} is absent", dir.display());
+        return;
+    }
+    let local = acego_loaders::bytes_source::LocalSource::new(&dir);
+    let mut files = MemorySource::new();
+    let mut stack = vec![String::new()];
+    while let Some(d) = stack.pop() {
+        for name in acego_loaders::ByteSource::list(&local, &d).unwrap() {
+            let p = if d.is_empty() { name } else { format!("{d}/{name}") };
+            match acego_loaders::ByteSource::read_all(&local, &p) {
+                Ok(b) => files.insert(&p, b),
+                Err(_) => stack.push(p),
+            }
+        }
+    }
+    let broken = "data/chunk-000/episode_000001.parquet";
+    let bytes = acego_loaders::ByteSource::read_all(&files, broken).unwrap();
+    files.insert(broken, bytes[..bytes.len() / 3].to_vec());
+    let m = Mixture::open_folder(Arc::new(files), "", "broken").unwrap();
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    assert_eq!(s.table.len(), 3);
+    let error = s.table.error(1).expect("episode 1 is unreadable");
+    assert!(error.contains("episode_000001.parquet"), "{error}");
+    assert!(s.table.error(0).is_none() && s.table.error(2).is_none());
+    let eval = evaluate(&s.table, &thresholds(&m));
+    assert_eq!(eval.rows[1].verdict, Verdict::Reject);
+    assert_eq!(eval.rows[1].fired_rules().collect::<Vec<_>>(), [Rule::Unreadable]);
+    let rows = acego_loaders::manifest::rows(&m, &s.table, &eval, &thresholds(&m));
+    let json = acego_loaders::manifest::summary_json(&m, &eval, &rows, "t");
+    assert_eq!(json["episodes"][1]["reasons"][0]["rule"], "unreadable");
+    assert!(json["episodes"][1]["reasons"][0]["error"].as_str().unwrap().contains("episode_000001.parquet"));
+}
+
+#[test]
+fn reliability_weights_for_the_viewers() {
+    let (m, s) = scanned();
+    let t = thresholds(m);
+    let eval = evaluate(&s.table, &t);
+    let summary = acego_loaders::summary::summarize(m, s, &eval);
+    let human = &summary.sources[0];
+    let r = human.reliability.as_ref().unwrap();
+    assert!(r.tau.iter().all(|t| t.jump_m > 0.0 && t.jerk_m > 0.0));
+    assert!(r.w_data.iter().all(|w| (0.25..=1.0).contains(w)));
+    let ep = m.sources[0].load_episode(7).unwrap(); // the spike episode
+    let actions = &ep.actions.unwrap().actions;
+    let mask: Vec<[bool; 2]> = actions
+        .iter()
+        .map(|a| [a.is_active(acego_core::action::Arm::Left), a.is_active(acego_core::action::Arm::Right)])
+        .collect();
+    let w = human.weights(actions, &mask, &m.config.reliability);
+    assert_eq!(w.len(), actions.len());
+    // The glitch steps (every 25th frame from 12) are down-weighted, ordinary ones are not.
+    assert!(w[12][0] < w[5][0] && w[12][0] >= 0.2 * r.w_data[0] - 1e-12, "{} vs {}", w[12][0], w[5][0]);
+    assert!((w[5][0] - r.w_data[0]).abs() < 1e-12, "ρ = 1 · w_data · w_step = 1");
+    assert!((w[5][3] - 0.001 * r.w_data[0]).abs() < 1e-12, "rotation channels get ρ_low");
+    let robot = &summary.sources[1];
+    assert_eq!(robot.weights(actions, &mask, &m.config.reliability)[5][0], 1.0, "robots: W = M");
+    assert_eq!(robot.horizon_steps, 40);
+    assert_eq!(human.horizon_steps, 60);
+    assert!(summary.padding_grouped <= summary.padding_naive);
+    assert!(human.coverage[0].area_m2 > 0.0 && summary.coverage_ratio[0].is_some());
+}
