@@ -66,9 +66,9 @@ fn ace16_is_detected_from_names_and_converts_euler() {
     assert_eq!(s.layout.as_ref().unwrap().name, LayoutName::Ace16);
     let a = s.load_episode(0).unwrap().actions.unwrap().actions;
     let want = rot6d_from_matrix(&EulerConvention::default().to_matrix([
-        0.3f32 as f64,
-        -0.5f32 as f64,
-        1.2f32 as f64,
+        f64::from(0.3f32),
+        f64::from(-0.5f32),
+        f64::from(1.2f32),
     ]));
     for (g, w) in a[1].rot6d(Arm::Left).iter().zip(want) {
         assert!((g - w).abs() < 1e-12);
@@ -127,7 +127,8 @@ height = 100.0
     let ep = m.sources[0].load_episode(0).unwrap();
     let acts = ep.actions.unwrap();
     let r_cs: Matrix3<f64> = EulerConvention::default().to_matrix([0.2, -0.4, 0.9]);
-    let p = r_cs * Vector3::new(0.3f32 as f64, 0.1f32 as f64, 0.2f32 as f64) + Vector3::new(0.1, -0.2, 0.8);
+    let p = r_cs * Vector3::new(f64::from(0.3f32), f64::from(0.1f32), f64::from(0.2f32))
+        + Vector3::new(0.1, -0.2, 0.8);
     assert!((acts.actions[0].position(Arm::Left) - p).norm() < 1e-12);
     let r = r_cs * matrix_from_quat(q.map(f64::from), QuatOrder::Xyzw).unwrap();
     for (g, w) in acts.actions[0].rot6d(Arm::Left).iter().zip(rot6d_from_matrix(&r)) {
