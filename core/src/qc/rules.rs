@@ -556,8 +556,10 @@ fn spike_kth(table: &StatsTable, i: usize, h: usize, rho: f64) -> f32 {
     z.get(k - 1).or(z.last()).copied().unwrap_or(f32::NEG_INFINITY)
 }
 
+/// k = ⌊ρ·n⌋ + 1; the saturating cast is the floor for ρ·n ≥ 0 (and 0 for NaN or < 0),
+/// without a libm `floor` call in the live loop.
 fn spike_k(rho: f64, steps: u32) -> usize {
-    (rho * f64::from(steps)).floor().max(0.0) as usize + 1
+    (rho * f64::from(steps)) as usize + 1
 }
 
 impl LiveEvaluation {

@@ -398,7 +398,8 @@ impl StatsTable {
     #[inline]
     pub fn spike_exceeds(&self, i: usize, h: usize, kappa: f64, rho: f64) -> bool {
         let (start, len, steps) = self.spike[i][h];
-        let k = (rho * f64::from(steps)).floor().max(0.0) as usize + 1;
+        // ⌊ρ·n⌋ + 1 (the saturating cast floors ρ·n ≥ 0 and maps NaN or negatives to 0).
+        let k = (rho * f64::from(steps)) as usize + 1;
         if k > steps as usize {
             return false;
         }
