@@ -8,11 +8,14 @@ use clap::{Args, Parser, Subcommand};
 #[command(
     name = "acego-view",
     version,
-    about = "Audit mixed-source robot and egocentric human datasets (ACE-Ego-0)"
+    about = "Audit mixed-source robot and egocentric human datasets (ACE-Ego-0)",
+    args_conflicts_with_subcommands = true
 )]
 pub struct Cli {
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
+    /// Open this LeRobot folder or mixture TOML in the GUI (default: the built-in demo).
+    pub path: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]

@@ -1,8 +1,6 @@
 //! `acego-view`: audit mixed-source robot and egocentric human datasets.
 
-mod cli;
-mod commands;
-mod open;
+use acego_view::{cli, commands, gui};
 
 use std::process::ExitCode;
 
@@ -23,8 +21,9 @@ fn main() -> ExitCode {
 /// Exit status: 0 success, 1 a quality gate failed, 2 bad input or usage (SPEC §11).
 fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        cli::Command::Graph(args) => commands::graph::run(&args),
-        cli::Command::Demo(args) => commands::demo::run(&args),
-        cli::Command::Qc(args) => commands::qc::run(&args),
+        None => gui::run(cli.path),
+        Some(cli::Command::Graph(args)) => commands::graph::run(&args),
+        Some(cli::Command::Demo(args)) => commands::demo::run(&args),
+        Some(cli::Command::Qc(args)) => commands::qc::run(&args),
     }
 }

@@ -16,6 +16,7 @@ use crate::cli::QcArgs;
 pub const TOOL_VERSION: &str = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
 
 /// A scanned and evaluated mixture.
+#[derive(Debug)]
 pub struct Checked {
     pub mixture: Mixture,
     pub scan: MixtureScan,

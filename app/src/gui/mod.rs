@@ -1,0 +1,419 @@
+//! The interactive inspector: eframe on wgpu, the views of `acego-viewers` in fixed panels.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, channel};
+
+use acego_loaders::frames::FrameReader;
+use acego_loaders::mixture::Mixture;
+use acego_loaders::output::write_file_atomic;
+use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
+use acego_viewers::episode::EpisodeData;
+use acego_viewers::episode_list::{self, ListFilter};
+use acego_viewers::episode_view::{self, ImageView};
+use acego_viewers::inspector::{EpisodeRef, Inspector};
+use acego_viewers::qc_panel::{self, QcAction, QcScope};
+use acego_viewers::timeline::{self, Playback};
+use acego_viewers::{heatmap, sources_panel};
+
+type Loaded = Result<(Mixture, MixtureScan), String>;
+
+/// Open (or generate the demo) and scan on a worker thread, reporting progress.
+fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loaded> {
+    let (tx, rx) = channel();
+    std::thread::spawn(move || {
+        let result = crate::open::open(path.as_deref(), None).map_err(|e| format!("{e:#}")).map(|mixture| {
+            let s = scan(&mixture, &ScanOptions::default(), &mut |done, total| {
+                progress[0].store(done, Ordering::Relaxed);
+                progress[1].store(total, Ordering::Relaxed);
+            });
+            (mixture, s)
+        });
+        let _ = tx.send(result);
+    });
+    rx
+}
+
+/// The application state.
+pub struct GuiApp {
+    path: Option<PathBuf>,
+    loading: Option<Receiver<Loaded>>,
+    progress: Arc<[AtomicUsize; 2]>,
+    pub inspector: Option<Inspector>,
+    /// Errors and warnings; a bad episode lands here, never a crash.
+    pub messages: Vec<String>,
+    filter: ListFilter,
+    rows: Vec<EpisodeRef>,
+    pub selected: Option<EpisodeRef>,
+    pub episode: Option<EpisodeData>,
+    pub playback: Playback,
+    view: ImageView,
+    frames: FrameReader,
+    frame_texture: Option<(EpisodeRef, usize, egui::TextureHandle)>,
+    heatmap_texture: Option<egui::TextureHandle>,
+    qc_scope: QcScope,
+    show_messages: bool,
+}
+
+impl GuiApp {
+    pub fn new(path: Option<PathBuf>) -> Self {
+        let progress = Arc::new([AtomicUsize::new(0), AtomicUsize::new(0)]);
+        Self {
+            loading: Some(start_loading(path.clone(), progress.clone())),
+            path,
+            progress,
+            inspector: None,
+            messages: Vec::new(),
+            filter: ListFilter::default(),
+            rows: Vec::new(),
+            selected: None,
+            episode: None,
+            playback: Playback::default(),
+            view: ImageView::default(),
+            frames: FrameReader::new(),
+            frame_texture: None,
+            heatmap_texture: None,
+            qc_scope: QcScope::default(),
+            show_messages: false,
+        }
+    }
+
+    /// An app already holding a scanned mixture (tests, the headless report).
+    pub fn with_inspector(inspector: Inspector) -> Self {
+        let mut app = Self::new_empty();
+        app.install(inspector);
+        app
+    }
+
+    fn new_empty() -> Self {
+        let mut app = Self::new(None);
+        app.loading = None;
+        app
+    }
+
+    fn install(&mut self, inspector: Inspector) {
+        for s in &inspector.mixture.sources {
+            self.messages.extend(s.notices.iter().cloned());
+            if let Err(e) = &s.dataset {
+                self.messages.push(format!("source `{}`: {e}", s.config.name));
+            }
+        }
+        self.rows = episode_list::filtered(&inspector, &self.filter);
+        let first = self.rows.first().copied();
+        self.inspector = Some(inspector);
+        if let Some(e) = first {
+            self.select(e);
+        }
+    }
+
+    fn open(&mut self, path: PathBuf) {
+        self.path = Some(path.clone());
+        self.inspector = None;
+        self.episode = None;
+        self.selected = None;
+        self.frames = FrameReader::new();
+        self.loading = Some(start_loading(Some(path), self.progress.clone()));
+    }
+
+    /// Select an episode: load its rows (an error goes to the messages panel).
+    pub fn select(&mut self, e: EpisodeRef) {
+        let Some(inspector) = &self.inspector else { return };
+        self.selected = Some(e);
+        self.playback = Playback::default();
+        self.heatmap_texture = None;
+        self.frame_texture = None;
+        match EpisodeData::load(inspector, e) {
+            Ok(d) => self.episode = Some(d),
+            Err(err) => {
+                self.episode = None;
+                self.messages.push(format!(
+                    "{} episode {}: {err}",
+                    inspector.source_name(e.source),
+                    e.position
+                ));
+                self.show_messages = true;
+            }
+        }
+    }
+
+    fn poll_loading(&mut self) {
+        let Some(rx) = &self.loading else { return };
+        if let Ok(result) = rx.try_recv() {
+            self.loading = None;
+            match result {
+                Ok((mixture, s)) => self.install(Inspector::new(mixture, s)),
+                Err(e) => {
+                    self.messages.push(e);
+                    self.show_messages = true;
+                }
+            }
+        }
+    }
+
+    fn frame_texture(&mut self, ctx: &egui::Context) -> Option<egui::TextureHandle> {
+        let (inspector, episode) = (self.inspector.as_ref()?, self.episode.as_ref()?);
+        let camera = episode.main_camera.clone().or_else(|| episode.cameras.first().cloned())?;
+        let frame = self.playback.frame.min(episode.len().saturating_sub(1));
+        if let Some((e, f, tex)) = &self.frame_texture
+            && *e == episode.reference
+            && *f == frame
+        {
+            return Some(tex.clone());
+        }
+        let source = &inspector.mixture.sources[episode.reference.source];
+        match self.frames.frame(source, &episode.loaded, &camera, frame) {
+            Ok(f) => {
+                let image = egui::ColorImage::from_rgb(
+                    [f.image.width as usize, f.image.height as usize],
+                    &f.image.rgb,
+                );
+                let tex = ctx.load_texture("camera-frame", image, egui::TextureOptions::LINEAR);
+                self.frame_texture = Some((episode.reference, frame, tex.clone()));
+                Some(tex)
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                if !self.messages.contains(&msg) {
+                    self.messages.push(msg);
+                }
+                None
+            }
+        }
+    }
+
+    fn save_thresholds(&mut self) {
+        let Some(inspector) = &mut self.inspector else { return };
+        let config = inspector.config_with_edits();
+        let target = match &inspector.mixture.config_path {
+            Some(p) => PathBuf::from(inspector.mixture.files.describe(p)),
+            None => self.path.clone().unwrap_or_default().join("acego-mixture.toml"),
+        };
+        match write_file_atomic(&target, config.to_toml().as_bytes()) {
+            Ok(()) => {
+                inspector.thresholds_on_disk = inspector.thresholds.clone();
+                self.messages.push(format!("saved thresholds to {}", target.display()));
+            }
+            Err(e) => self.messages.push(e.to_string()),
+        }
+    }
+
+    fn export_manifest(&mut self) {
+        let Some(inspector) = &self.inspector else { return };
+        let Some(out) = rfd::FileDialog::new().set_file_name("manifest.jsonl").save_file() else { return };
+        let rows = inspector.manifest_rows();
+        let version = crate::commands::qc::TOOL_VERSION;
+        let jsonl = acego_loaders::manifest::manifest_jsonl(&inspector.mixture, &rows, version);
+        let result = write_file_atomic(&out.with_extension("jsonl"), &jsonl).and_then(|()| {
+            let pq = acego_loaders::manifest::manifest_parquet(&inspector.mixture, &rows, version)
+                .map_err(|e| acego_loaders::LoadError::file(out.display().to_string(), e))?;
+            write_file_atomic(&out.with_extension("parquet"), &pq)
+        });
+        self.messages.push(match result {
+            Ok(()) => format!("manifest written to {}", out.with_extension("jsonl").display()),
+            Err(e) => e.to_string(),
+        });
+    }
+
+    /// Draw one frame of the UI into the root `Ui` (also driven by the kittest harness).
+    pub fn ui(&mut self, root: &mut egui::Ui) {
+        let ctx = &root.ctx().clone();
+        self.poll_loading();
+        if let Some(path) = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf())) {
+            self.open(path);
+        }
+        let dt = f64::from(ctx.input(|i| i.stable_dt));
+        if let Some(ep) = &self.episode {
+            self.playback.keys(ctx, ep.len());
+            self.playback.tick(dt, ep.fps_hz, ep.len());
+            if self.playback.playing {
+                ctx.request_repaint();
+            }
+        }
+        let (next, prev) = ctx.input(|i| (i.key_pressed(egui::Key::N), i.key_pressed(egui::Key::P)));
+        if (next || prev)
+            && !ctx.egui_wants_keyboard_input()
+            && let Some(inspector) = &self.inspector
+            && let Some(e) = episode_list::next_flagged(inspector, &self.rows, self.selected, next)
+        {
+            self.select(e);
+        }
+        self.menu_and_status(root);
+        if self.inspector.is_none() {
+            egui::CentralPanel::default().show(root, |ui| {
+                ui.centered_and_justified(|ui| {
+                    ui.heading(if self.loading.is_some() { "loading…" } else { "nothing open" })
+                });
+            });
+            if self.loading.is_some() {
+                ctx.request_repaint_after(std::time::Duration::from_millis(100));
+            }
+            return;
+        }
+        self.left_panel(root);
+        self.right_panel(root);
+        self.bottom_panel(root);
+        let texture = self.frame_texture(ctx);
+        egui::CentralPanel::default().show(root, |ui| match &self.episode {
+            Some(ep) => episode_view::show(ui, ep, self.playback.frame, texture.as_ref(), &mut self.view),
+            None => {
+                ui.label("select an episode");
+            }
+        });
+    }
+
+    fn menu_and_status(&mut self, root: &mut egui::Ui) {
+        egui::Panel::top("menu").show(root, |ui| {
+            egui::MenuBar::new().ui(ui, |ui| {
+                ui.menu_button("File", |ui| {
+                    if ui.button("Open folder…").clicked()
+                        && let Some(p) = rfd::FileDialog::new().pick_folder()
+                    {
+                        self.open(p);
+                    }
+                    if ui.button("Open mixture TOML…").clicked()
+                        && let Some(p) = rfd::FileDialog::new().add_filter("mixture", &["toml"]).pick_file()
+                    {
+                        self.open(p);
+                    }
+                });
+                ui.toggle_value(&mut self.show_messages, format!("messages ({})", self.messages.len()));
+            });
+        });
+        egui::Panel::bottom("status").show(root, |ui| {
+            ui.horizontal(|ui| {
+                if self.loading.is_some() {
+                    let (done, total) =
+                        (self.progress[0].load(Ordering::Relaxed), self.progress[1].load(Ordering::Relaxed));
+                    ui.add(
+                        egui::ProgressBar::new(if total == 0 { 0.0 } else { done as f32 / total as f32 })
+                            .desired_width(200.0),
+                    );
+                    ui.label(format!("scanning {done}/{total}"));
+                } else if let Some(i) = &self.inspector {
+                    let kept: usize = i.evaluation.sources.iter().map(|s| s.kept).sum();
+                    let rejected: usize = i.evaluation.sources.iter().map(|s| s.rejected).sum();
+                    ui.label(format!("{} episodes · kept {kept} · rejected {rejected}", i.episodes.len()));
+                }
+                if let Some(p) = &self.path {
+                    ui.label(p.display().to_string());
+                } else {
+                    ui.label("built-in demo");
+                }
+            });
+        });
+        if self.show_messages {
+            egui::Panel::bottom("messages").resizable(true).show(root, |ui| {
+                egui::ScrollArea::vertical().max_height(120.0).show(ui, |ui| {
+                    for m in &self.messages {
+                        ui.label(m);
+                    }
+                });
+            });
+        }
+    }
+
+    fn left_panel(&mut self, root: &mut egui::Ui) {
+        let Some(inspector) = &self.inspector else { return };
+        let mut clicked = None;
+        egui::Panel::left("episodes").default_size(420.0).show(root, |ui| {
+            ui.heading("Sources");
+            sources_panel::show(ui, inspector);
+            ui.separator();
+            ui.heading(format!("Episodes ({})", self.rows.len()));
+            if episode_list::filter_bar(ui, inspector, &mut self.filter) {
+                self.rows = episode_list::filtered(inspector, &self.filter);
+            }
+            ui.label("N / P: next / previous flagged episode");
+            clicked = episode_list::list(ui, inspector, &self.rows, self.selected);
+        });
+        if let Some(e) = clicked {
+            self.select(e);
+        }
+    }
+
+    fn right_panel(&mut self, root: &mut egui::Ui) {
+        let mut action = None;
+        egui::Panel::right("qc").default_size(330.0).show(root, |ui| {
+            ui.heading("QC thresholds");
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                if let Some(inspector) = &mut self.inspector {
+                    action = qc_panel::show(ui, inspector, &mut self.qc_scope);
+                    if let Some(e) = self.selected {
+                        ui.separator();
+                        ui.strong("selected episode");
+                        let t = &inspector.thresholds[e.source];
+                        let caption =
+                            inspector.scan.table.tasks.get(inspector.scan.table.task[e.row] as usize);
+                        let ok = caption.is_some_and(|c| acego_core::qc::caption_ok(c, t));
+                        ui.label(format!("“{}”", caption.map_or("", String::as_str)));
+                        for r in acego_core::qc::rules::reasons(&inspector.scan.table, e.row, t, ok) {
+                            ui.label(format!(
+                                "{}: {:.4} vs {:.4} — {}",
+                                r.rule.id(),
+                                r.value,
+                                r.threshold,
+                                r.detail
+                            ));
+                        }
+                    }
+                }
+            });
+        });
+        // Verdicts changed: refresh the list (and its badges) immediately.
+        if let Some(inspector) = &self.inspector
+            && (self.filter.verdict.is_some() || self.filter.rule.is_some())
+        {
+            self.rows = episode_list::filtered(inspector, &self.filter);
+        }
+        match action {
+            Some(QcAction::Save) => self.save_thresholds(),
+            Some(QcAction::ExportManifest) => self.export_manifest(),
+            None => {}
+        }
+    }
+
+    fn bottom_panel(&mut self, root: &mut egui::Ui) {
+        let (Some(inspector), Some(ep)) = (&self.inspector, &self.episode) else { return };
+        egui::Panel::bottom("timeline").resizable(false).show(root, |ui| {
+            timeline::show(ui, ep, &mut self.playback);
+            let w_data = ep.source_summary(inspector).reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
+            heatmap::show(
+                ui,
+                ep,
+                self.playback.frame,
+                &mut self.heatmap_texture,
+                w_data,
+                &inspector.mixture.config.reliability,
+            );
+        });
+    }
+}
+
+impl std::fmt::Debug for GuiApp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GuiApp")
+            .field("path", &self.path)
+            .field("selected", &self.selected)
+            .finish_non_exhaustive()
+    }
+}
+
+impl eframe::App for GuiApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        GuiApp::ui(self, ui);
+    }
+}
+
+/// `acego-view [PATH]`: the GUI window.
+pub fn run(path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_inner_size([1480.0, 920.0]).with_title("acego-view"),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    eframe::run_native("acego-view", options, Box::new(move |_cc| Ok(Box::new(GuiApp::new(path)))))
+        .map_err(|e| anyhow::anyhow!("cannot start the GUI: {e}"))?;
+    Ok(ExitCode::SUCCESS)
+}

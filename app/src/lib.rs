@@ -1,0 +1,6 @@
+//! The `acego-view` application: CLI commands, the GUI, and what they open.
+
+pub mod cli;
+pub mod commands;
+pub mod gui;
+pub mod open;

@@ -1,0 +1,118 @@
+//! The GUI driven by egui_kittest and rendered with wgpu (Mesa lavapipe on CI): snapshots of
+//! the main window, the spike episode's overlay, the heatmap and the QC panel; interactions
+//! with the filter, the spike threshold and frame stepping.
+
+use std::sync::Arc;
+
+use acego_core::qc::{Rule, Verdict};
+use acego_loaders::MemorySource;
+use acego_loaders::mixture::Mixture;
+use acego_loaders::scan::{ScanOptions, scan};
+use acego_view::gui::GuiApp;
+use acego_viewers::inspector::Inspector;
+use egui::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+
+fn demo_app() -> GuiApp {
+    let built = acego_loaders::demo::build().unwrap();
+    let mut files = MemorySource::new();
+    for (p, b) in &built.files {
+        files.insert(p, b.clone());
+    }
+    let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    GuiApp::with_inspector(Inspector::new(m, s))
+}
+
+fn harness(app: GuiApp) -> Harness<'static, GuiApp> {
+    Harness::builder()
+        .with_size([1480.0, 920.0])
+        .wgpu()
+        .build_ui_state(|ui, app: &mut GuiApp| app.ui(ui), app)
+}
+
+fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: usize) {
+    let app = h.state_mut();
+    let e = app
+        .inspector
+        .as_ref()
+        .unwrap()
+        .episodes
+        .iter()
+        .copied()
+        .find(|e| e.source == source && e.position == position)
+        .unwrap();
+    app.select(e);
+    app.playback.frame = frame;
+    h.run();
+}
+
+#[test]
+fn main_window_and_spike_overlay_snapshots() {
+    let mut h = harness(demo_app());
+    h.run();
+    h.snapshot("main_window_demo");
+    // The spike episode at a glitch frame (every 25th from 12): the wrists jump right.
+    select(&mut h, 0, 7, 12);
+    h.snapshot("episode_spike_overlay");
+}
+
+#[test]
+fn clicking_a_filter_narrows_the_list() {
+    let mut h = harness(demo_app());
+    h.run();
+    assert_eq!(
+        h.get_all_by_label_contains("ego_demo").count() + h.get_all_by_label_contains("robot_demo").count()
+            > 17,
+        true
+    );
+    h.get_by_role_and_label(Role::ComboBox, "verdict").click();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "reject").click();
+    h.run();
+    let rows = h.get_all_by_label("REJECT").count();
+    assert_eq!(rows, 10, "8 human + 2 robot rejections");
+    assert!(h.query_by_label("KEEP").is_none());
+}
+
+#[test]
+fn changing_the_spike_threshold_changes_the_spike_episode_verdict() {
+    let mut h = harness(demo_app());
+    h.run();
+    let spike_row = |h: &Harness<'_, GuiApp>| {
+        let i = h.state().inspector.as_ref().unwrap();
+        let e = i.episodes.iter().find(|e| e.source == 0 && e.position == 7).unwrap();
+        (i.verdict(e), i.evaluation.fired(Rule::Spike))
+    };
+    assert_eq!(spike_row(&h), (Verdict::Reject, 1));
+    h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(8.0);
+    h.run();
+    assert_eq!(spike_row(&h), (Verdict::Keep, 0), "κ = 8: no step is that far out");
+    assert_eq!(h.state().inspector.as_ref().unwrap().thresholds[0].spike_sigma, 8.0);
+    h.snapshot("qc_panel_after_spike_sigma_8");
+    assert_eq!(
+        h.query_all_by_label_contains("spike_sigma: 3.0 → 8.0").count(),
+        2,
+        "the diff against disk, per source"
+    );
+}
+
+#[test]
+fn stepping_frames_moves_the_overlay() {
+    let mut h = harness(demo_app());
+    select(&mut h, 0, 0, 10);
+    let before = h.render().unwrap();
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert_eq!(h.state().playback.frame, 11);
+    for _ in 0..9 {
+        h.key_press(egui::Key::ArrowRight);
+    }
+    h.run();
+    assert_eq!(h.state().playback.frame, 20);
+    let after = h.render().unwrap();
+    let changed = before.pixels().zip(after.pixels()).filter(|(a, b)| a != b).count();
+    assert!(changed > 500, "the frame and its overlay moved ({changed} pixels changed)");
+    h.snapshot("heatmap_and_timeline_frame_20");
+}

@@ -1,0 +1,193 @@
+//! The episode list: filter by source, kind, verdict and rule, sort by a statistic, and
+//! scroll smoothly through 100k rows (only the visible rows are laid out).
+
+use acego_core::qc::{Rule, Verdict};
+use acego_loaders::config::SourceKind;
+use egui::RichText;
+
+use crate::inspector::{EpisodeRef, Inspector};
+use crate::style::verdict_color;
+
+/// What the list shows.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ListFilter {
+    pub source: Option<usize>,
+    pub kind: Option<SourceKind>,
+    pub verdict: Option<Verdict>,
+    pub rule: Option<Rule>,
+    pub sort: SortKey,
+    pub descending: bool,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SortKey {
+    #[default]
+    Index,
+    Duration,
+    MotionEnergy,
+    SpikeFraction,
+    Projection,
+    InterHandDistance,
+}
+
+impl SortKey {
+    const ALL: [SortKey; 6] = [
+        SortKey::Index,
+        SortKey::Duration,
+        SortKey::MotionEnergy,
+        SortKey::SpikeFraction,
+        SortKey::Projection,
+        SortKey::InterHandDistance,
+    ];
+
+    fn label(self) -> &'static str {
+        match self {
+            SortKey::Index => "index",
+            SortKey::Duration => "duration",
+            SortKey::MotionEnergy => "motion energy",
+            SortKey::SpikeFraction => "spike fraction",
+            SortKey::Projection => "projection",
+            SortKey::InterHandDistance => "inter-hand distance",
+        }
+    }
+
+    fn value(self, inspector: &Inspector, e: &EpisodeRef) -> f64 {
+        let t = &inspector.scan.table;
+        let kappa = inspector.thresholds[e.source].spike_sigma;
+        match self {
+            SortKey::Index => e.row as f64,
+            SortKey::Duration => t.duration_s[e.row],
+            SortKey::MotionEnergy => t.motion_energy[e.row],
+            SortKey::SpikeFraction => {
+                t.spike_fraction(e.row, 0, kappa).max(t.spike_fraction(e.row, 1, kappa))
+            }
+            SortKey::Projection => t.projection_fraction[e.row],
+            SortKey::InterHandDistance => t.inter_hand_median_m[e.row],
+        }
+    }
+}
+
+/// The episodes passing the filter, in the chosen order.
+pub fn filtered(inspector: &Inspector, f: &ListFilter) -> Vec<EpisodeRef> {
+    let mut v: Vec<EpisodeRef> = inspector
+        .episodes
+        .iter()
+        .filter(|e| f.source.is_none_or(|s| s == e.source))
+        .filter(|e| f.kind.is_none_or(|k| inspector.mixture.sources[e.source].kind() == k))
+        .filter(|e| f.verdict.is_none_or(|v| inspector.verdict(e) == v))
+        .filter(|e| f.rule.is_none_or(|r| inspector.evaluation.rows[e.row].fired(r)))
+        .copied()
+        .collect();
+    if f.sort != SortKey::Index || f.descending {
+        let key = |e: &EpisodeRef| f.sort.value(inspector, e);
+        v.sort_by(|a, b| key(a).total_cmp(&key(b)));
+        if f.descending {
+            v.reverse();
+        }
+    }
+    v
+}
+
+/// Filter controls; returns true when the filter changed.
+pub fn filter_bar(ui: &mut egui::Ui, inspector: &Inspector, f: &mut ListFilter) -> bool {
+    let before = f.clone();
+    ui.horizontal_wrapped(|ui| {
+        egui::ComboBox::new("filter-source", "source")
+            .selected_text(f.source.map_or("all sources".to_owned(), |s| inspector.source_name(s).to_owned()))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut f.source, None, "all sources");
+                for s in 0..inspector.mixture.sources.len() {
+                    ui.selectable_value(&mut f.source, Some(s), inspector.source_name(s));
+                }
+            });
+        egui::ComboBox::new("filter-kind", "kind")
+            .selected_text(f.kind.map_or("any kind", SourceKind::as_str))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut f.kind, None, "any kind");
+                ui.selectable_value(&mut f.kind, Some(SourceKind::Robot), "robot");
+                ui.selectable_value(&mut f.kind, Some(SourceKind::HumanVideo), "human_video");
+            });
+        egui::ComboBox::new("filter-verdict", "verdict")
+            .selected_text(f.verdict.map_or("any verdict", Verdict::as_str))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut f.verdict, None, "any verdict");
+                for v in [Verdict::Keep, Verdict::Reject, Verdict::Fixup] {
+                    ui.selectable_value(&mut f.verdict, Some(v), v.as_str());
+                }
+            });
+        egui::ComboBox::new("filter-rule", "rule")
+            .selected_text(f.rule.map_or("any rule", Rule::id))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut f.rule, None, "any rule");
+                for r in Rule::ALL {
+                    ui.selectable_value(&mut f.rule, Some(r), r.id());
+                }
+            });
+        egui::ComboBox::new("sort", "sort by").selected_text(f.sort.label()).show_ui(ui, |ui| {
+            for k in SortKey::ALL {
+                ui.selectable_value(&mut f.sort, k, k.label());
+            }
+        });
+        ui.checkbox(&mut f.descending, "desc");
+    });
+    *f != before
+}
+
+/// The rows; returns the clicked episode.
+pub fn list(
+    ui: &mut egui::Ui,
+    inspector: &Inspector,
+    rows: &[EpisodeRef],
+    selected: Option<EpisodeRef>,
+) -> Option<EpisodeRef> {
+    let mut clicked = None;
+    let row_height = ui.text_style_height(&egui::TextStyle::Body) + 4.0;
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show_rows(
+        ui,
+        row_height,
+        rows.len(),
+        |ui, range| {
+            for e in &rows[range] {
+                let v = inspector.verdict(e);
+                let fired: Vec<&str> = inspector.fired(e).into_iter().map(Rule::id).collect();
+                let text = format!(
+                    "{:<12} #{:<5} {:>5.1} s  {}",
+                    inspector.source_name(e.source),
+                    inspector.scan.table.episode_index[e.row],
+                    inspector.scan.table.duration_s[e.row],
+                    fired.join(", ")
+                );
+                ui.horizontal(|ui| {
+                    ui.label(
+                        RichText::new(format!("{:<6}", v.as_str().to_uppercase()))
+                            .monospace()
+                            .color(verdict_color(v)),
+                    );
+                    if ui.selectable_label(selected == Some(*e), RichText::new(text).monospace()).clicked() {
+                        clicked = Some(*e);
+                    }
+                });
+            }
+        },
+    );
+    clicked
+}
+
+/// The next (or previous) flagged episode after `current` in `rows`.
+pub fn next_flagged(
+    inspector: &Inspector,
+    rows: &[EpisodeRef],
+    current: Option<EpisodeRef>,
+    forward: bool,
+) -> Option<EpisodeRef> {
+    let start = current.and_then(|c| rows.iter().position(|e| *e == c));
+    let n = rows.len();
+    (1..=n)
+        .map(|k| match (start, forward) {
+            (Some(s), true) => (s + k) % n,
+            (Some(s), false) => (s + n - k % n) % n,
+            (None, _) => k - 1,
+        })
+        .map(|i| rows[i])
+        .find(|e| inspector.verdict(e) != Verdict::Keep)
+}

@@ -1,0 +1,13 @@
+//! The views of acego-view, drawn with egui and shared by the GUI and the headless report:
+//! the episode view (camera frame + projected trajectories), timeline, reliability heatmap,
+//! episode list, sources and QC panels, over the [`inspector::Inspector`] model.
+
+pub mod episode;
+pub mod episode_list;
+pub mod episode_view;
+pub mod heatmap;
+pub mod inspector;
+pub mod qc_panel;
+pub mod sources_panel;
+pub mod style;
+pub mod timeline;
