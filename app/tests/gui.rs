@@ -62,11 +62,9 @@ fn main_window_and_spike_overlay_snapshots() {
 fn clicking_a_filter_narrows_the_list() {
     let mut h = harness(demo_app());
     h.run();
-    assert_eq!(
-        h.get_all_by_label_contains("ego_demo").count() + h.get_all_by_label_contains("robot_demo").count()
-            > 17,
-        true
-    );
+    let all =
+        h.get_all_by_label_contains("ego_demo").count() + h.get_all_by_label_contains("robot_demo").count();
+    assert!(all > 17, "every episode is listed (plus the source rows): {all}");
     h.get_by_role_and_label(Role::ComboBox, "verdict").click();
     h.run();
     h.get_by_role_and_label(Role::Button, "reject").click();

@@ -38,7 +38,7 @@ pub fn threshold_controls(ui: &mut egui::Ui, t: &QcThresholds) -> Option<QcThres
                         .changed();
                 }
                 Some(toml::Value::Integer(v)) => {
-                    changed |= ui.add(egui::DragValue::new(v)).labelled_by(label).changed()
+                    changed |= ui.add(egui::DragValue::new(v)).labelled_by(label).changed();
                 }
                 Some(toml::Value::Boolean(b)) => changed |= ui.checkbox(b, "").labelled_by(label).changed(),
                 Some(toml::Value::Array(words)) => {
