@@ -114,3 +114,28 @@ fn stepping_frames_moves_the_overlay() {
     assert!(changed > 500, "the frame and its overlay moved ({changed} pixels changed)");
     h.snapshot("heatmap_and_timeline_frame_20");
 }
+
+#[test]
+fn morphology_coverage_and_plots_tabs() {
+    use acego_view::gui::BottomTab;
+    let mut h = harness(demo_app());
+    select(&mut h, 1, 0, 30);
+    h.state_mut().bottom_tab = BottomTab::Morphology;
+    h.run();
+    assert!(h.query_by_label_contains("acego_bimanual: 15 joints, 12 actuated").is_some());
+    h.snapshot("morphology_robot_demo");
+    h.state_mut().bottom_tab = BottomTab::Coverage;
+    h.run();
+    assert!(h.query_by_label_contains("human / robot hull area").is_some());
+    h.snapshot("coverage_demo");
+    select(&mut h, 0, 2, 65);
+    h.state_mut().bottom_tab = BottomTab::Morphology;
+    h.run();
+    assert!(
+        h.query_by_label_contains("surrogate embedding").is_some(),
+        "human sources show their surrogate identity"
+    );
+    h.state_mut().bottom_tab = BottomTab::Plots;
+    h.run();
+    assert!(h.query_by_role_and_label(Role::Button, "left.pos.x").is_some(), "a channel toggle");
+}

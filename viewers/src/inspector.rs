@@ -2,8 +2,10 @@
 //! scan, the thresholds being edited, the live verdicts and the summaries. No drawing here.
 
 use acego_core::qc::{Evaluation, LiveEvaluation, QcThresholds, Rule, Verdict};
+use acego_loaders::bytes_source::join;
 use acego_loaders::manifest::{self, ManifestRow};
 use acego_loaders::mixture::Mixture;
+use acego_loaders::robot::{LoadedRobot, load_robot};
 use acego_loaders::scan::MixtureScan;
 use acego_loaders::summary::{self, MixtureSummary};
 
@@ -30,6 +32,23 @@ pub struct Inspector {
     pub summary: MixtureSummary,
     live: LiveEvaluation,
     pub episodes: Vec<EpisodeRef>,
+    /// Per source: its robot (URDF, graph, meshes) from the registry, or why it did not load;
+    /// `None` for sources without a robot.
+    pub robots: Vec<Option<Result<LoadedRobot, String>>>,
+}
+
+/// Load the robot a source names, through the mixture's registry.
+fn load_source_robot(mixture: &Mixture, source: usize) -> Option<Result<LoadedRobot, String>> {
+    let id = mixture.sources[source].config.robot.as_deref()?;
+    let (_, entry) = mixture.registry.lookup(id)?;
+    let base = mixture.config_path.as_deref().map_or("", acego_loaders::bytes_source::parent);
+    let path = match join(base, &entry.urdf) {
+        Ok(p) => p,
+        Err(e) => return Some(Err(e.to_string())),
+    };
+    let mut entry = entry.clone();
+    entry.package_roots = entry.package_roots.iter().filter_map(|r| join(base, r).ok()).collect();
+    Some(load_robot(mixture.files.as_ref(), &path, &entry).map_err(|e| e.to_string()))
 }
 
 impl Inspector {
@@ -46,6 +65,7 @@ impl Inspector {
                 EpisodeRef { source, position, row }
             })
             .collect();
+        let robots = (0..mixture.sources.len()).map(|s| load_source_robot(&mixture, s)).collect();
         Self {
             thresholds_on_disk: thresholds.clone(),
             thresholds,
@@ -53,6 +73,7 @@ impl Inspector {
             summary,
             live,
             episodes,
+            robots,
             mixture,
             scan,
         }

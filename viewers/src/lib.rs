@@ -2,11 +2,14 @@
 //! the episode view (camera frame + projected trajectories), timeline, reliability heatmap,
 //! episode list, sources and QC panels, over the [`inspector::Inspector`] model.
 
+pub mod coverage_view;
 pub mod episode;
 pub mod episode_list;
 pub mod episode_view;
 pub mod heatmap;
 pub mod inspector;
+pub mod morphology_view;
+pub mod plots;
 pub mod qc_panel;
 pub mod sources_panel;
 pub mod style;

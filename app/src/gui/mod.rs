@@ -14,9 +14,10 @@ use acego_viewers::episode::EpisodeData;
 use acego_viewers::episode_list::{self, ListFilter};
 use acego_viewers::episode_view::{self, ImageView};
 use acego_viewers::inspector::{EpisodeRef, Inspector};
+use acego_viewers::plots::PlotSelection;
 use acego_viewers::qc_panel::{self, QcAction, QcScope};
 use acego_viewers::timeline::{self, Playback};
-use acego_viewers::{heatmap, sources_panel};
+use acego_viewers::{coverage_view, heatmap, morphology_view, plots, sources_panel};
 
 type Loaded = Result<(Mixture, MixtureScan), String>;
 
@@ -51,10 +52,24 @@ pub struct GuiApp {
     pub playback: Playback,
     view: ImageView,
     frames: FrameReader,
-    frame_texture: Option<(EpisodeRef, usize, egui::TextureHandle)>,
+    /// Decoded frame per camera, with the episode and step it shows.
+    frame_textures: std::collections::HashMap<String, (EpisodeRef, usize, egui::TextureHandle)>,
     heatmap_texture: Option<egui::TextureHandle>,
     qc_scope: QcScope,
     show_messages: bool,
+    pub bottom_tab: BottomTab,
+    plot_selection: PlotSelection,
+    /// Show every camera stream side by side (in sync) instead of the overlay camera only.
+    all_cameras: bool,
+}
+
+/// The views under the timeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BottomTab {
+    Heatmap,
+    Plots,
+    Coverage,
+    Morphology,
 }
 
 impl GuiApp {
@@ -73,10 +88,13 @@ impl GuiApp {
             playback: Playback::default(),
             view: ImageView::default(),
             frames: FrameReader::new(),
-            frame_texture: None,
+            frame_textures: Default::default(),
             heatmap_texture: None,
             qc_scope: QcScope::default(),
             show_messages: false,
+            bottom_tab: BottomTab::Heatmap,
+            plot_selection: PlotSelection::default(),
+            all_cameras: false,
         }
     }
 
@@ -123,7 +141,7 @@ impl GuiApp {
         self.selected = Some(e);
         self.playback = Playback::default();
         self.heatmap_texture = None;
-        self.frame_texture = None;
+        self.frame_textures.clear();
         match EpisodeData::load(inspector, e) {
             Ok(d) => self.episode = Some(d),
             Err(err) => {
@@ -152,25 +170,25 @@ impl GuiApp {
         }
     }
 
-    fn frame_texture(&mut self, ctx: &egui::Context) -> Option<egui::TextureHandle> {
+    /// The frame of `camera` at the playhead, decoded once per step (errors go to messages).
+    fn frame_texture(&mut self, ctx: &egui::Context, camera: &str) -> Option<egui::TextureHandle> {
         let (inspector, episode) = (self.inspector.as_ref()?, self.episode.as_ref()?);
-        let camera = episode.main_camera.clone().or_else(|| episode.cameras.first().cloned())?;
         let frame = self.playback.frame.min(episode.len().saturating_sub(1));
-        if let Some((e, f, tex)) = &self.frame_texture
+        if let Some((e, f, tex)) = self.frame_textures.get(camera)
             && *e == episode.reference
             && *f == frame
         {
             return Some(tex.clone());
         }
         let source = &inspector.mixture.sources[episode.reference.source];
-        match self.frames.frame(source, &episode.loaded, &camera, frame) {
+        match self.frames.frame(source, &episode.loaded, camera, frame) {
             Ok(f) => {
                 let image = egui::ColorImage::from_rgb(
                     [f.image.width as usize, f.image.height as usize],
                     &f.image.rgb,
                 );
-                let tex = ctx.load_texture("camera-frame", image, egui::TextureOptions::LINEAR);
-                self.frame_texture = Some((episode.reference, frame, tex.clone()));
+                let tex = ctx.load_texture(format!("camera-{camera}"), image, egui::TextureOptions::LINEAR);
+                self.frame_textures.insert(camera.to_owned(), (episode.reference, frame, tex.clone()));
                 Some(tex)
             }
             Err(e) => {
@@ -254,12 +272,40 @@ impl GuiApp {
         self.left_panel(root);
         self.right_panel(root);
         self.bottom_panel(root);
-        let texture = self.frame_texture(ctx);
-        egui::CentralPanel::default().show(root, |ui| match &self.episode {
-            Some(ep) => episode_view::show(ui, ep, self.playback.frame, texture.as_ref(), &mut self.view),
-            None => {
+        let cameras: Vec<String> = self.episode.as_ref().map_or_else(Vec::new, |ep| {
+            let main = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned());
+            if self.all_cameras { ep.cameras.clone() } else { main.into_iter().collect() }
+        });
+        let textures: Vec<Option<egui::TextureHandle>> =
+            cameras.iter().map(|c| self.frame_texture(ctx, c)).collect();
+        egui::CentralPanel::default().show(root, |ui| {
+            let Some(ep) = &self.episode else {
                 ui.label("select an episode");
+                return;
+            };
+            if ep.cameras.len() > 1 {
+                ui.checkbox(&mut self.all_cameras, format!("all {} cameras side by side", ep.cameras.len()));
             }
+            if textures.len() <= 1 {
+                episode_view::show(
+                    ui,
+                    ep,
+                    self.playback.frame,
+                    textures.first().and_then(Option::as_ref),
+                    &mut self.view,
+                );
+                return;
+            }
+            ui.columns(textures.len(), |cols| {
+                for ((col, tex), name) in cols.iter_mut().zip(&textures).zip(&cameras) {
+                    col.label(name);
+                    if Some(name) == ep.main_camera.as_ref() {
+                        episode_view::show(col, ep, self.playback.frame, tex.as_ref(), &mut self.view);
+                    } else if let Some(t) = tex {
+                        col.add(egui::Image::new(t).shrink_to_fit());
+                    }
+                }
+            });
         });
     }
 
@@ -376,17 +422,39 @@ impl GuiApp {
 
     fn bottom_panel(&mut self, root: &mut egui::Ui) {
         let (Some(inspector), Some(ep)) = (&self.inspector, &self.episode) else { return };
-        egui::Panel::bottom("timeline").resizable(false).show(root, |ui| {
+        egui::Panel::bottom("timeline").resizable(true).default_size(300.0).show(root, |ui| {
             timeline::show(ui, ep, &mut self.playback);
-            let w_data = ep.source_summary(inspector).reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
-            heatmap::show(
-                ui,
-                ep,
-                self.playback.frame,
-                &mut self.heatmap_texture,
-                w_data,
-                &inspector.mixture.config.reliability,
-            );
+            ui.horizontal(|ui| {
+                for (tab, label) in [
+                    (BottomTab::Heatmap, "reliability heatmap"),
+                    (BottomTab::Plots, "action plots"),
+                    (BottomTab::Coverage, "coverage"),
+                    (BottomTab::Morphology, "morphology"),
+                ] {
+                    ui.selectable_value(&mut self.bottom_tab, tab, label);
+                }
+            });
+            match self.bottom_tab {
+                BottomTab::Heatmap => {
+                    let w_data =
+                        ep.source_summary(inspector).reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
+                    let params = &inspector.mixture.config.reliability;
+                    heatmap::show(ui, ep, self.playback.frame, &mut self.heatmap_texture, w_data, params);
+                }
+                BottomTab::Plots => plots::show(ui, ep, self.playback.frame, &mut self.plot_selection),
+                BottomTab::Coverage => coverage_view::show(ui, inspector),
+                BottomTab::Morphology => {
+                    let s = ep.reference.source;
+                    let name = inspector.source_name(s);
+                    match &inspector.robots[s] {
+                        Some(Ok(robot)) => morphology_view::show(ui, name, Some(&robot.graph)),
+                        Some(Err(e)) => {
+                            ui.label(format!("robot of `{name}` did not load: {e}"));
+                        }
+                        None => morphology_view::show(ui, name, None),
+                    }
+                }
+            }
         });
     }
 }
