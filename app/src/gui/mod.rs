@@ -64,7 +64,7 @@ pub struct GuiApp {
 }
 
 /// The views under the timeline.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum BottomTab {
     Heatmap,
     Plots,
@@ -459,6 +459,33 @@ impl GuiApp {
     }
 }
 
+/// The UI state kept between runs (eframe storage): layout choices, not data.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Persisted {
+    bottom_tab: BottomTab,
+    all_cameras: bool,
+    speed: f32,
+    smoothed: bool,
+}
+
+impl GuiApp {
+    fn persisted(&self) -> Persisted {
+        Persisted {
+            bottom_tab: self.bottom_tab,
+            all_cameras: self.all_cameras,
+            speed: self.playback.speed,
+            smoothed: self.plot_selection.smoothed,
+        }
+    }
+
+    fn restore(&mut self, p: Persisted) {
+        self.bottom_tab = p.bottom_tab;
+        self.all_cameras = p.all_cameras;
+        self.playback.speed = p.speed;
+        self.plot_selection.smoothed = p.smoothed;
+    }
+}
+
 impl std::fmt::Debug for GuiApp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GuiApp")
@@ -472,6 +499,10 @@ impl eframe::App for GuiApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         GuiApp::ui(self, ui);
     }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, eframe::APP_KEY, &self.persisted());
+    }
 }
 
 /// `acego-view [PATH]`: the GUI window.
@@ -481,7 +512,52 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };
-    eframe::run_native("acego-view", options, Box::new(move |_cc| Ok(Box::new(GuiApp::new(path)))))
-        .map_err(|e| anyhow::anyhow!("cannot start the GUI: {e}"))?;
+    eframe::run_native(
+        "acego-view",
+        options,
+        Box::new(move |cc| {
+            let mut app = GuiApp::new(path);
+            if let Some(p) = cc.storage.and_then(|s| eframe::get_value::<Persisted>(s, eframe::APP_KEY)) {
+                app.restore(p);
+            }
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("cannot start the GUI: {e}"))?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Default)]
+    struct MemoryStorage(std::collections::HashMap<String, String>);
+
+    impl eframe::Storage for MemoryStorage {
+        fn get_string(&self, key: &str) -> Option<String> {
+            self.0.get(key).cloned()
+        }
+        fn set_string(&mut self, key: &str, value: String) {
+            self.0.insert(key.to_owned(), value);
+        }
+        fn remove_string(&mut self, key: &str) {
+            self.0.remove(key);
+        }
+        fn flush(&mut self) {}
+    }
+
+    #[test]
+    fn ui_state_survives_a_restart() {
+        let mut app = GuiApp::new_empty();
+        app.bottom_tab = BottomTab::Coverage;
+        app.all_cameras = true;
+        app.playback.speed = 2.0;
+        let mut storage = MemoryStorage::default();
+        eframe::App::save(&mut app, &mut storage);
+        let mut fresh = GuiApp::new_empty();
+        fresh.restore(eframe::get_value(&storage, eframe::APP_KEY).expect("saved"));
+        assert_eq!(fresh.persisted(), app.persisted());
+        assert_eq!(fresh.bottom_tab, BottomTab::Coverage);
+    }
 }
