@@ -11,6 +11,7 @@ pub mod inspector;
 pub mod morphology_view;
 pub mod plots;
 pub mod qc_panel;
+pub mod scene3d;
 pub mod sources_panel;
 pub mod style;
 pub mod timeline;

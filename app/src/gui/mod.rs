@@ -61,6 +61,19 @@ pub struct GuiApp {
     plot_selection: PlotSelection,
     /// Show every camera stream side by side (in sync) instead of the overlay camera only.
     all_cameras: bool,
+    /// The window's wgpu device (absent in tests without a window): the 3D view needs it.
+    render_state: Option<egui_wgpu::RenderState>,
+    scene: Option<Scene3d>,
+}
+
+/// The 3D view's renderer, its egui texture and the orbit camera.
+struct Scene3d {
+    renderer: acego_viewers::scene3d::SceneRenderer,
+    texture: Option<egui::TextureId>,
+    camera: Option<acego_viewers::scene3d::OrbitCamera>,
+    primitives: acego_viewers::scene3d::Primitives,
+    /// The episode the camera was framed for.
+    framed: Option<EpisodeRef>,
 }
 
 /// The views under the timeline.
@@ -70,6 +83,7 @@ pub enum BottomTab {
     Plots,
     Coverage,
     Morphology,
+    Scene3d,
 }
 
 impl GuiApp {
@@ -95,6 +109,8 @@ impl GuiApp {
             bottom_tab: BottomTab::Heatmap,
             plot_selection: PlotSelection::default(),
             all_cameras: false,
+            render_state: None,
+            scene: None,
         }
     }
 
@@ -430,6 +446,7 @@ impl GuiApp {
                     (BottomTab::Plots, "action plots"),
                     (BottomTab::Coverage, "coverage"),
                     (BottomTab::Morphology, "morphology"),
+                    (BottomTab::Scene3d, "3D"),
                 ] {
                     ui.selectable_value(&mut self.bottom_tab, tab, label);
                 }
@@ -443,6 +460,21 @@ impl GuiApp {
                 }
                 BottomTab::Plots => plots::show(ui, ep, self.playback.frame, &mut self.plot_selection),
                 BottomTab::Coverage => coverage_view::show(ui, inspector),
+                BottomTab::Scene3d => match &self.render_state {
+                    Some(rs) => {
+                        let scene = self.scene.get_or_insert_with(|| Scene3d {
+                            renderer: acego_viewers::scene3d::SceneRenderer::new(&rs.device),
+                            texture: None,
+                            camera: None,
+                            primitives: Default::default(),
+                            framed: None,
+                        });
+                        show_scene(ui, rs, scene, inspector, ep, self.playback.frame);
+                    }
+                    None => {
+                        ui.label("the 3D view needs the window's wgpu renderer");
+                    }
+                },
                 BottomTab::Morphology => {
                     let s = ep.reference.source;
                     let name = inspector.source_name(s);
@@ -496,13 +528,63 @@ impl std::fmt::Debug for GuiApp {
 }
 
 impl eframe::App for GuiApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        if self.render_state.is_none() {
+            self.render_state = frame.wgpu_render_state().cloned();
+        }
         GuiApp::ui(self, ui);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, eframe::APP_KEY, &self.persisted());
     }
+}
+
+/// Render the episode's 3D scene offscreen and show it; drag orbits, right-drag pans,
+/// scroll zooms.
+fn show_scene(
+    ui: &mut egui::Ui,
+    rs: &egui_wgpu::RenderState,
+    s: &mut Scene3d,
+    inspector: &Inspector,
+    ep: &EpisodeData,
+    frame: usize,
+) {
+    let (scene, up) = acego_viewers::scene3d::episode_scene(inspector, ep, frame, &s.primitives);
+    if s.framed != Some(ep.reference) || s.camera.is_none() {
+        s.camera = Some(acego_viewers::scene3d::OrbitCamera::framing(&scene, up));
+        s.framed = Some(ep.reference);
+    }
+    let size = ui.available_size().max(egui::vec2(64.0, 64.0));
+    let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+    let camera = s.camera.as_mut().expect("framed above");
+    camera.interact(&response, ui);
+    let ppp = ui.ctx().pixels_per_point();
+    let px = [(rect.width() * ppp) as u32, (rect.height() * ppp) as u32];
+    let view = s.renderer.render(&rs.device, &rs.queue, &scene, camera, px);
+    let mut renderer = rs.renderer.write();
+    let id = match s.texture {
+        Some(id) => {
+            renderer.update_egui_texture_from_wgpu_texture(
+                &rs.device,
+                &view,
+                egui_wgpu::wgpu::FilterMode::Linear,
+                id,
+            );
+            id
+        }
+        None => {
+            let id = renderer.register_native_texture(&rs.device, &view, egui_wgpu::wgpu::FilterMode::Linear);
+            s.texture = Some(id);
+            id
+        }
+    };
+    ui.painter().image(
+        id,
+        rect,
+        egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+        egui::Color32::WHITE,
+    );
 }
 
 /// `acego-view [PATH]`: the GUI window.
