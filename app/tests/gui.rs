@@ -5,7 +5,6 @@
 use std::sync::Arc;
 
 use acego_core::qc::{Rule, Verdict};
-use acego_loaders::MemorySource;
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, scan};
 use acego_view::gui::GuiApp;
@@ -15,11 +14,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 
 fn demo_app() -> GuiApp {
-    let built = acego_loaders::demo::build().unwrap();
-    let mut files = MemorySource::new();
-    for (p, b) in &built.files {
-        files.insert(p, b.clone());
-    }
+    let (_, files) = acego_loaders::demo::in_memory().unwrap();
     let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
     GuiApp::with_inspector(Inspector::new(m, s))

@@ -27,14 +27,7 @@ const PROMISED: [(&str, usize, &str); 11] = [
 /// Generated once for both tests (rendering ~3,000 frames takes a while in debug builds).
 fn demo_files() -> &'static (demo::Demo, MemorySource) {
     static DEMO: OnceLock<(demo::Demo, MemorySource)> = OnceLock::new();
-    DEMO.get_or_init(|| {
-        let built = demo::build().expect("demo builds");
-        let mut files = MemorySource::new();
-        for (path, bytes) in &built.files {
-            files.insert(path, bytes.clone());
-        }
-        (built, files)
-    })
+    DEMO.get_or_init(|| demo::in_memory().expect("demo builds"))
 }
 
 fn same(a: f64, b: f64) -> bool {

@@ -12,11 +12,7 @@ use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
 fn scanned() -> &'static (Mixture, MixtureScan) {
     static S: OnceLock<(Mixture, MixtureScan)> = OnceLock::new();
     S.get_or_init(|| {
-        let built = demo::build().unwrap();
-        let mut files = MemorySource::new();
-        for (p, b) in &built.files {
-            files.insert(p, b.clone());
-        }
+        let (_, files) = demo::in_memory().unwrap();
         let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
         let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
         (m, s)

@@ -4,7 +4,6 @@
 use std::sync::{Arc, OnceLock};
 
 use acego_core::qc::Verdict;
-use acego_loaders::MemorySource;
 use acego_loaders::config::MixtureConfig;
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
@@ -16,11 +15,7 @@ use acego_viewers::inspector::Inspector;
 fn demo() -> Inspector {
     static SCANNED: OnceLock<(Mixture, MixtureScan)> = OnceLock::new();
     let (m, s) = SCANNED.get_or_init(|| {
-        let built = acego_loaders::demo::build().unwrap();
-        let mut files = MemorySource::new();
-        for (p, b) in &built.files {
-            files.insert(p, b.clone());
-        }
+        let (_, files) = acego_loaders::demo::in_memory().unwrap();
         let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
         let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
         (m, s)

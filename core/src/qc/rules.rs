@@ -179,6 +179,16 @@ fn spike_fires(table: &StatsTable, i: usize, t: &QcThresholds) -> bool {
         | table.spike_exceeds(i, 1, t.spike_sigma, t.spike_fraction)
 }
 
+/// A measured statistic against its threshold: NaN (the statistic does not exist for this
+/// episode) is "not applicable", otherwise the rule fires when `fires(value, threshold)`.
+fn judge(value: f64, threshold: f64, fires: fn(&f64, &f64) -> bool, detail: &'static str) -> Check {
+    if value.is_nan() {
+        Check::NotApplicable
+    } else {
+        fire_if(fires(&value, &threshold), value, threshold, detail)
+    }
+}
+
 fn fire_if(bad: bool, value: f64, threshold: f64, detail: &'static str) -> Check {
     if bad { Check::Fire { value, threshold, detail } } else { Check::Pass { value, threshold } }
 }
@@ -231,19 +241,14 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
             fire_if(e > tol, e, tol, "timestamp step off 1/f by more than the tolerance (s)")
         }
         Rule::CompleteQuat => {
-            let e = table.rotation_error[i];
-            if na(e) {
-                return Check::NotApplicable;
-            }
-            fire_if(e > t.quat_tolerance, e, t.quat_tolerance, "rotation not unit/orthonormal")
+            judge(table.rotation_error[i], t.quat_tolerance, f64::gt, "rotation not unit/orthonormal")
         }
-        Rule::Static => {
-            let e = table.motion_energy[i];
-            if na(e) {
-                return Check::NotApplicable;
-            }
-            fire_if(e <= t.static_energy, e, t.static_energy, "no hand moves: max motion energy (m²/s²)")
-        }
+        Rule::Static => judge(
+            table.motion_energy[i],
+            t.static_energy,
+            f64::le,
+            "no hand moves: max motion energy (m²/s²)",
+        ),
         Rule::Spike => {
             if table.spike[i].iter().all(|h| h.2 < 2) {
                 return Check::NotApplicable;
@@ -290,37 +295,21 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
             }
             Check::Pass { value: d, threshold: t.bimanual_distance_min_m }
         }
-        Rule::GripperDegenerate => {
-            let s = table.gripper_spread_m[i];
-            if na(s) {
-                return Check::NotApplicable;
-            }
-            fire_if(
-                s < t.gripper_spread_min_m,
-                s,
-                t.gripper_spread_min_m,
-                "gripper spread d90 − d10 (m); made neutral",
-            )
-        }
-        Rule::Projection => {
-            let p = table.projection_fraction[i];
-            if na(p) {
-                return Check::NotApplicable;
-            }
-            fire_if(
-                p < t.projection_min_fraction,
-                p,
-                t.projection_min_fraction,
-                "fraction of active steps inside the image",
-            )
-        }
+        Rule::GripperDegenerate => judge(
+            table.gripper_spread_m[i],
+            t.gripper_spread_min_m,
+            f64::lt,
+            "gripper spread d90 − d10 (m); made neutral",
+        ),
+        Rule::Projection => judge(
+            table.projection_fraction[i],
+            t.projection_min_fraction,
+            f64::lt,
+            "fraction of active steps inside the image",
+        ),
         Rule::Sync => {
-            let o = table.sync_offset_s[i];
-            if na(o) {
-                return Check::NotApplicable;
-            }
             let max = t.sync_max_offset_frac / fps;
-            fire_if(o > max, o, max, "largest |PTS − timestamp| (s)")
+            judge(table.sync_offset_s[i], max, f64::gt, "largest |PTS − timestamp| (s)")
         }
         Rule::Caption => {
             if !t.caption_required {
@@ -329,11 +318,7 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
             fire_if(!caption_ok, 0.0, 1.0, "narration lacks a manipulation verb or an object noun")
         }
         Rule::FaceConf => {
-            let c = table.face_conf_max[i];
-            if na(c) {
-                return Check::NotApplicable;
-            }
-            fire_if(c > t.face_conf_max, c, t.face_conf_max, "face-detection confidence")
+            judge(table.face_conf_max[i], t.face_conf_max, f64::gt, "face-detection confidence")
         }
     }
 }

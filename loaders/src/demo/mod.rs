@@ -325,6 +325,16 @@ projection_min_fraction = {pm}
     )
 }
 
+/// The demo and its files as an in-memory byte source (tests, the web build).
+pub fn in_memory() -> Result<(Demo, crate::MemorySource), String> {
+    let demo = build()?;
+    let mut files = crate::MemorySource::new();
+    for (path, bytes) in &demo.files {
+        files.insert(path, bytes.clone());
+    }
+    Ok((demo, files))
+}
+
 /// Generate the whole demo in memory.
 pub fn build() -> Result<Demo, String> {
     let (human, mut episodes) = human_source()?;
