@@ -8,14 +8,17 @@ use clap::{Args, Parser, Subcommand};
 #[command(
     name = "acego-view",
     version,
-    about = "Audit mixed-source robot and egocentric human datasets (ACE-Ego-0)",
-    args_conflicts_with_subcommands = true
+    about = "Audit mixed-source robot and egocentric human datasets (ACE-Ego-0)"
 )]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
     /// Open this LeRobot folder or mixture TOML in the GUI (default: the built-in demo).
     pub path: Option<PathBuf>,
+    /// No window: for `report`, which renders offscreen (accepted for the SPEC's form
+    /// `acego-view --headless report ...`).
+    #[arg(long, global = true)]
+    pub headless: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -27,6 +30,35 @@ pub enum Command {
     Demo(DemoArgs),
     /// Run every QC rule over a mixture: per-source table, summary.json (--json), manifest.
     Qc(QcArgs),
+    /// Render the QC report offscreen: index.html, PNGs, summary.json, manifest, SARIF.
+    Report(ReportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// Output folder (replaced if it holds an earlier acego-view output).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Mixture TOML whose [qc], [reliability] and [chunking] apply instead of PATH's.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Exit 1 when any of these rules fired.
+    #[arg(long, value_name = "RULE", num_args = 1..)]
+    pub fail_on: Vec<String>,
+    /// Scan at most this many episodes per source.
+    #[arg(long, value_name = "N")]
+    pub max_episodes: Option<usize>,
+    /// Only these episodes in the per-episode pages, e.g. "ego_demo:3,7-9 robot_demo:2".
+    #[arg(long, value_name = "SPEC")]
+    pub episodes: Option<String>,
+    /// Kept episodes shown per source, so reviewers see good data too.
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub kept_samples: usize,
+    /// Also write the findings as SARIF 2.1.0 (code-scanning UIs).
+    #[arg(long, value_name = "FILE")]
+    pub sarif: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

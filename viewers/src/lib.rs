@@ -2,6 +2,7 @@
 //! the episode view (camera frame + projected trajectories), timeline, reliability heatmap,
 //! episode list, sources and QC panels, over the [`inspector::Inspector`] model.
 
+pub mod chunking_view;
 pub mod coverage_view;
 pub mod episode;
 pub mod episode_list;

@@ -3,3 +3,4 @@
 pub mod demo;
 pub mod graph;
 pub mod qc;
+pub mod report;

@@ -1,0 +1,466 @@
+//! `acego-view --headless report [PATH] --out DIR`: the inspector's views rendered offscreen
+//! (egui_kittest driving the same `acego-viewers` code on wgpu, no window or display) into
+//! a report folder: `index.html` (offline, sortable), PNGs, `summary.json`, the manifest
+//! (JSONL + Parquet) and optionally SARIF. Written atomically; exit 0 / 1 / 2.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::process::ExitCode;
+use std::rc::Rc;
+
+use acego_core::qc::{Rule, Verdict};
+use acego_loaders::frames::FrameReader;
+use acego_loaders::manifest;
+use acego_loaders::output::write_tree_atomic;
+use acego_loaders::scan::ScanOptions;
+use acego_viewers::episode::EpisodeData;
+use acego_viewers::episode_view::{self, ImageView};
+use acego_viewers::inspector::{EpisodeRef, Inspector};
+use acego_viewers::scene3d::{OrbitCamera, Primitives, SceneRenderer};
+use acego_viewers::{chunking_view, coverage_view, heatmap, qc_panel};
+use egui_kittest::Harness;
+use image::RgbaImage;
+
+use crate::cli::ReportArgs;
+use crate::commands::qc::{TOOL_VERSION, check, ensure_outside_sources, gate, parse_fail_on};
+
+/// Frames per contact sheet.
+const SHEET_FRAMES: usize = 6;
+const FRAME_SIZE: [f32; 2] = [400.0, 320.0];
+
+/// The view being drawn by the offscreen harness.
+type View<'a> = Box<dyn FnMut(&mut egui::Ui) + 'a>;
+
+/// One offscreen egui + wgpu harness for the whole report (one device, not one per picture).
+struct Offscreen<'a> {
+    harness: Harness<'a, Option<View<'a>>>,
+}
+
+impl<'a> Offscreen<'a> {
+    fn new() -> Self {
+        let harness = Harness::builder().with_size([900.0, 600.0]).wgpu().build_ui_state(
+            |ui, view: &mut Option<View<'a>>| {
+                egui::CentralPanel::default().show(ui, |ui| {
+                    if let Some(v) = view.as_mut() {
+                        v(ui);
+                    }
+                });
+            },
+            None,
+        );
+        Self { harness }
+    }
+
+    /// Render one view at `size` points.
+    fn render(&mut self, size: [f32; 2], view: impl FnMut(&mut egui::Ui) + 'a) -> Result<RgbaImage, String> {
+        *self.harness.state_mut() = Some(Box::new(view));
+        self.harness.set_size(egui::vec2(size[0], size[1]));
+        self.harness.run();
+        let image = self.harness.render().map_err(|e| {
+            format!("offscreen rendering failed (is a wgpu adapter such as Mesa lavapipe installed?): {e}")
+        });
+        *self.harness.state_mut() = None;
+        image
+    }
+}
+
+fn png(img: &RgbaImage) -> Vec<u8> {
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new(&mut out);
+    let _ = image::ImageEncoder::write_image(
+        encoder,
+        img.as_raw(),
+        img.width(),
+        img.height(),
+        image::ExtendedColorType::Rgba8,
+    );
+    out
+}
+
+/// Steps to show for an episode: where its rules fire (spike, NaN, off-image steps),
+/// else evenly spaced.
+fn sheet_steps(data: &EpisodeData) -> Vec<usize> {
+    let mut steps: Vec<usize> = data.markers.iter().map(|m| m.step).collect();
+    steps.dedup();
+    if steps.len() > SHEET_FRAMES {
+        let stride = steps.len() as f64 / SHEET_FRAMES as f64;
+        steps = (0..SHEET_FRAMES).map(|k| steps[(k as f64 * stride) as usize]).collect();
+    }
+    if steps.is_empty() {
+        let len = data.len().max(1);
+        steps = (0..SHEET_FRAMES).map(|k| k * (len - 1) / (SHEET_FRAMES - 1)).collect();
+    }
+    steps
+}
+
+/// The overlay view at each step, tiled 3 wide.
+fn contact_sheet(
+    off: &mut Offscreen<'_>,
+    inspector: &Inspector,
+    data: &Rc<EpisodeData>,
+    frames: &mut FrameReader,
+) -> Result<RgbaImage, String> {
+    let source = &inspector.mixture.sources[data.reference.source];
+    let camera = data.main_camera.clone().or_else(|| data.cameras.first().cloned());
+    let mut tiles = Vec::new();
+    for t in sheet_steps(data) {
+        let frame = camera.as_ref().and_then(|c| frames.frame(source, &data.loaded, c, t).ok());
+        let image = frame.map(|f| {
+            egui::ColorImage::from_rgb([f.image.width as usize, f.image.height as usize], &f.image.rgb)
+        });
+        let mut texture: Option<egui::TextureHandle> = None;
+        let data = Rc::clone(data);
+        let tile = off.render(FRAME_SIZE, move |ui| {
+            if texture.is_none() {
+                texture =
+                    image.clone().map(|i| ui.ctx().load_texture("frame", i, egui::TextureOptions::LINEAR));
+            }
+            ui.label(format!("step {t}  (t = {:.2} s)", t as f64 / data.fps_hz));
+            episode_view::show(ui, &data, t, texture.as_ref(), &mut ImageView::default());
+        })?;
+        tiles.push(tile);
+    }
+    let (w, h) = (FRAME_SIZE[0] as u32, FRAME_SIZE[1] as u32);
+    let cols = 3u32;
+    let rows = (tiles.len() as u32).div_ceil(cols);
+    let mut sheet = RgbaImage::from_pixel(cols * w, rows * h, image::Rgba([20, 20, 20, 255]));
+    for (k, tile) in tiles.iter().enumerate() {
+        let (x, y) = ((k as u32 % cols) * w, (k as u32 / cols) * h);
+        image::imageops::overlay(&mut sheet, tile, i64::from(x), i64::from(y));
+    }
+    Ok(sheet)
+}
+
+fn heatmap_png(
+    off: &mut Offscreen<'_>,
+    inspector: &Inspector,
+    data: &Rc<EpisodeData>,
+) -> Result<RgbaImage, String> {
+    let w_data = data.source_summary(inspector).reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
+    let params = inspector.mixture.config.reliability;
+    let mut texture = None;
+    let data = Rc::clone(data);
+    off.render([900.0, 240.0], move |ui| heatmap::show(ui, &data, 0, &mut texture, w_data, &params))
+}
+
+/// Each robot source's URDF at the zero pose, rendered by the 3D view's renderer.
+fn robot_renders(inspector: &Inspector) -> Vec<(String, Vec<u8>)> {
+    let robots: Vec<(usize, &acego_loaders::robot::LoadedRobot)> = inspector
+        .robots
+        .iter()
+        .enumerate()
+        .filter_map(|(s, r)| Some((s, r.as_ref()?.as_ref().ok()?)))
+        .collect();
+    if robots.is_empty() {
+        return Vec::new();
+    }
+    let rs =
+        egui_kittest::wgpu::create_render_state(egui_kittest::wgpu::default_wgpu_setup(), Default::default());
+    let mut renderer = SceneRenderer::new(&rs.device);
+    let primitives = Primitives::default();
+    robots
+        .into_iter()
+        .filter_map(|(s, robot)| {
+            let (scene, _) = acego_viewers::scene3d::robot_scene(robot, &Default::default(), &primitives);
+            renderer.render(
+                &rs.device,
+                &rs.queue,
+                &scene,
+                &OrbitCamera::framing(&scene, [0.0, 0.0, 1.0]),
+                [640, 480],
+            );
+            let (w, h, rgba) = renderer.read_back(&rs.device, &rs.queue)?;
+            let img = RgbaImage::from_raw(w, h, rgba)?;
+            Some((format!("robot_{}.png", inspector.source_name(s)), png(&img)))
+        })
+        .collect()
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+fn num(v: f64) -> String {
+    if v.is_finite() { format!("{v:.4}") } else { "—".to_owned() }
+}
+
+/// `--episodes` filter: `SOURCE:I,J-K` items separated by spaces or commas of one source
+/// (`ego_demo:3,7-9`), or plain indices for every source.
+fn episode_filter(spec: Option<&str>) -> impl Fn(&str, u32) -> bool + '_ {
+    move |source: &str, index: u32| {
+        let Some(spec) = spec else { return true };
+        spec.split_whitespace().any(|item| {
+            let (src, list) = item.split_once(':').map_or((None, item), |(s, l)| (Some(s), l));
+            src.is_none_or(|s| s == source)
+                && list.split(',').any(|r| match r.split_once('-') {
+                    Some((a, b)) => {
+                        a.parse::<u32>().is_ok_and(|a| a <= index)
+                            && b.parse::<u32>().is_ok_and(|b| index <= b)
+                    }
+                    None => r.parse::<u32>().is_ok_and(|i| i == index),
+                })
+        })
+    }
+}
+
+/// SARIF 2.1.0: one result per rule that fired on an episode.
+fn sarif(rows: &[manifest::ManifestRow]) -> serde_json::Value {
+    let results: Vec<serde_json::Value> = rows
+        .iter()
+        .flat_map(|r| {
+            r.reasons.iter().map(move |reason| {
+                serde_json::json!({
+                    "ruleId": reason.rule,
+                    "level": if r.verdict == "reject" { "error" } else { "warning" },
+                    "message": {"text": format!("{} episode {}: {} (value {}, threshold {})", r.source, r.episode_index, reason.detail, num(reason.value), num(reason.threshold))},
+                    "locations": [{"physicalLocation": {"artifactLocation": {"uri": format!("{}/episode/{}", r.source, r.episode_index)}}}],
+                })
+            })
+        })
+        .collect();
+    let rules: Vec<serde_json::Value> = Rule::ALL
+        .iter()
+        .map(|r| serde_json::json!({"id": r.id(), "shortDescription": {"text": r.description()}}))
+        .collect();
+    serde_json::json!({
+        "version": "2.1.0",
+        "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
+        "runs": [{"tool": {"driver": {"name": "acego-view", "version": env!("CARGO_PKG_VERSION"), "rules": rules}}, "results": results}],
+    })
+}
+
+pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
+    let fail_on = parse_fail_on(&args.fail_on)?;
+    let mixture = crate::open::open(args.path.as_deref(), args.config.as_deref())?;
+    ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
+    let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
+    let checked = check(mixture, &options);
+    let summary_json =
+        manifest::summary_json(&checked.mixture, &checked.evaluation, &checked.rows, TOOL_VERSION);
+    let jsonl = manifest::manifest_jsonl(&checked.mixture, &checked.rows, TOOL_VERSION);
+    let parquet = manifest::manifest_parquet(&checked.mixture, &checked.rows, TOOL_VERSION)
+        .map_err(|e| anyhow::anyhow!(e))?;
+    let evaluation = checked.evaluation.clone();
+    let rows = checked.rows.clone();
+    let inspector = Inspector::new(checked.mixture, checked.scan);
+    let mut files: Vec<(String, Vec<u8>)> = vec![
+        ("summary.json".into(), serde_json::to_vec_pretty(&summary_json)?),
+        ("manifest.jsonl".into(), jsonl),
+        ("manifest.parquet".into(), parquet),
+    ];
+    // Per-mixture views.
+    let mut off = Offscreen::new();
+    let coverage =
+        off.render([900.0, 480.0], |ui| coverage_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
+    files.push(("coverage.png".into(), png(&coverage)));
+    let counts = off
+        .render([700.0, 520.0], |ui| qc_panel::verdict_counts(ui, &inspector))
+        .map_err(anyhow::Error::msg)?;
+    files.push(("qc_counts.png".into(), png(&counts)));
+    let chunks =
+        off.render([900.0, 360.0], |ui| chunking_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
+    files.push(("chunking.png".into(), png(&chunks)));
+    files.extend(robot_renders(&inspector));
+    let keep = episode_filter(args.episodes.as_deref());
+    let mut frames = FrameReader::new();
+    let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut sections = String::new();
+    let total = inspector.episodes.len();
+    for (k, e) in inspector.episodes.clone().into_iter().enumerate() {
+        eprint!("\rrendering {}/{total}", k + 1);
+        let name = inspector.source_name(e.source).to_owned();
+        let index = inspector.scan.table.episode_index[e.row];
+        if !keep(&name, index) {
+            continue;
+        }
+        let verdict = evaluation.rows[e.row].verdict;
+        // Flagged episodes always; a few kept ones per source so reviewers see good data.
+        if verdict == Verdict::Keep {
+            let n = kept_samples.entry(e.source).or_default();
+            if *n >= args.kept_samples {
+                continue;
+            }
+            *n += 1;
+        }
+        sections += &episode_section(&mut off, &inspector, e, &rows[e.row], &mut frames, &mut files);
+    }
+    eprintln!();
+    files.push(("index.html".into(), index_html(&inspector, &evaluation, &rows, &sections).into_bytes()));
+    if let Some(path) = &args.sarif {
+        acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;
+    }
+    write_tree_atomic(&args.out, &files)?;
+    eprintln!("report: {}", args.out.join("index.html").display());
+    Ok(gate(&evaluation, &fail_on))
+}
+
+/// The PNGs and the HTML section of one episode (an error is shown in its place).
+fn episode_section(
+    off: &mut Offscreen<'_>,
+    inspector: &Inspector,
+    e: EpisodeRef,
+    row: &manifest::ManifestRow,
+    frames: &mut FrameReader,
+    files: &mut Vec<(String, Vec<u8>)>,
+) -> String {
+    let stem = format!("episodes/{}_{:06}", row.source, row.episode_index);
+    let mut html = format!(
+        "<section id=\"{}\"><h3>{} episode {} — <span class=\"{}\">{}</span></h3>",
+        esc(&stem),
+        esc(&row.source),
+        row.episode_index,
+        row.verdict,
+        row.verdict
+    );
+    let task = inspector
+        .scan
+        .table
+        .tasks
+        .get(inspector.scan.table.task[e.row] as usize)
+        .cloned()
+        .unwrap_or_default();
+    let _ = write!(html, "<p>“{}” · {:.1} s</p>", esc(&task), inspector.scan.table.duration_s[e.row]);
+    if !row.reasons.is_empty() {
+        html += "<table><tr><th>rule</th><th>value</th><th>threshold</th><th>why</th></tr>";
+        for r in &row.reasons {
+            let _ = write!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                r.rule,
+                num(r.value),
+                num(r.threshold),
+                esc(&r.detail)
+            );
+        }
+        html += "</table>";
+    }
+    match EpisodeData::load(inspector, e) {
+        Err(err) => {
+            let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err));
+        }
+        Ok(data) => {
+            let data = Rc::new(data);
+            let sheet = contact_sheet(off, inspector, &data, frames);
+            let heat = heatmap_png(off, inspector, &data);
+            for (suffix, image) in [("sheet", sheet), ("heatmap", heat)] {
+                match image {
+                    Ok(img) => {
+                        let file = format!("{stem}_{suffix}.png");
+                        let _ = write!(html, "<img src=\"{}\" alt=\"{suffix}\">", esc(&file));
+                        files.push((file, png(&img)));
+                    }
+                    Err(err) => {
+                        let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err));
+                    }
+                }
+            }
+        }
+    }
+    html + "</section>\n"
+}
+
+fn robot_imgs(inspector: &Inspector) -> String {
+    let mut out = String::new();
+    for (s, r) in inspector.robots.iter().enumerate() {
+        let name = inspector.source_name(s);
+        match r {
+            Some(Ok(robot)) => {
+                let _ = write!(
+                    out,
+                    "<h2>Robot of {0}: {1}</h2><img src=\"robot_{0}.png\" alt=\"{1}\">",
+                    esc(name),
+                    esc(&robot.name)
+                );
+            }
+            Some(Err(e)) => {
+                let _ = write!(out, "<p class=\"error\">robot of {}: {}</p>", esc(name), esc(e));
+            }
+            None => {}
+        }
+    }
+    out
+}
+
+fn index_html(
+    inspector: &Inspector,
+    evaluation: &acego_core::qc::Evaluation,
+    rows: &[manifest::ManifestRow],
+    sections: &str,
+) -> String {
+    let mut cards = String::new();
+    for (s, c) in evaluation.sources.iter().enumerate() {
+        let summary = &inspector.summary.sources[s];
+        let share = summary
+            .reliability
+            .as_ref()
+            .map_or("—".to_owned(), |r| format!("{:.1}%", 100.0 * r.signal_share));
+        let per_rule: Vec<String> = Rule::ALL
+            .iter()
+            .filter(|r| c.per_rule[**r as usize] > 0)
+            .map(|r| format!("{} {}", r.id(), c.per_rule[*r as usize]))
+            .collect();
+        let _ = write!(
+            cards,
+            "<div class=\"card\"><h3>{}</h3><p>{} · {} Hz · H_d {} · {} episodes · {:.3} h</p><p>kept {} · rejected {} · fix-up {} · signal share {}</p><p>{}</p></div>",
+            esc(inspector.source_name(s)),
+            summary.kind.as_str(),
+            summary.fps_hz,
+            summary.horizon_steps,
+            c.episodes,
+            c.hours,
+            c.kept,
+            c.rejected,
+            c.fixup,
+            share,
+            esc(&per_rule.join(", "))
+        );
+    }
+    let mut table = String::from(
+        "<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>hours</th><th>reasons</th></tr></thead><tbody>",
+    );
+    for r in rows {
+        let reasons: Vec<&str> = r.reasons.iter().map(|x| x.rule).collect();
+        let link = format!("episodes/{}_{:06}", r.source, r.episode_index);
+        let _ = write!(
+            table,
+            "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td></tr>",
+            esc(&r.source),
+            esc(&link),
+            r.episode_index,
+            r.verdict,
+            r.verdict,
+            r.hours,
+            reasons.join(", ")
+        );
+    }
+    table += "</tbody></table>";
+    format!(
+        r#"<!doctype html><html><head><meta charset="utf-8"><title>acego-view report</title><style>
+body{{font-family:sans-serif;background:#16181c;color:#ddd;margin:24px}} a{{color:#7ab}}
+.card{{display:inline-block;vertical-align:top;background:#22252b;padding:8px 16px;margin:4px;border-radius:6px}}
+table{{border-collapse:collapse;margin:8px 0}} td,th{{border:1px solid #333;padding:3px 8px}} th{{cursor:pointer;background:#22252b}}
+.keep{{color:#5b5}} .reject{{color:#e55}} .fixup{{color:#eb3}} .error{{color:#e55}} img{{max-width:100%;margin:4px 0;display:block}}
+section{{border-top:1px solid #333;margin-top:16px}}
+</style></head><body>
+<h1>acego-view QC report</h1><p>{tool} · thresholds in <a href="summary.json">summary.json</a> · manifest <a href="manifest.jsonl">JSONL</a> / <a href="manifest.parquet">Parquet</a></p>
+<h2>Sources</h2>{cards}
+<h2>Coverage</h2><img src="coverage.png" alt="coverage">
+<h2>Time-aligned chunking</h2><img src="chunking.png" alt="batch keys">
+<h2>Verdicts</h2><img src="qc_counts.png" alt="verdict counts">
+{robots}
+<h2>Episodes</h2><p>Click a column to sort.</p>{table}
+<h2>Flagged episodes and a sample of kept ones</h2>{sections}
+<script>
+document.querySelectorAll('#episodes th').forEach((th, col) => th.addEventListener('click', () => {{
+  const body = th.closest('table').tBodies[0];
+  const rows = [...body.rows];
+  const asc = th.dataset.asc !== '1'; th.dataset.asc = asc ? '1' : '0';
+  const key = r => {{ const t = r.cells[col].innerText; const n = parseFloat(t); return isNaN(n) ? t : n; }};
+  rows.sort((a, b) => (key(a) > key(b) ? 1 : key(a) < key(b) ? -1 : 0) * (asc ? 1 : -1));
+  rows.forEach(r => body.appendChild(r));
+}}));
+</script></body></html>"#,
+        tool = TOOL_VERSION,
+        robots = robot_imgs(inspector),
+    )
+}
