@@ -35,45 +35,79 @@ pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
 /// existing `dir` is replaced only when it is empty or was written by acego-view (it holds
 /// [`MARKER`]), so a user's own folder is never deleted.
 pub fn write_tree_atomic(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), LoadError> {
-    if dir.exists() {
-        let empty = std::fs::read_dir(dir).map_err(|e| io(dir, &e))?.next().is_none();
-        if !empty && !dir.join(MARKER).exists() {
-            return Err(LoadError::file(
-                dir.display().to_string(),
-                "exists and was not written by acego-view; refusing to replace it (choose another --out)",
-            ));
-        }
+    let mut tree = TreeWriter::new(dir)?;
+    for (rel, bytes) in files {
+        tree.add(rel, bytes)?;
     }
-    let tmp = sibling(dir, "tmp");
-    let _ = std::fs::remove_dir_all(&tmp);
-    let build = || -> Result<(), LoadError> {
-        for (rel, bytes) in files {
-            if rel.split('/').any(|p| p == ".." || p.is_empty()) {
-                return Err(LoadError::file(rel.clone(), "not a relative path inside the output"));
+    tree.finish()
+}
+
+/// A folder written file by file into a temporary sibling and swapped into place by
+/// [`TreeWriter::finish`], so large outputs (report PNGs) stream to disk instead of
+/// accumulating in memory, and a failed run leaves the previous output untouched.
+#[derive(Debug)]
+pub struct TreeWriter {
+    dir: PathBuf,
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl TreeWriter {
+    /// Refuses (before writing anything) a `dir` that exists, is not empty and was not
+    /// written by acego-view.
+    pub fn new(dir: &Path) -> Result<Self, LoadError> {
+        if dir.exists() {
+            let empty = std::fs::read_dir(dir).map_err(|e| io(dir, &e))?.next().is_none();
+            if !empty && !dir.join(MARKER).exists() {
+                return Err(LoadError::file(
+                    dir.display().to_string(),
+                    "exists and was not written by acego-view; refusing to replace it (choose another --out)",
+                ));
             }
-            let path = tmp.join(rel);
-            if let Some(parent) = path.parent() {
-                std::fs::create_dir_all(parent).map_err(|e| io(parent, &e))?;
-            }
-            std::fs::write(&path, bytes).map_err(|e| io(&path, &e))?;
         }
-        let marker = tmp.join(MARKER);
-        std::fs::write(&marker, b"written by acego-view; safe to replace\n").map_err(|e| io(&marker, &e))
-    };
-    if let Err(e) = build() {
+        let tmp = sibling(dir, "tmp");
         let _ = std::fs::remove_dir_all(&tmp);
-        return Err(e);
+        std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, &e))?;
+        Ok(Self { dir: dir.to_path_buf(), tmp, done: false })
     }
-    if dir.exists() {
-        let old = sibling(dir, "old");
-        std::fs::rename(dir, &old).map_err(|e| io(dir, &e))?;
-        std::fs::rename(&tmp, dir).map_err(|e| io(dir, &e))?;
-        let _ = std::fs::remove_dir_all(&old);
-    } else {
-        if let Some(parent) = dir.parent().filter(|d| !d.as_os_str().is_empty()) {
+
+    /// Write one file (a relative `/`-separated path inside the output).
+    pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), LoadError> {
+        if rel.split('/').any(|p| p == ".." || p.is_empty()) {
+            return Err(LoadError::file(rel.to_owned(), "not a relative path inside the output"));
+        }
+        let path = self.tmp.join(rel);
+        if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(|e| io(parent, &e))?;
         }
-        std::fs::rename(&tmp, dir).map_err(|e| io(dir, &e))?;
+        std::fs::write(&path, bytes).map_err(|e| io(&path, &e))
     }
-    Ok(())
+
+    /// Mark the folder as acego-view's and swap it in place of `dir`.
+    pub fn finish(mut self) -> Result<(), LoadError> {
+        self.add(MARKER, b"written by acego-view; safe to replace\n")?;
+        let dir = self.dir.clone();
+        if dir.exists() {
+            let old = sibling(&dir, "old");
+            std::fs::rename(&dir, &old).map_err(|e| io(&dir, &e))?;
+            std::fs::rename(&self.tmp, &dir).map_err(|e| io(&dir, &e))?;
+            let _ = std::fs::remove_dir_all(&old);
+        } else {
+            if let Some(parent) = dir.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(parent).map_err(|e| io(parent, &e))?;
+            }
+            std::fs::rename(&self.tmp, &dir).map_err(|e| io(&dir, &e))?;
+        }
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for TreeWriter {
+    /// An unfinished output is removed, never half-swapped in.
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
 }

@@ -11,7 +11,7 @@ use std::rc::Rc;
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::frames::FrameReader;
 use acego_loaders::manifest;
-use acego_loaders::output::write_tree_atomic;
+use acego_loaders::output::TreeWriter;
 use acego_loaders::scan::ScanOptions;
 use acego_viewers::episode::EpisodeData;
 use acego_viewers::episode_view::{self, ImageView};
@@ -243,24 +243,27 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let evaluation = checked.evaluation.clone();
     let rows = checked.rows.clone();
     let inspector = Inspector::new(checked.mixture, checked.scan);
-    let mut files: Vec<(String, Vec<u8>)> = vec![
-        ("summary.json".into(), serde_json::to_vec_pretty(&summary_json)?),
-        ("manifest.jsonl".into(), jsonl),
-        ("manifest.parquet".into(), parquet),
-    ];
+    // Files stream into a temporary folder swapped in at the end: memory stays bounded
+    // however many episodes get pictures, and a failed run leaves the old report intact.
+    let mut files = TreeWriter::new(&args.out)?;
+    files.add("summary.json", &serde_json::to_vec_pretty(&summary_json)?)?;
+    files.add("manifest.jsonl", &jsonl)?;
+    files.add("manifest.parquet", &parquet)?;
     // Per-mixture views.
     let mut off = Offscreen::new();
     let coverage =
         off.render([900.0, 480.0], |ui| coverage_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
-    files.push(("coverage.png".into(), png(&coverage)));
+    files.add("coverage.png", &png(&coverage))?;
     let counts = off
         .render([700.0, 520.0], |ui| qc_panel::verdict_counts(ui, &inspector))
         .map_err(anyhow::Error::msg)?;
-    files.push(("qc_counts.png".into(), png(&counts)));
+    files.add("qc_counts.png", &png(&counts))?;
     let chunks =
         off.render([900.0, 360.0], |ui| chunking_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
-    files.push(("chunking.png".into(), png(&chunks)));
-    files.extend(robot_renders(&inspector));
+    files.add("chunking.png", &png(&chunks))?;
+    for (name, bytes) in robot_renders(&inspector) {
+        files.add(&name, &bytes)?;
+    }
     let keep = episode_filter(args.episodes.as_deref());
     let mut frames = FrameReader::new();
     let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
@@ -282,14 +285,14 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             }
             *n += 1;
         }
-        sections += &episode_section(&mut off, &inspector, e, &rows[e.row], &mut frames, &mut files);
+        sections += &episode_section(&mut off, &inspector, e, &rows[e.row], &mut frames, &mut files)?;
     }
     eprintln!();
-    files.push(("index.html".into(), index_html(&inspector, &evaluation, &rows, &sections).into_bytes()));
+    files.add("index.html", index_html(&inspector, &evaluation, &rows, &sections).as_bytes())?;
     if let Some(path) = &args.sarif {
         acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;
     }
-    write_tree_atomic(&args.out, &files)?;
+    files.finish()?;
     eprintln!("report: {}", args.out.join("index.html").display());
     Ok(gate(&evaluation, &fail_on))
 }
@@ -301,8 +304,8 @@ fn episode_section(
     e: EpisodeRef,
     row: &manifest::ManifestRow,
     frames: &mut FrameReader,
-    files: &mut Vec<(String, Vec<u8>)>,
-) -> String {
+    files: &mut TreeWriter,
+) -> Result<String, acego_loaders::LoadError> {
     let stem = format!("episodes/{}_{:06}", row.source, row.episode_index);
     let mut html = format!(
         "<section id=\"{}\"><h3>{} episode {} — <span class=\"{}\">{}</span></h3>",
@@ -347,7 +350,7 @@ fn episode_section(
                     Ok(img) => {
                         let file = format!("{stem}_{suffix}.png");
                         let _ = write!(html, "<img src=\"{}\" alt=\"{suffix}\">", esc(&file));
-                        files.push((file, png(&img)));
+                        files.add(&file, &png(&img))?;
                     }
                     Err(err) => {
                         let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err));
@@ -356,7 +359,7 @@ fn episode_section(
             }
         }
     }
-    html + "</section>\n"
+    Ok(html + "</section>\n")
 }
 
 fn robot_imgs(inspector: &Inspector) -> String {
