@@ -88,7 +88,8 @@ fn report_bad_input_and_lerobot_datasets() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
     let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(err.lines().any(|l| l.starts_with("error: ") && l.contains("/no/such/dataset")), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: ") && err.contains("/no/such/dataset"), "{err}");
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/lerobot/synthetic_bimanual_v30");
     if !Path::new(dir).exists() {
         eprintln!("skipping: {dir} is absent");

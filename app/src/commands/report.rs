@@ -250,7 +250,10 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     files.add("manifest.jsonl", &jsonl)?;
     files.add("manifest.parquet", &parquet)?;
     // Per-mixture views.
-    let mut off = Offscreen::new();
+    // egui_kittest panics when no wgpu adapter exists; turn that into a clear error.
+    let mut off = std::panic::catch_unwind(std::panic::AssertUnwindSafe(Offscreen::new)).map_err(|_| {
+        anyhow::anyhow!("no wgpu adapter for offscreen rendering: install Mesa's Vulkan drivers (Debian: mesa-vulkan-drivers)")
+    })?;
     let coverage =
         off.render([900.0, 480.0], |ui| coverage_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
     files.add("coverage.png", &png(&coverage))?;
