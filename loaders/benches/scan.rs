@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use acego_loaders::bytes_source::LocalSource;
-use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows, FeatureDef, FeatureKind};
+use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::output::write_tree_atomic;
 use acego_loaders::scan::{ScanOptions, scan};
@@ -28,19 +28,7 @@ fn hand(t: f64, side: f64) -> Vec<f32> {
 }
 
 fn main() {
-    let mut features = Vec::new();
-    for h in ["left", "right"] {
-        features.push(FeatureDef {
-            name: format!("action.hand_pose.{h}.joints_cam"),
-            kind: FeatureKind::Float32(63),
-            names: None,
-        });
-        features.push(FeatureDef {
-            name: format!("action.hand_pose.{h}.presence"),
-            kind: FeatureKind::Float32(1),
-            names: None,
-        });
-    }
+    let features = acego_loaders::lerobot::writer::hand_pose_features();
     let episodes = (0..EPISODES)
         .map(|e| {
             let mut rows =
@@ -49,6 +37,7 @@ fn main() {
                 let joints: Vec<f32> = (0..STEPS).flat_map(|k| hand((k + e) as f64 / 30.0, side)).collect();
                 rows.floats.insert(format!("action.hand_pose.{h}.joints_cam"), joints);
                 rows.floats.insert(format!("action.hand_pose.{h}.presence"), vec![1.0; STEPS]);
+                rows.floats.insert(format!("action.hand_pose.{h}.visible"), vec![1.0; STEPS]);
             }
             rows
         })

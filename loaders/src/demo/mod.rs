@@ -100,24 +100,7 @@ fn push_f32(rows: &mut EpisodeRows, name: &str, values: impl IntoIterator<Item =
 
 fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
     let params = HandParams::default();
-    let mut features = Vec::new();
-    for h in ["left", "right"] {
-        features.push(FeatureDef {
-            name: format!("action.hand_pose.{h}.joints_cam"),
-            kind: FeatureKind::Float32(63),
-            names: None,
-        });
-        features.push(FeatureDef {
-            name: format!("action.hand_pose.{h}.presence"),
-            kind: FeatureKind::Float32(1),
-            names: None,
-        });
-        features.push(FeatureDef {
-            name: format!("action.hand_pose.{h}.visible"),
-            kind: FeatureKind::Float32(1),
-            names: None,
-        });
-    }
+    let mut features = crate::lerobot::writer::hand_pose_features();
     let camera_names = ["fx", "fy", "cx", "cy", "width", "height"].map(str::to_owned).to_vec();
     features.push(FeatureDef {
         name: "action.hand_pose.camera".into(),

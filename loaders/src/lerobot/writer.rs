@@ -24,6 +24,27 @@ pub struct FeatureDef {
     pub names: Option<Vec<String>>,
 }
 
+impl FeatureDef {
+    /// A float32 feature of `width` values per row, without per-dimension names.
+    pub fn float(name: impl Into<String>, width: usize) -> Self {
+        Self { name: name.into(), kind: FeatureKind::Float32(width), names: None }
+    }
+}
+
+/// The `hand_pose` layout's preset columns for both hands (joints, presence, visible).
+pub fn hand_pose_features() -> Vec<FeatureDef> {
+    ["left", "right"]
+        .iter()
+        .flat_map(|h| {
+            [
+                FeatureDef::float(format!("action.hand_pose.{h}.joints_cam"), 63),
+                FeatureDef::float(format!("action.hand_pose.{h}.presence"), 1),
+                FeatureDef::float(format!("action.hand_pose.{h}.visible"), 1),
+            ]
+        })
+        .collect()
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FeatureKind {
     /// float32 with this many values per row.
