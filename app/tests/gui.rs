@@ -134,3 +134,59 @@ fn morphology_coverage_and_plots_tabs() {
     h.run();
     assert!(h.query_by_role_and_label(Role::Button, "left.pos.x").is_some(), "a channel toggle");
 }
+
+#[test]
+fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/data/lerobot/synthetic_bimanual_v21");
+    if !src.exists() {
+        eprintln!("skipping: {} is absent", src.display());
+        return;
+    }
+    let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gui-save");
+    let _ = std::fs::remove_dir_all(&base);
+    let copy = base.join("synthetic_bimanual_v21");
+    let mut stack = vec![src.clone()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let to = copy.join(p.strip_prefix(&src).unwrap());
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+                std::fs::copy(&p, &to).unwrap();
+            }
+        }
+    }
+    let count = |dir: &std::path::Path| walk_count(dir);
+    let before = count(&copy);
+    let m = acego_loaders::mixture::open_path(&copy).unwrap();
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    let mut app = GuiApp::with_inspector(Inspector::new(m, s));
+    app.set_path(copy.clone());
+    let mut h = harness(app);
+    h.run();
+    h.get_by_role_and_label(Role::SpinButton, "duration_min_s").set_value_accesskit(2.0);
+    h.run();
+    h.get_by_role_and_label(Role::Button, "Save").scroll_to_me();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "Save").click();
+    h.run();
+    let saved = base.join("synthetic_bimanual_v21.acego.toml");
+    let text = std::fs::read_to_string(&saved).expect("saved beside the dataset");
+    let config = acego_loaders::config::MixtureConfig::parse("saved", &text).unwrap();
+    assert_eq!(config.sources[0].path, "synthetic_bimanual_v21");
+    assert_eq!(config.qc.global.duration_min_s, 2.0);
+    assert_eq!(count(&copy), before, "the dataset folder is not modified");
+    let reopened = acego_loaders::mixture::open_path(&saved).unwrap();
+    assert!(reopened.sources[0].dataset.is_ok(), "the saved mixture opens the dataset");
+}
+
+fn walk_count(dir: &std::path::Path) -> usize {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| if p.is_dir() { walk_count(&p) } else { 1 })
+        .sum()
+}

@@ -121,6 +121,11 @@ impl GuiApp {
         app
     }
 
+    /// Where the shown mixture came from (what Save writes next to).
+    pub fn set_path(&mut self, path: PathBuf) {
+        self.path = Some(path);
+    }
+
     fn new_empty() -> Self {
         let mut app = Self::new(None);
         app.loading = None;
@@ -219,10 +224,19 @@ impl GuiApp {
 
     fn save_thresholds(&mut self) {
         let Some(inspector) = &mut self.inspector else { return };
-        let config = inspector.config_with_edits();
+        let mut config = inspector.config_with_edits();
         let target = match &inspector.mixture.config_path {
             Some(p) => PathBuf::from(inspector.mixture.files.describe(p)),
-            None => self.path.clone().unwrap_or_default().join("acego-mixture.toml"),
+            // A bare dataset folder: a new mixture TOML beside it, never inside the dataset.
+            None => {
+                let folder = self.path.clone().unwrap_or_default();
+                let name =
+                    folder.file_name().map_or_else(|| "dataset".into(), |n| n.to_string_lossy().into_owned());
+                for s in &mut config.sources {
+                    s.path.clone_from(&name);
+                }
+                folder.with_file_name(format!("{name}.acego.toml"))
+            }
         };
         match write_file_atomic(&target, config.to_toml().as_bytes()) {
             Ok(()) => {
