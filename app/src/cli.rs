@@ -32,6 +32,23 @@ pub enum Command {
     Qc(QcArgs),
     /// Render the QC report offscreen: index.html, PNGs, summary.json, manifest, SARIF.
     Report(ReportArgs),
+    /// Export episodes with their QC and reliability annotations to a Rerun .rrd file.
+    ExportRrd(ExportRrdArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExportRrdArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// The .rrd file to write.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub out: PathBuf,
+    /// Only these episode indices (comma-separated).
+    #[arg(long, value_name = "I,J,...", value_delimiter = ',')]
+    pub episodes: Option<Vec<u32>>,
+    /// Only this source.
+    #[arg(long, value_name = "NAME")]
+    pub source: Option<String>,
 }
 
 #[derive(Debug, Args)]

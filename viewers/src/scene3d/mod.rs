@@ -274,8 +274,9 @@ pub fn episode_scene(
     (scene, [0.0, -1.0, 0.0])
 }
 
-/// Joint values at step `t` from numeric columns whose per-dimension names are URDF joints.
-fn joint_values(
+/// Joint values at step `t` from numeric columns whose per-dimension names are URDF joints
+/// (absent joints stay at zero when posed).
+pub fn joint_values(
     inspector: &crate::inspector::Inspector,
     data: &crate::episode::EpisodeData,
     t: usize,

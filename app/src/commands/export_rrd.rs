@@ -1,0 +1,207 @@
+//! `acego-view export-rrd [PATH] --out FILE.rrd`: episodes with their QC verdicts and
+//! reliability weights as a Rerun recording (re_sdk 0.36), on `frame_index` and `time`
+//! timelines. Unreadable episodes are skipped with a warning; the file is written atomically.
+
+use std::process::ExitCode;
+
+use acego_core::action::{ACTION_DIM, Arm, channel_name};
+use acego_loaders::frames::FrameReader;
+use acego_loaders::scan::ScanOptions;
+use acego_viewers::episode::EpisodeData;
+use acego_viewers::inspector::Inspector;
+use anyhow::Context;
+use re_sdk_types::archetypes::{
+    EncodedImage, Image, LineStrips3D, Mesh3D, Pinhole, Points2D, Points3D, Scalars, TextDocument,
+    Transform3D,
+};
+
+use crate::cli::ExportRrdArgs;
+use crate::commands::qc::check;
+
+/// Entity path of one episode.
+pub fn episode_path(source: &str, index: u32) -> String {
+    format!("{source}/episode_{index:06}")
+}
+
+pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
+    let mixture = crate::open::open(args.path.as_deref(), None)?;
+    let checked = check(mixture, &ScanOptions::default());
+    let rows = checked.rows.clone();
+    let inspector = Inspector::new(checked.mixture, checked.scan);
+    let tmp = args.out.with_extension("rrd.partial");
+    let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
+        .save(&tmp)
+        .with_context(|| format!("{}", tmp.display()))?;
+    let mut frames = FrameReader::new();
+    let mut exported = 0;
+    for e in inspector.episodes.clone() {
+        let source = inspector.source_name(e.source).to_owned();
+        let index = inspector.scan.table.episode_index[e.row];
+        if args.source.as_deref().is_some_and(|s| s != source)
+            || args.episodes.as_ref().is_some_and(|list| !list.contains(&index))
+        {
+            continue;
+        }
+        let data = match EpisodeData::load(&inspector, e) {
+            Ok(d) => d,
+            Err(err) => {
+                eprintln!("warning: skipping {source} episode {index}: {err}");
+                continue;
+            }
+        };
+        let base = episode_path(&source, index);
+        let row = &rows[e.row];
+        let reasons: Vec<String> = row
+            .reasons
+            .iter()
+            .map(|r| {
+                format!("- {}: {} (value {:.4}, threshold {:.4})", r.rule, r.detail, r.value, r.threshold)
+            })
+            .collect();
+        rec.log_static(
+            format!("{base}/qc"),
+            &TextDocument::new(format!("verdict: {}\n{}", row.verdict, reasons.join("\n"))),
+        )?;
+        if let Some(cam) = &data.loaded.camera {
+            let k = cam.intrinsics;
+            rec.log_static(
+                format!("{base}/camera"),
+                &Pinhole::from_focal_length_and_resolution(
+                    [k.fx as f32, k.fy as f32],
+                    [k.width as f32, k.height as f32],
+                )
+                .with_principal_point([k.cx as f32, k.cy as f32]),
+            )?;
+        }
+        if let Some(actions) = data.actions() {
+            for arm in Arm::BOTH {
+                let strip: Vec<[f32; 3]> = actions
+                    .iter()
+                    .filter_map(|a| a.active_position(arm))
+                    .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+                    .collect();
+                rec.log_static(format!("{base}/trajectory/{}", arm.name()), &LineStrips3D::new([strip]))?;
+            }
+        }
+        if let Some(Ok(robot)) = &inspector.robots[e.source] {
+            log_robot_meshes(&rec, &format!("{base}/robot"), robot)?;
+        }
+        let src = &inspector.mixture.sources[e.source];
+        let timestamps = data.loaded.columns.numeric("timestamp").map(|(v, _)| v.to_vec());
+        for t in 0..data.len() {
+            rec.set_time_sequence("frame_index", t as i64);
+            rec.set_duration_secs(
+                "time",
+                timestamps.as_ref().and_then(|v| v.get(t).copied()).unwrap_or(t as f64 / data.fps_hz),
+            );
+            if let Some(camera) = data.main_camera.clone().or_else(|| data.cameras.first().cloned()) {
+                log_frame(&rec, &format!("{base}/camera/image"), &mut frames, src, &data, &camera, t)?;
+            }
+            if let Some(actions) = data.actions() {
+                let a = &actions[t];
+                for j in 0..ACTION_DIM {
+                    rec.log(format!("{base}/action/{}", channel_name(j)), &Scalars::single(a.0[j]))?;
+                }
+                let points: Vec<[f32; 3]> = Arm::BOTH
+                    .iter()
+                    .filter_map(|arm| a.active_position(*arm))
+                    .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+                    .collect();
+                rec.log(format!("{base}/ee"), &Points3D::new(points))?;
+                if let Some(p) = &data.projections {
+                    let uv: Vec<[f32; 2]> = Arm::BOTH
+                        .iter()
+                        .filter(|arm| p[arm.index()][t].valid)
+                        .map(|arm| [p[arm.index()][t].u as f32, p[arm.index()][t].v as f32])
+                        .collect();
+                    rec.log(format!("{base}/camera/image/ee"), &Points2D::new(uv))?;
+                }
+            }
+            if let Some(Ok(robot)) = &inspector.robots[e.source] {
+                let values = acego_viewers::scene3d::joint_values(&inspector, &data, t, robot);
+                for (link, pose) in &robot.graph.forward_kinematics(&values) {
+                    rec.log(format!("{base}/robot/{link}"), &transform(pose))?;
+                }
+            }
+            if let Some(w) = &data.weights {
+                for (j, value) in w[t].iter().enumerate() {
+                    rec.log(format!("{base}/reliability/{}", channel_name(j)), &Scalars::single(*value))?;
+                }
+            }
+        }
+        exported += 1;
+    }
+    rec.flush_blocking()?;
+    drop(rec);
+    std::fs::rename(&tmp, &args.out).with_context(|| format!("{}", args.out.display()))?;
+    eprintln!("exported {exported} episodes to {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn log_frame(
+    rec: &re_sdk::RecordingStream,
+    path: &str,
+    frames: &mut FrameReader,
+    source: &acego_loaders::mixture::Source,
+    data: &EpisodeData,
+    camera: &str,
+    t: usize,
+) -> anyhow::Result<()> {
+    // Image features are logged as they are stored (PNG/JPEG); video frames decoded to RGB.
+    if let Some(acego_loaders::columns::Column::Image { bytes }) = data.loaded.columns.get(camera) {
+        if let Some(Some(b)) = bytes.get(t) {
+            rec.log(path, &EncodedImage::from_file_contents(b.clone()))?;
+        }
+        return Ok(());
+    }
+    if let Ok(f) = frames.frame(source, &data.loaded, camera, t) {
+        rec.log(path, &Image::from_rgb24(f.image.rgb, [f.image.width, f.image.height]))?;
+    }
+    Ok(())
+}
+
+/// A rigid transform as Rerun's Transform3D (translation + column-major 3×3).
+fn transform(pose: &nalgebra::Isometry3<f64>) -> Transform3D {
+    let r = pose.rotation.to_rotation_matrix();
+    let m = r.matrix();
+    let cols: [[f32; 3]; 3] = std::array::from_fn(|c| std::array::from_fn(|k| m[(k, c)] as f32));
+    let t = pose.translation.vector;
+    Transform3D::from_translation_mat3x3([t.x as f32, t.y as f32, t.z as f32], cols)
+}
+
+/// Each link's visuals as static meshes under the link's entity (primitives tessellated),
+/// placed by their visual origin; the link entities get a transform per frame.
+fn log_robot_meshes(
+    rec: &re_sdk::RecordingStream,
+    base: &str,
+    robot: &acego_loaders::robot::LoadedRobot,
+) -> anyhow::Result<()> {
+    use acego_loaders::robot::VisualGeometry;
+    let primitives = acego_viewers::scene3d::Primitives::default();
+    for (k, v) in robot.visuals.iter().enumerate() {
+        let (mesh, scale) = match &v.geometry {
+            VisualGeometry::Mesh(m) => (m.clone(), [1.0f32; 3]),
+            VisualGeometry::Box { size } => (primitives.cube.clone(), size.map(|x| x as f32)),
+            VisualGeometry::Cylinder { radius, length } | VisualGeometry::Capsule { radius, length } => {
+                (primitives.cylinder.clone(), [*radius as f32, *radius as f32, *length as f32])
+            }
+            VisualGeometry::Sphere { radius } => (primitives.sphere.clone(), [*radius as f32; 3]),
+            VisualGeometry::Missing { .. } => continue,
+        };
+        let path = format!("{base}/{}/visual_{k}", v.link);
+        let positions: Vec<[f32; 3]> =
+            mesh.positions.iter().map(|p| [p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]]).collect();
+        let triangles: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let rgba = v.rgba.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+        let color = u32::from_be_bytes(rgba);
+        rec.log_static(
+            path.as_str(),
+            &Mesh3D::new(positions)
+                .with_triangle_indices(triangles)
+                .with_vertex_normals(mesh.normals.clone())
+                .with_albedo_factor(color),
+        )?;
+        rec.log_static(path.as_str(), &transform(&v.origin))?;
+    }
+    Ok(())
+}
