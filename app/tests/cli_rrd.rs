@@ -16,17 +16,39 @@ fn acego(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-/// Every chunk of the file: entity path → total rows.
-fn read_back(path: &Path) -> BTreeMap<String, usize> {
+/// Every chunk of the file.
+fn chunks(path: &Path) -> Vec<Chunk> {
     let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    re_log_encoding::Decoder::<LogMsg>::decode_eager(file)
+        .expect("an .rrd file")
+        .filter_map(|msg| match msg.expect("decodes") {
+            LogMsg::ArrowMsg(_, arrow) => Some(Chunk::from_arrow_msg(&arrow).unwrap()),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Entity path → total rows.
+fn read_back(path: &Path) -> BTreeMap<String, usize> {
     let mut rows = BTreeMap::new();
-    for msg in re_log_encoding::Decoder::<LogMsg>::decode_eager(file).expect("an .rrd file") {
-        if let LogMsg::ArrowMsg(_, arrow) = msg.expect("decodes") {
-            let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
-            *rows.entry(chunk.entity_path().to_string()).or_insert(0) += chunk.num_rows();
-        }
+    for chunk in chunks(path) {
+        *rows.entry(chunk.entity_path().to_string()).or_insert(0) += chunk.num_rows();
     }
     rows
+}
+
+/// Every scalar logged at `entity`.
+fn scalars(path: &Path, entity: &str) -> Vec<f64> {
+    let id = re_sdk_types::archetypes::Scalars::descriptor_scalars().component;
+    chunks(path)
+        .iter()
+        .filter(|c| c.entity_path().to_string() == entity)
+        .flat_map(|c| {
+            c.iter_component::<re_sdk_types::components::Scalar>(id)
+                .flat_map(|s| s.iter().map(|x| x.0.0).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        })
+        .collect()
 }
 
 /// `rerun rrd verify` and `rerun rrd stats` accept the file (when the Rerun CLI is installed).
@@ -68,6 +90,15 @@ fn demo_export_reads_back() {
     assert_eq!(rows[&format!("{base}/camera/image")], 180);
     assert_eq!(rows[&format!("{base}/action/left.pos.x")], 180);
     assert!(!paths.iter().any(|p| p.contains("episode_000006")), "only the requested episode");
+    // The values are the episode's unified actions.
+    let (_, files) = acego_loaders::demo::in_memory().unwrap();
+    let m = acego_loaders::mixture::Mixture::open_config(std::sync::Arc::new(files), "mixture.toml").unwrap();
+    let actions = m.source("ego_demo").unwrap().load_episode(7).unwrap().actions.unwrap().actions;
+    let mut want: Vec<f64> = actions.iter().map(|a| a.0[0]).collect();
+    let mut got = scalars(&out, &format!("{base}/action/left.pos.x"));
+    want.sort_by(f64::total_cmp);
+    got.sort_by(f64::total_cmp);
+    assert_eq!(got, want);
     rerun_verify(&out);
 }
 
