@@ -2,6 +2,8 @@
 //! decoder); entity paths, frame counts and values match the source. When the Rerun CLI is
 //! installed (`pip install rerun-sdk==0.36.3`), `rerun rrd verify` must accept the file.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -147,19 +149,7 @@ fn an_unreadable_episode_is_skipped_with_a_warning() {
     }
     let copy = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("rrd-broken/synthetic_bimanual_v21");
     let _ = std::fs::remove_dir_all(&copy);
-    let mut stack = vec![src.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let to = copy.join(p.strip_prefix(src).unwrap());
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                std::fs::create_dir_all(to.parent().unwrap()).unwrap();
-                std::fs::copy(&p, &to).unwrap();
-            }
-        }
-    }
+    common::copy_dir(src, &copy);
     let broken = copy.join("data/chunk-000/episode_000001.parquet");
     let bytes = std::fs::read(&broken).unwrap();
     std::fs::write(&broken, &bytes[..bytes.len() / 3]).unwrap();

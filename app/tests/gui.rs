@@ -2,6 +2,8 @@
 //! the main window, the spike episode's overlay, the heatmap and the QC panel; interactions
 //! with the filter, the spike threshold and frame stepping.
 
+mod common;
+
 use std::sync::Arc;
 
 use acego_core::qc::{Rule, Verdict};
@@ -146,20 +148,8 @@ fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
     let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gui-save");
     let _ = std::fs::remove_dir_all(&base);
     let copy = base.join("synthetic_bimanual_v21");
-    let mut stack = vec![src.clone()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let to = copy.join(p.strip_prefix(&src).unwrap());
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                std::fs::create_dir_all(to.parent().unwrap()).unwrap();
-                std::fs::copy(&p, &to).unwrap();
-            }
-        }
-    }
-    let count = |dir: &std::path::Path| walk_count(dir);
+    common::copy_dir(&src, &copy);
+    let count = common::file_count;
     let before = count(&copy);
     let m = acego_loaders::mixture::open_path(&copy).unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
@@ -181,12 +171,4 @@ fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
     assert_eq!(count(&copy), before, "the dataset folder is not modified");
     let reopened = acego_loaders::mixture::open_path(&saved).unwrap();
     assert!(reopened.sources[0].dataset.is_ok(), "the saved mixture opens the dataset");
-}
-
-fn walk_count(dir: &std::path::Path) -> usize {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .map(|p| if p.is_dir() { walk_count(&p) } else { 1 })
-        .sum()
 }

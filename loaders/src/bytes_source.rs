@@ -82,6 +82,26 @@ impl MemorySource {
         self.files.insert(path.trim_start_matches('/').to_owned(), Arc::new(bytes));
     }
 
+    /// Everything under `root` in `source`, in memory (paths relative to `root`): a copy a
+    /// test can break, or a dropped folder held without touching the disk again.
+    pub fn copy_tree(source: &dyn ByteSource, root: &str) -> Result<Self, ByteError> {
+        let mut out = Self::new();
+        let mut stack = vec![String::new()];
+        while let Some(dir) = stack.pop() {
+            for name in source.list(&join(root, &dir)?)? {
+                let rel = if dir.is_empty() { name } else { format!("{dir}/{name}") };
+                let path = join(root, &rel)?;
+                // Folders are what `len` cannot size.
+                match source.len(&path) {
+                    Ok(_) => out.insert(&rel, source.read_all(&path)?),
+                    Err(ByteError::NotFound { .. }) => stack.push(rel),
+                    Err(e) => return Err(e),
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// Every file and its bytes, in path order.
     pub fn files(&self) -> impl Iterator<Item = (&str, &[u8])> {
         self.files.iter().map(|(k, v)| (k.as_str(), v.as_slice()))

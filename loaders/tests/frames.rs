@@ -6,7 +6,7 @@ use std::sync::Arc;
 use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::frames::FrameReader;
 use acego_loaders::mixture::Mixture;
-use acego_loaders::{ByteSource, LoadError, MemorySource};
+use acego_loaders::{LoadError, MemorySource};
 
 const CAM: &str = "observation.images.cam_high";
 
@@ -72,19 +72,7 @@ fn a_folder_without_a_layout_still_opens_with_a_notice() {
 }
 
 fn memory_copy(dir: &Path) -> MemorySource {
-    let local = LocalSource::new(dir);
-    let mut m = MemorySource::new();
-    let mut stack = vec![String::new()];
-    while let Some(d) = stack.pop() {
-        for name in local.list(&d).unwrap() {
-            let p = if d.is_empty() { name } else { format!("{d}/{name}") };
-            match local.read_all(&p) {
-                Ok(b) => m.insert(&p, b),
-                Err(_) => stack.push(p),
-            }
-        }
-    }
-    m
+    MemorySource::copy_tree(&LocalSource::new(dir), "").unwrap()
 }
 
 #[test]

@@ -26,20 +26,7 @@ fn open(name: &str) -> Option<Dataset> {
 
 /// Every file of a folder, in memory, so a test can break a copy.
 fn in_memory(dir: &Path) -> MemorySource {
-    fn walk(base: &Path, dir: &Path, out: &mut MemorySource) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                let rel = p.strip_prefix(base).unwrap().to_string_lossy().replace('\\', "/");
-                out.insert(&rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut m = MemorySource::new();
-    walk(dir, dir, &mut m);
-    m
+    MemorySource::copy_tree(&LocalSource::new(dir), "").unwrap()
 }
 
 #[test]

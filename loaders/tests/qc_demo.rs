@@ -240,18 +240,8 @@ fn an_unreadable_episode_is_rejected_and_the_scan_goes_on() {
         eprintln!("skipping: {} is absent", dir.display());
         return;
     }
-    let local = acego_loaders::bytes_source::LocalSource::new(&dir);
-    let mut files = MemorySource::new();
-    let mut stack = vec![String::new()];
-    while let Some(d) = stack.pop() {
-        for name in acego_loaders::ByteSource::list(&local, &d).unwrap() {
-            let p = if d.is_empty() { name } else { format!("{d}/{name}") };
-            match acego_loaders::ByteSource::read_all(&local, &p) {
-                Ok(b) => files.insert(&p, b),
-                Err(_) => stack.push(p),
-            }
-        }
-    }
+    let mut files =
+        MemorySource::copy_tree(&acego_loaders::bytes_source::LocalSource::new(&dir), "").unwrap();
     let broken = "data/chunk-000/episode_000001.parquet";
     let bytes = acego_loaders::ByteSource::read_all(&files, broken).unwrap();
     files.insert(broken, bytes[..bytes.len() / 3].to_vec());
