@@ -35,6 +35,8 @@ pub struct Inspector {
     /// Per source: its robot (URDF, graph, meshes) from the registry, or why it did not load;
     /// `None` for sources without a robot.
     pub robots: Vec<Option<Result<LoadedRobot, String>>>,
+    /// Bumped whenever the verdicts change, so views redo their filtering only then.
+    pub generation: u64,
 }
 
 /// Load the robot a source names, through the mixture's registry.
@@ -74,6 +76,7 @@ impl Inspector {
             live,
             episodes,
             robots,
+            generation: 0,
             mixture,
             scan,
         }
@@ -83,6 +86,7 @@ impl Inspector {
     pub fn set_thresholds(&mut self, thresholds: Vec<QcThresholds>) {
         self.evaluation = self.live.update(&self.scan.table, &thresholds);
         self.thresholds = thresholds;
+        self.generation += 1;
     }
 
     /// Recompute the reliability / chunking / coverage summaries under the current verdicts

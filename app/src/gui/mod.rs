@@ -47,6 +47,8 @@ pub struct GuiApp {
     pub messages: Vec<String>,
     filter: ListFilter,
     rows: Vec<EpisodeRef>,
+    /// The inspector generation `rows` was filtered at.
+    rows_generation: u64,
     pub selected: Option<EpisodeRef>,
     pub episode: Option<EpisodeData>,
     pub playback: Playback,
@@ -97,6 +99,7 @@ impl GuiApp {
             messages: Vec::new(),
             filter: ListFilter::default(),
             rows: Vec::new(),
+            rows_generation: 0,
             selected: None,
             episode: None,
             playback: Playback::default(),
@@ -437,11 +440,14 @@ impl GuiApp {
                 }
             });
         });
-        // Verdicts changed: refresh the list (and its badges) immediately.
+        // Verdicts changed: refilter once (a verdict or rule filter may now match differently).
         if let Some(inspector) = &self.inspector
-            && (self.filter.verdict.is_some() || self.filter.rule.is_some())
+            && inspector.generation != self.rows_generation
         {
-            self.rows = episode_list::filtered(inspector, &self.filter);
+            self.rows_generation = inspector.generation;
+            if self.filter.verdict.is_some() || self.filter.rule.is_some() {
+                self.rows = episode_list::filtered(inspector, &self.filter);
+            }
         }
         match action {
             Some(QcAction::Save) => self.save_thresholds(),
