@@ -18,6 +18,9 @@ pub enum ByteError {
     Io { path: String, message: String },
     #[error("{path}: escapes the dataset root")]
     Escapes { path: String },
+    /// Not fetched yet (remote sources): the read is retried once it arrives.
+    #[error("{path}: still being fetched")]
+    Pending { path: String },
 }
 
 /// Read-only access to a tree of files.
@@ -37,6 +40,11 @@ pub trait ByteSource: Send + Sync + std::fmt::Debug {
 
     fn exists(&self, path: &str) -> bool {
         self.len(path).is_ok()
+    }
+
+    /// Where a browser can fetch the file itself (remote sources), e.g. for a `<video>`.
+    fn url(&self, _path: &str) -> Option<String> {
+        None
     }
 
     /// A human-readable location of a path, for error messages (e.g. the full local path).

@@ -46,6 +46,53 @@ fn row_timestamp(episode: &LoadedEpisode, row: usize) -> f64 {
     episode.columns.numeric("timestamp").and_then(|(v, _)| v.get(row).copied()).unwrap_or(f64::NAN)
 }
 
+/// Where a camera frame comes from: an `image` row (decoded here, it is in memory already)
+/// or a time in a video file, for whichever decoder the platform has.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FrameLocation {
+    Image(CameraFrame),
+    /// `time_s` is the presentation time in the file (`from_timestamp` + the row's timestamp).
+    Video {
+        path: String,
+        time_s: f64,
+    },
+}
+
+/// Find the frame of `camera` for row `row` of an episode.
+pub fn locate(
+    source: &Source,
+    episode: &LoadedEpisode,
+    camera: &str,
+    row: usize,
+) -> Result<FrameLocation, LoadError> {
+    let file = source
+        .dataset
+        .as_ref()
+        .map_or_else(|_| String::new(), |d| d.source().describe(&episode.meta.data_path));
+    if let Some(Column::Image { bytes }) = episode.columns.get(camera) {
+        let b = bytes.get(row).and_then(Option::as_ref).ok_or_else(|| {
+            LoadError::field(
+                &file,
+                camera,
+                format!("row {row} has no image (episode has {} rows)", bytes.len()),
+            )
+        })?;
+        return Ok(FrameLocation::Image(CameraFrame {
+            image: decode_image(&file, camera, b)?,
+            time_s: row_timestamp(episode, row),
+        }));
+    }
+    let window = episode
+        .meta
+        .videos
+        .get(camera)
+        .ok_or_else(|| LoadError::field(&file, camera, "not a camera of this episode"))?;
+    Ok(FrameLocation::Video {
+        path: window.path.clone(),
+        time_s: window.from_timestamp_s + row_timestamp(episode, row),
+    })
+}
+
 impl FrameReader {
     pub fn new() -> Self {
         Self::default()
@@ -64,30 +111,10 @@ impl FrameReader {
         camera: &str,
         row: usize,
     ) -> Result<CameraFrame, LoadError> {
-        let file = source
-            .dataset
-            .as_ref()
-            .map_or_else(|_| String::new(), |d| d.source().describe(&episode.meta.data_path));
-        if let Some(Column::Image { bytes }) = episode.columns.get(camera) {
-            let b = bytes.get(row).and_then(Option::as_ref).ok_or_else(|| {
-                LoadError::field(
-                    &file,
-                    camera,
-                    format!("row {row} has no image (episode has {} rows)", bytes.len()),
-                )
-            })?;
-            return Ok(CameraFrame {
-                image: decode_image(&file, camera, b)?,
-                time_s: row_timestamp(episode, row),
-            });
+        match locate(source, episode, camera, row)? {
+            FrameLocation::Image(frame) => Ok(frame),
+            FrameLocation::Video { path, time_s } => self.video_frame(source, &path, time_s),
         }
-        let window = episode
-            .meta
-            .videos
-            .get(camera)
-            .ok_or_else(|| LoadError::field(&file, camera, "not a camera of this episode"))?;
-        let t = window.from_timestamp_s + row_timestamp(episode, row);
-        self.video_frame(source, &window.path, t)
     }
 
     #[cfg(feature = "native")]

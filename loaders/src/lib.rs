@@ -11,6 +11,7 @@ pub mod config;
 pub mod demo;
 pub mod error;
 pub mod frames;
+pub mod http_source;
 pub mod layout;
 pub mod lerobot;
 pub mod manifest;

@@ -302,7 +302,30 @@ fn episode_meta_files(source: &dyn ByteSource, root: &str) -> Result<Vec<String>
         }
     }
     if files.is_empty() {
+        files = probe_numbered_files(source, &dir)?;
+    }
+    if files.is_empty() {
         return Err(LoadError::file(source.describe(&dir), "no episode metadata (chunk-*/file-*.parquet)"));
+    }
+    Ok(files)
+}
+
+/// `chunk-000/file-000.parquet`, `file-001`... found by trying names in order: for servers
+/// that list no folders (object stores, dataset hubs).
+fn probe_numbered_files(source: &dyn ByteSource, dir: &str) -> Result<Vec<String>, LoadError> {
+    let mut files = Vec::new();
+    for chunk in 0.. {
+        let before = files.len();
+        for file in 0.. {
+            let path = join(dir, &format!("chunk-{chunk:03}/file-{file:03}.parquet"))?;
+            if !source.exists(&path) {
+                break;
+            }
+            files.push(path);
+        }
+        if files.len() == before {
+            break;
+        }
     }
     Ok(files)
 }

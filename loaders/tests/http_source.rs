@@ -1,0 +1,166 @@
+//! The HTTP source's cache-and-retry protocol, driven the way the browser drives it, with
+//! the answers of a static server emulated over the LeRobot-written datasets (range
+//! requests honoured or ignored, folder listings or none, failing files).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use acego_loaders::bytes_source::LocalSource;
+use acego_loaders::http_source::{Fetch, Fetched, HttpSource, TAIL_BYTES};
+use acego_loaders::mixture::Mixture;
+use acego_loaders::scan::{ScanOptions, scan};
+use acego_loaders::{ByteError, ByteSource};
+
+fn shared(name: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("skipping: {} is absent", p.display());
+        None
+    }
+}
+
+/// A static file server's answers.
+struct Server {
+    files: LocalSource,
+    ranges: bool,
+    listings: bool,
+    /// Paths answered with HTTP 500.
+    broken: Vec<String>,
+    requests: usize,
+}
+
+impl Server {
+    fn new(root: &Path) -> Self {
+        Self { files: LocalSource::new(root), ranges: true, listings: false, broken: Vec::new(), requests: 0 }
+    }
+
+    fn answer(&mut self, fetch: &Fetch) -> Fetched {
+        self.requests += 1;
+        if self.broken.iter().any(|b| b == fetch.path()) {
+            return Fetched::Failed("HTTP 500".into());
+        }
+        let path = fetch.path();
+        let body = |start: u64, end: u64| self.files.read_range(path, start..end).unwrap();
+        match fetch {
+            Fetch::List { dir } => match self.files.list(dir).unwrap() {
+                names if self.listings && !names.is_empty() => Fetched::Listing(
+                    names.iter().map(|n| format!("<a href=\"{n}/\">{n}</a>\n")).collect::<String>(),
+                ),
+                _ => Fetched::NotFound,
+            },
+            Fetch::Tail { .. } | Fetch::Range { .. } => {
+                let Ok(total) = self.files.len(path) else { return Fetched::NotFound };
+                let (start, end) = match fetch {
+                    _ if !self.ranges => (0, total),
+                    Fetch::Tail { .. } => (total.saturating_sub(TAIL_BYTES), total),
+                    Fetch::Range { range, .. } => (range.start, range.end.min(total)),
+                    Fetch::List { .. } => unreachable!(),
+                };
+                Fetched::Bytes { start, total, body: body(start, end) }
+            }
+        }
+    }
+}
+
+/// Run `op` until an attempt needs nothing it does not have, answering the fetches in
+/// between; returns the result and the number of attempts.
+fn drive<T>(source: &HttpSource, server: &mut Server, mut op: impl FnMut() -> T) -> (T, usize) {
+    for attempts in 1..100 {
+        if let Some(result) = source.attempt(&mut op) {
+            return (result, attempts);
+        }
+        let misses = source.take_misses();
+        assert!(!misses.is_empty(), "a missed attempt records what it needs");
+        for m in &misses {
+            source.complete(m, server.answer(m));
+        }
+        assert_eq!(source.in_flight(), 0);
+    }
+    panic!("no progress after 100 attempts");
+}
+
+fn open_and_scan(files: Arc<dyn ByteSource>) -> Result<(Mixture, String), String> {
+    let m = Mixture::open_folder(files, "", "remote").map_err(|e| e.to_string())?;
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    let table = format!("{:?}", s.table);
+    Ok((m, table))
+}
+
+fn same_as_local(name: &str, configure: impl Fn(&mut Server)) {
+    let Some(root) = shared(name) else { return };
+    let local = open_and_scan(Arc::new(LocalSource::new(&root))).unwrap();
+    let http = Arc::new(HttpSource::new("http://127.0.0.1:1/data"));
+    let mut server = Server::new(&root);
+    configure(&mut server);
+    let files: Arc<dyn ByteSource> = http.clone();
+    let (remote, attempts) = drive(&http, &mut server, || open_and_scan(files.clone()));
+    let remote = remote.unwrap();
+    assert!(attempts <= 12, "{name}: {attempts} attempts (dependent reads, not one per file)");
+    assert_eq!(remote.1, local.1, "{name}: the QC statistics match a local read");
+    let (lm, rm) = (&local.0.sources[0], &remote.0.sources[0]);
+    let (ld, rd) = (lm.dataset.as_ref().unwrap(), rm.dataset.as_ref().unwrap());
+    assert_eq!(format!("{:?}", rd.episodes), format!("{:?}", ld.episodes));
+    for position in 0..ld.episodes.len() {
+        let want = lm.load_episode(position).unwrap();
+        let (got, _) = drive(&http, &mut server, || rm.load_episode(position));
+        let got = got.unwrap();
+        assert_eq!(format!("{:?}", got.columns), format!("{:?}", want.columns), "{name} episode {position}");
+    }
+    let video = &ld.episodes[0].videos.values().next().unwrap().path;
+    assert_eq!(ByteSource::url(http.as_ref(), video).unwrap(), format!("http://127.0.0.1:1/data/{video}"));
+}
+
+#[test]
+fn lerobot_datasets_over_range_requests_without_listings() {
+    same_as_local("synthetic_bimanual_v30", |_| {});
+    same_as_local("synthetic_bimanual_v21", |_| {});
+}
+
+#[test]
+fn servers_that_ignore_ranges_and_list_folders() {
+    same_as_local("synthetic_bimanual_v30", |s| {
+        s.ranges = false;
+        s.listings = true;
+    });
+}
+
+#[test]
+fn fetched_ranges_stay_under_the_cap() {
+    let Some(root) = shared("synthetic_bimanual_v30") else { return };
+    let cap = 32 * 1024;
+    let http = Arc::new(HttpSource::with_cap("http://h/d", cap));
+    let mut server = Server::new(&root);
+    let files: Arc<dyn ByteSource> = http.clone();
+    let (m, _) = drive(&http, &mut server, || Mixture::open_folder(files.clone(), "", "r"));
+    let m = m.unwrap();
+    let mut peak = 0;
+    for position in 0..3 {
+        let (e, _) = drive(&http, &mut server, || m.sources[0].load_episode(position));
+        assert_eq!(e.unwrap().meta.episode_index, position);
+        // One episode's reads at most beyond the cap.
+        peak = peak.max(http.cached_bytes());
+    }
+    let data = std::fs::metadata(root.join("data/chunk-000/file-000.parquet")).unwrap().len();
+    assert!(peak <= cap + data, "cache {peak} B for a cap of {cap} B");
+    assert!(http.fetched_bytes() > http.cached_bytes(), "older ranges were dropped");
+}
+
+#[test]
+fn a_failing_file_is_an_error_naming_its_url_not_a_hang() {
+    let Some(root) = shared("synthetic_bimanual_v21") else { return };
+    let http = Arc::new(HttpSource::new("http://h/d"));
+    let mut server = Server::new(&root);
+    server.broken.push("data/chunk-000/episode_000001.parquet".into());
+    let files: Arc<dyn ByteSource> = http.clone();
+    let (m, _) = drive(&http, &mut server, || Mixture::open_folder(files.clone(), "", "r"));
+    let m = m.unwrap();
+    let (bad, _) = drive(&http, &mut server, || m.sources[0].load_episode(1));
+    let message = bad.unwrap_err().to_string();
+    assert!(message.contains("http://h/d/data/chunk-000/episode_000001.parquet"), "{message}");
+    assert!(message.contains("HTTP 500"), "{message}");
+    let (good, _) = drive(&http, &mut server, || m.sources[0].load_episode(2));
+    assert!(good.is_ok(), "the other episodes still load");
+    assert!(matches!(http.len("nope.json"), Err(ByteError::Pending { .. })));
+}
