@@ -32,6 +32,7 @@ fn harness(app: GuiApp) -> Harness<'static, GuiApp> {
 fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: usize) {
     let app = h.state_mut();
     let e = app
+        .bench
         .inspector
         .as_ref()
         .unwrap()
@@ -40,8 +41,9 @@ fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: us
         .copied()
         .find(|e| e.source == source && e.position == position)
         .unwrap();
-    app.select(e);
-    app.playback.frame = frame;
+    app.bench.select(e);
+    app.bench.load_selected(&mut app.desktop);
+    app.bench.playback.frame = frame;
     h.run();
 }
 
@@ -76,7 +78,7 @@ fn changing_the_spike_threshold_changes_the_spike_episode_verdict() {
     let mut h = harness(demo_app());
     h.run();
     let spike_row = |h: &Harness<'_, GuiApp>| {
-        let i = h.state().inspector.as_ref().unwrap();
+        let i = h.state().bench.inspector.as_ref().unwrap();
         let e = i.episodes.iter().find(|e| e.source == 0 && e.position == 7).unwrap();
         (i.verdict(e), i.evaluation.fired(Rule::Spike))
     };
@@ -84,7 +86,7 @@ fn changing_the_spike_threshold_changes_the_spike_episode_verdict() {
     h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(8.0);
     h.run();
     assert_eq!(spike_row(&h), (Verdict::Keep, 0), "κ = 8: no step is that far out");
-    assert_eq!(h.state().inspector.as_ref().unwrap().thresholds[0].spike_sigma, 8.0);
+    assert_eq!(h.state().bench.inspector.as_ref().unwrap().thresholds[0].spike_sigma, 8.0);
     h.snapshot("qc_panel_after_spike_sigma_8");
     assert_eq!(
         h.query_all_by_label_contains("spike_sigma: 3.0 → 8.0").count(),
@@ -100,12 +102,12 @@ fn stepping_frames_moves_the_overlay() {
     let before = h.render().unwrap();
     h.key_press(egui::Key::ArrowRight);
     h.run();
-    assert_eq!(h.state().playback.frame, 11);
+    assert_eq!(h.state().bench.playback.frame, 11);
     for _ in 0..9 {
         h.key_press(egui::Key::ArrowRight);
     }
     h.run();
-    assert_eq!(h.state().playback.frame, 20);
+    assert_eq!(h.state().bench.playback.frame, 20);
     let after = h.render().unwrap();
     let changed = before.pixels().zip(after.pixels()).filter(|(a, b)| a != b).count();
     assert!(changed > 500, "the frame and its overlay moved ({changed} pixels changed)");
@@ -117,22 +119,22 @@ fn morphology_coverage_and_plots_tabs() {
     use acego_view::gui::BottomTab;
     let mut h = harness(demo_app());
     select(&mut h, 1, 0, 30);
-    h.state_mut().bottom_tab = BottomTab::Morphology;
+    h.state_mut().bench.bottom_tab = BottomTab::Morphology;
     h.run();
     assert!(h.query_by_label_contains("acego_bimanual: 15 joints, 12 actuated").is_some());
     h.snapshot("morphology_robot_demo");
-    h.state_mut().bottom_tab = BottomTab::Coverage;
+    h.state_mut().bench.bottom_tab = BottomTab::Coverage;
     h.run();
     assert!(h.query_by_label_contains("human / robot hull area").is_some());
     h.snapshot("coverage_demo");
     select(&mut h, 0, 2, 65);
-    h.state_mut().bottom_tab = BottomTab::Morphology;
+    h.state_mut().bench.bottom_tab = BottomTab::Morphology;
     h.run();
     assert!(
         h.query_by_label_contains("surrogate embedding").is_some(),
         "human sources show their surrogate identity"
     );
-    h.state_mut().bottom_tab = BottomTab::Plots;
+    h.state_mut().bench.bottom_tab = BottomTab::Plots;
     h.run();
     assert!(h.query_by_role_and_label(Role::Button, "left.pos.x").is_some(), "a channel toggle");
 }
@@ -154,7 +156,7 @@ fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
     let m = acego_loaders::mixture::open_path(&copy).unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
     let mut app = GuiApp::with_inspector(Inspector::new(m, s));
-    app.set_path(copy.clone());
+    app.desktop.path = Some(copy.clone());
     let mut h = harness(app);
     h.run();
     h.get_by_role_and_label(Role::SpinButton, "duration_min_s").set_value_accesskit(2.0);
@@ -171,4 +173,28 @@ fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
     assert_eq!(count(&copy), before, "the dataset folder is not modified");
     let reopened = acego_loaders::mixture::open_path(&saved).unwrap();
     assert!(reopened.sources[0].dataset.is_ok(), "the saved mixture opens the dataset");
+}
+
+#[test]
+fn a_deep_link_opens_its_episode_frame_and_view_and_reads_back() {
+    use acego_view::gui::BottomTab;
+    use acego_viewers::deep_link::DeepLink;
+    let mut h = harness(demo_app());
+    h.run();
+    let link = DeepLink::parse("#source=robot_demo&episode=1&frame=30&view=coverage");
+    h.state_mut().bench.follow(&link);
+    h.run();
+    let b = &h.state().bench;
+    let ep = b.episode.as_ref().expect("the linked episode loaded");
+    assert_eq!(b.inspector.as_ref().unwrap().source_name(ep.reference.source), "robot_demo");
+    assert_eq!(ep.loaded.meta.episode_index, 1);
+    assert_eq!((b.playback.frame, b.bottom_tab), (30, BottomTab::Coverage));
+    assert_eq!(b.link(), link, "the state reads back as the same link");
+    // Stepping moves the link's frame; a link to a missing source is reported, not followed.
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert_eq!(h.state().bench.link().frame, Some(31));
+    h.state_mut().bench.follow(&DeepLink::parse("source=nope&episode=0"));
+    assert!(h.state().bench.messages.iter().any(|m| m.contains("no source `nope`")));
+    assert_eq!(h.state().bench.link().frame, Some(31));
 }

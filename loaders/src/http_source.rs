@@ -99,7 +99,8 @@ pub fn parse_listing(html: &str) -> Vec<String> {
     names
 }
 
-fn percent_decode(s: &str) -> String {
+/// Undo `%XX` escapes (invalid ones are kept as written).
+pub fn percent_decode(s: &str) -> String {
     let bytes = s.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;

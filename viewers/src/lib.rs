@@ -4,6 +4,7 @@
 
 pub mod chunking_view;
 pub mod coverage_view;
+pub mod deep_link;
 pub mod episode;
 pub mod episode_list;
 pub mod episode_view;
@@ -16,3 +17,4 @@ pub mod scene3d;
 pub mod sources_panel;
 pub mod style;
 pub mod timeline;
+pub mod workbench;

@@ -5,6 +5,7 @@
 //! texture that egui shows, so the GUI, the tests and the report use the same code.
 
 mod geometry;
+pub mod panel;
 mod renderer;
 
 use std::collections::HashMap;
