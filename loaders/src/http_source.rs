@@ -435,7 +435,8 @@ mod tests {
         assert_eq!(assemble(&mut chunks, &(12..15), 3 * BLOCK_BYTES, 1), Ok(vec![12, 13, 14]));
         assert_eq!(chunks[0].used, 1);
         let far = BLOCK_BYTES + 5..BLOCK_BYTES + 9;
-        assert_eq!(assemble(&mut chunks, &far, 3 * BLOCK_BYTES, 2), Err(vec![BLOCK_BYTES..2 * BLOCK_BYTES]));
+        let block = BLOCK_BYTES..2 * BLOCK_BYTES;
+        assert_eq!(assemble(&mut chunks, &far, 3 * BLOCK_BYTES, 2), Err(vec![block]));
         assert_eq!(assemble(&mut chunks, &(5..25), 100, 2), Err(vec![0..100, 0..100]));
     }
 }

@@ -24,6 +24,7 @@ pub mod scan;
 pub mod summary;
 #[cfg(feature = "native")]
 pub mod video;
+pub mod zip;
 
 pub use bytes_source::{ByteError, ByteSource, MemorySource};
 pub use error::LoadError;

@@ -76,7 +76,44 @@ pub struct LoadedEpisode {
     pub camera: Option<CameraModel>,
 }
 
+/// What to open in a tree of files nobody described (a dropped zip or folder).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum EntryPoint {
+    /// A mixture TOML at this path.
+    Config(String),
+    /// A bare LeRobot folder (`root` holds `meta/info.json`), shown as source `name`.
+    Folder { root: String, name: String },
+}
+
+/// The shallowest mixture TOML outside any dataset, else the shallowest LeRobot folder
+/// (named after its folder, or `fallback_name` at the top).
+pub fn find_entry_point<'a>(paths: impl Iterator<Item = &'a str>, fallback_name: &str) -> Option<EntryPoint> {
+    let paths: Vec<&str> = paths.collect();
+    let depth = |p: &str| p.matches('/').count();
+    let datasets: Vec<&str> = paths
+        .iter()
+        .filter_map(|p| p.strip_suffix("meta/info.json"))
+        .map(|r| r.trim_end_matches('/'))
+        .collect();
+    let inside_dataset = |p: &str| datasets.iter().any(|d| d.is_empty() || p.starts_with(&format!("{d}/")));
+    let config = paths.iter().filter(|p| p.ends_with(".toml") && !inside_dataset(p)).min_by_key(|p| depth(p));
+    if let Some(c) = config {
+        return Some(EntryPoint::Config((*c).to_owned()));
+    }
+    let root = datasets.into_iter().min_by_key(|r| (depth(r), r.len()))?;
+    let name = root.rsplit('/').next().filter(|n| !n.is_empty()).unwrap_or(fallback_name).to_owned();
+    Some(EntryPoint::Folder { root: root.to_owned(), name })
+}
+
 impl Mixture {
+    /// Open what an [`EntryPoint`] names.
+    pub fn open_entry(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Self, LoadError> {
+        match entry {
+            EntryPoint::Config(path) => Self::open_config(files, path),
+            EntryPoint::Folder { root, name } => Self::open_folder(files, root, name),
+        }
+    }
+
     /// Open a mixture TOML at `config_path` inside `files`.
     pub fn open_config(files: Arc<dyn ByteSource>, config_path: &str) -> Result<Self, LoadError> {
         let file = files.describe(config_path);

@@ -1,0 +1,90 @@
+//! A `.zip` (a dataset or an episode dropped on the web page) read into a [`MemorySource`].
+//! The central directory is the index, as every zip tool writes it; entries are stored or
+//! deflated and checked against their CRC-32. Zip64 and encrypted archives are refused
+//! with a message saying so.
+
+use std::io::Read;
+
+use crate::bytes_source::{MemorySource, join};
+use crate::error::LoadError;
+
+const EOCD: u32 = 0x0605_4b50;
+const CENTRAL: u32 = 0x0201_4b50;
+const LOCAL: u32 = 0x0403_4b50;
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    b.get(at..at + 2).map(|s| u16::from_le_bytes([s[0], s[1]]))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    b.get(at..at + 4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+}
+
+/// Every file of the archive `bytes` (called `name` in errors), by its path inside.
+pub fn read_zip(name: &str, bytes: &[u8]) -> Result<MemorySource, LoadError> {
+    let bad = |what: String| LoadError::file(name, what);
+    let truncated = || bad("truncated zip archive".into());
+    let search_from = bytes.len().saturating_sub(22 + 0xFFFF);
+    let eocd = (search_from..=bytes.len().saturating_sub(22))
+        .rev()
+        .find(|&i| u32_at(bytes, i) == Some(EOCD))
+        .ok_or_else(|| bad("not a zip archive (no end-of-central-directory record)".into()))?;
+    let entries = u16_at(bytes, eocd + 10).ok_or_else(truncated)?;
+    let offset = u32_at(bytes, eocd + 16).ok_or_else(truncated)?;
+    if entries == 0xFFFF || offset == 0xFFFF_FFFF {
+        return Err(bad("zip64 archives are not supported; zip it without zip64 (under 4 GiB)".into()));
+    }
+    let mut files = MemorySource::new();
+    let mut at = offset as usize;
+    for _ in 0..entries {
+        if u32_at(bytes, at) != Some(CENTRAL) {
+            return Err(bad(format!("corrupt central directory at byte {at}")));
+        }
+        let field = |o: usize| u16_at(bytes, at + o).map(usize::from).ok_or_else(truncated);
+        let (flags, method) = (field(8)?, field(10)?);
+        let crc = u32_at(bytes, at + 16).ok_or_else(truncated)?;
+        let packed = u32_at(bytes, at + 20).ok_or_else(truncated)? as usize;
+        let size = u32_at(bytes, at + 24).ok_or_else(truncated)? as usize;
+        let (name_len, extra_len, comment_len) = (field(28)?, field(30)?, field(32)?);
+        let local = u32_at(bytes, at + 42).ok_or_else(truncated)? as usize;
+        let path_bytes = bytes.get(at + 46..at + 46 + name_len).ok_or_else(truncated)?;
+        let path = String::from_utf8_lossy(path_bytes).replace('\\', "/");
+        at += 46 + name_len + extra_len + comment_len;
+        if path.ends_with('/') {
+            continue;
+        }
+        let entry = |what: &str| bad(format!("{path}: {what}"));
+        if flags & 1 != 0 {
+            return Err(entry("encrypted entries are not supported"));
+        }
+        let safe = join("", &path).map_err(|e| entry(&e.to_string()))?;
+        if u32_at(bytes, local) != Some(LOCAL) {
+            return Err(entry("corrupt local header"));
+        }
+        let start = local
+            + 30
+            + usize::from(u16_at(bytes, local + 26).ok_or_else(truncated)?)
+            + usize::from(u16_at(bytes, local + 28).ok_or_else(truncated)?);
+        let data = bytes.get(start..start + packed).ok_or_else(truncated)?;
+        let content = match method {
+            0 => data.to_vec(),
+            8 => {
+                let mut out = Vec::with_capacity(size);
+                flate2::read::DeflateDecoder::new(data)
+                    .read_to_end(&mut out)
+                    .map_err(|e| entry(&format!("cannot inflate: {e}")))?;
+                out
+            }
+            m => {
+                return Err(entry(&format!(
+                    "compression method {m} is not supported (only stored and deflate)"
+                )));
+            }
+        };
+        if content.len() != size || crc32fast::hash(&content) != crc {
+            return Err(entry("damaged (size or CRC-32 does not match)"));
+        }
+        files.insert(&safe, content);
+    }
+    Ok(files)
+}

@@ -1,0 +1,198 @@
+//! The page's app: opens the target (demo, `?url=`, a dropped zip), keeps the address bar's
+//! fragment and the view in step, and publishes its state.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::sync::Arc;
+
+use acego_loaders::ByteSource;
+use acego_loaders::http_source::HttpSource;
+use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
+use acego_loaders::scan::{ScanOptions, scan};
+use acego_viewers::deep_link::DeepLink;
+use acego_viewers::inspector::Inspector;
+use acego_viewers::workbench::Workbench;
+
+use crate::browser::Browser;
+use crate::drop::{Dropped, Drops};
+use crate::target::{Target, target};
+use crate::{fetch, page};
+
+/// What to open inside a target's files.
+fn entry(target: &Target) -> EntryPoint {
+    match target {
+        Target::Mixture { config, .. } => EntryPoint::Config(config.clone()),
+        Target::Folder { name, .. } => EntryPoint::Folder { root: String::new(), name: name.clone() },
+        Target::Demo => EntryPoint::Config("mixture.toml".into()),
+    }
+}
+
+/// Open a mixture and scan it.
+fn open_mixture(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Inspector, String> {
+    let mixture = Mixture::open_entry(files, entry).map_err(|e| e.to_string())?;
+    let s = scan(&mixture, &ScanOptions::default(), &mut |_, _| {});
+    Ok(Inspector::new(mixture, s))
+}
+
+pub struct WebApp {
+    bench: Workbench,
+    browser: Browser,
+    /// What is being opened; `None` once shown (or failed).
+    opening: Option<Target>,
+    /// Frames drawn while opening (the demo is generated after the first, so the page
+    /// shows "loading" instead of a blank canvas).
+    opening_frames: usize,
+    /// The link the page was opened with, followed once the mixture is in.
+    initial_link: DeepLink,
+    typed_fragment: Rc<RefCell<Option<String>>>,
+    drops: Drops,
+    /// The fragment last written to the address bar.
+    written: String,
+    published: String,
+}
+
+impl WebApp {
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        let (search, href, hash) = page::address();
+        let mut bench = Workbench::default();
+        bench.render_state = cc.wgpu_render_state.clone();
+        let mut browser = Browser::new(cc.egui_ctx.clone());
+        let opening = match target(&search, &href) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                bench.error(e);
+                None
+            }
+        };
+        browser.location = match &opening {
+            Some(Target::Folder { base_url, .. }) => base_url.clone(),
+            Some(Target::Mixture { base_url, config }) => format!("{base_url}/{config}"),
+            _ => "built-in demo (generated in this page)".into(),
+        };
+        if let Some(Target::Folder { base_url, .. } | Target::Mixture { base_url, .. }) = &opening {
+            browser.http = Some(Arc::new(HttpSource::new(base_url)));
+        }
+        bench.progress = opening.as_ref().map(|_| (0, 0));
+        Self {
+            bench,
+            browser,
+            opening,
+            opening_frames: 0,
+            initial_link: DeepLink::parse(&hash),
+            typed_fragment: page::watch_fragment(&cc.egui_ctx),
+            drops: Drops::new(&cc.egui_ctx),
+            written: String::new(),
+            published: String::new(),
+        }
+    }
+
+    /// One step of opening: the demo in one go; a remote mixture as one attempt, with its
+    /// misses fetched before the next.
+    fn open_step(&mut self) {
+        let Some(t) = &self.opening else { return };
+        self.opening_frames += 1;
+        if self.opening_frames < 2 {
+            self.browser.ctx.request_repaint();
+            return;
+        }
+        let result = match (t, &self.browser.http) {
+            (Target::Demo, _) => acego_loaders::demo::in_memory()
+                .and_then(|(_, files)| open_mixture(Arc::new(files), &entry(t))),
+            (_, Some(http)) => {
+                if http.in_flight() > 0 {
+                    self.bench.progress = Some((0, http.in_flight()));
+                    return;
+                }
+                let files: Arc<dyn ByteSource> = http.clone();
+                match http.attempt(|| open_mixture(files, &entry(t))) {
+                    Some(r) => r,
+                    None => {
+                        fetch::spawn_misses(http, &self.browser.ctx);
+                        return;
+                    }
+                }
+            }
+            (_, None) => Err("no source to read".into()),
+        };
+        self.opening = None;
+        match result {
+            Ok(inspector) => {
+                self.bench.install(inspector);
+                self.bench.follow(&self.initial_link);
+            }
+            Err(e) => {
+                self.bench.progress = None;
+                self.bench.error(e);
+            }
+        }
+    }
+
+    /// Open a dropped zip or folder in place of what is shown.
+    fn open_dropped(&mut self, dropped: Dropped) {
+        let opened = dropped.and_then(|(name, files)| {
+            let entry = find_entry_point(files.files().map(|(p, _)| p), &name).ok_or_else(|| {
+                format!("{name}: no mixture TOML and no LeRobot folder (meta/info.json) in it")
+            })?;
+            open_mixture(Arc::new(files), &entry).map(|i| (name, i))
+        });
+        match opened {
+            Ok((name, inspector)) => {
+                self.opening = None;
+                self.browser.http = None;
+                self.browser.location = format!("{name} (dropped, in memory)");
+                self.bench.clear();
+                self.bench.install(inspector);
+            }
+            Err(e) => self.bench.error(e),
+        }
+    }
+
+    /// Keep the address bar's fragment on what is shown; follow fragments typed into it.
+    fn sync_address(&mut self) {
+        if let Some(typed) = self.typed_fragment.borrow_mut().take() {
+            let link = DeepLink::parse(&typed);
+            self.bench.follow(&link);
+        }
+        if self.opening.is_some() || self.bench.inspector.is_none() {
+            return;
+        }
+        let fragment = self.bench.link().fragment();
+        if fragment != self.written {
+            page::replace_fragment(&fragment);
+            self.written = fragment;
+        }
+    }
+
+    /// `window.acegoState`: the link, whether the episode is loaded, the picture shown.
+    fn publish(&mut self, cpu_s: Option<f32>) {
+        let b = &self.bench;
+        let state = serde_json::json!({
+            "opening": self.opening.is_some(),
+            "fragment": self.written,
+            "episode_loaded": b.episode.is_some(),
+            "frame": b.episode.as_ref().map(|_| b.playback.frame),
+            "shown": self.browser.shown,
+            "episodes": b.inspector.as_ref().map(|i| i.episodes.len()),
+            "messages": b.messages,
+            "frame_cpu_ms": cpu_s.map(|s| (s * 1000.0).round()),
+        })
+        .to_string();
+        if state != self.published {
+            page::publish(&state);
+            self.published = state;
+        }
+    }
+}
+
+impl eframe::App for WebApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.open_step();
+        self.drops.collect(ui.ctx());
+        if let Some(dropped) = self.drops.take() {
+            self.open_dropped(dropped);
+        }
+        self.sync_address();
+        self.bench.ui(ui, &mut self.browser);
+        self.publish(frame.info().cpu_usage);
+    }
+}

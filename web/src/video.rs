@@ -1,0 +1,141 @@
+//! Video frames from the browser's own decoder: one hidden `<video>` per file, seeked to
+//! the frame's presentation time, drawn into a canvas and read back as RGB. The browser
+//! fetches the file itself with range requests, so memory stays bounded; AV1 and H.264
+//! play wherever the browser plays them. Seeks are asynchronous: a frame not decoded yet
+//! answers `None` and the page repaints when it lands.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use acego_loaders::frames::RgbImage;
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::Closure;
+
+/// Frames decoded per file, by URL.
+#[derive(Default)]
+pub struct VideoFrames {
+    players: HashMap<String, Player>,
+}
+
+impl std::fmt::Debug for VideoFrames {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VideoFrames").field("files", &self.players.len()).finish()
+    }
+}
+
+#[derive(Default)]
+struct State {
+    ready: bool,
+    /// The time a seek is under way to.
+    seeking: Option<f64>,
+    /// The time asked for last.
+    wanted: Option<f64>,
+    shown: Option<(f64, RgbImage)>,
+    error: Option<String>,
+}
+
+struct Player {
+    element: web_sys::HtmlVideoElement,
+    state: Rc<RefCell<State>>,
+    /// Kept alive as long as the element listens.
+    _listeners: Vec<Closure<dyn FnMut()>>,
+}
+
+impl VideoFrames {
+    /// The frame shown at `time_s` of the video at `url`: `Ok(None)` while decoding.
+    pub fn frame(&mut self, url: &str, time_s: f64, ctx: &egui::Context) -> Result<Option<RgbImage>, String> {
+        if !self.players.contains_key(url) {
+            let player = Player::open(url, ctx).map_err(|e| format!("{url}: cannot open video: {e:?}"))?;
+            self.players.insert(url.to_owned(), player);
+        }
+        let player = &self.players[url];
+        let mut s = player.state.borrow_mut();
+        if let Some(e) = &s.error {
+            return Err(format!("{url}: {e}"));
+        }
+        if let Some((t, image)) = &s.shown
+            && (t - time_s).abs() < 1e-6
+        {
+            return Ok(Some(image.clone()));
+        }
+        s.wanted = Some(time_s);
+        if s.ready && s.seeking.is_none() {
+            s.seeking = Some(time_s);
+            player.element.set_current_time(time_s);
+        }
+        Ok(None)
+    }
+}
+
+impl Player {
+    fn open(url: &str, ctx: &egui::Context) -> Result<Self, wasm_bindgen::JsValue> {
+        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+        let element: web_sys::HtmlVideoElement = document.create_element("video")?.dyn_into()?;
+        element.set_muted(true);
+        element.set_preload("auto");
+        element.set_cross_origin(Some("anonymous"));
+        let state = Rc::new(RefCell::new(State::default()));
+        let on_ready = {
+            let (state, element, ctx) = (state.clone(), element.clone(), ctx.clone());
+            Closure::<dyn FnMut()>::new(move || {
+                let mut s = state.borrow_mut();
+                s.ready = true;
+                if let Some(t) = s.wanted {
+                    s.seeking = Some(t);
+                    element.set_current_time(t);
+                }
+                ctx.request_repaint();
+            })
+        };
+        let canvas: web_sys::HtmlCanvasElement = document.create_element("canvas")?.dyn_into()?;
+        let on_seeked = {
+            let (state, element, ctx) = (state.clone(), element.clone(), ctx.clone());
+            Closure::<dyn FnMut()>::new(move || {
+                let mut s = state.borrow_mut();
+                let Some(t) = s.seeking.take() else { return };
+                match grab(&element, &canvas) {
+                    Ok(image) => s.shown = Some((t, image)),
+                    Err(e) => s.error = Some(format!("cannot read the decoded frame: {e:?}")),
+                }
+                // The playhead moved on while this seek ran: chase it.
+                if let Some(w) = s.wanted
+                    && (w - t).abs() > 1e-6
+                {
+                    s.seeking = Some(w);
+                    element.set_current_time(w);
+                }
+                ctx.request_repaint();
+            })
+        };
+        let on_error = {
+            let (state, element, ctx) = (state.clone(), element.clone(), ctx.clone());
+            Closure::<dyn FnMut()>::new(move || {
+                let message = element.error().map_or_else(|| "unknown error".to_owned(), |e| e.message());
+                state.borrow_mut().error = Some(format!("the browser cannot play it ({message})"));
+                ctx.request_repaint();
+            })
+        };
+        element.add_event_listener_with_callback("loadeddata", on_ready.as_ref().unchecked_ref())?;
+        element.add_event_listener_with_callback("seeked", on_seeked.as_ref().unchecked_ref())?;
+        element.add_event_listener_with_callback("error", on_error.as_ref().unchecked_ref())?;
+        element.set_src(url);
+        Ok(Self { element, state, _listeners: vec![on_ready, on_seeked, on_error] })
+    }
+}
+
+/// The element's current picture, as RGB.
+fn grab(
+    element: &web_sys::HtmlVideoElement,
+    canvas: &web_sys::HtmlCanvasElement,
+) -> Result<RgbImage, wasm_bindgen::JsValue> {
+    let (w, h) = (element.video_width(), element.video_height());
+    canvas.set_width(w);
+    canvas.set_height(h);
+    let g: web_sys::CanvasRenderingContext2d =
+        canvas.get_context("2d")?.ok_or("no 2d context")?.dyn_into()?;
+    g.draw_image_with_html_video_element(element, 0.0, 0.0)?;
+    let rgba = g.get_image_data(0.0, 0.0, f64::from(w), f64::from(h))?.data().0;
+    let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    Ok(RgbImage { width: w, height: h, rgb })
+}

@@ -1,0 +1,192 @@
+// The web bundle in headless Chromium (Debian's, driven by playwright-core; WebGL2 via
+// SwiftShader): deep links into the built-in demo and into LeRobot-written datasets
+// served over HTTP range requests. Screenshots land in web/test-output/.
+//
+// `node web/tests/browser.mjs [DIST]` after `web/build.sh`; exits non-zero on a failure.
+import { chromium } from "playwright-core";
+import { execFileSync } from "node:child_process";
+import fs from "node:fs";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { serve } from "./serve.mjs";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const repo = path.resolve(here, "../..");
+const dist = path.resolve(process.argv[2] || path.join(repo, "web/dist"));
+const data = path.resolve(repo, "../shared/data/lerobot");
+const outDir = path.join(repo, "web/test-output");
+fs.mkdirSync(outDir, { recursive: true });
+
+let failures = 0;
+function check(ok, what) {
+  console.log(`${ok ? "ok  " : "FAIL"} ${what}`);
+  if (!ok) failures++;
+}
+
+// A zipped dataset to drop (written by Info-ZIP, an independent writer).
+const zips = fs.mkdtempSync(path.join(outDir, "zips-"));
+execFileSync("zip", ["-q", "-r", path.join(zips, "v30.zip"), "synthetic_bimanual_v30"], { cwd: data });
+const { server, stats, port } = await serve({ "/": dist, "/data/": data, "/zips/": zips });
+const base = `http://127.0.0.1:${port}`;
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+    "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"],
+});
+const page = await browser.newPage({ viewport: { width: 1480, height: 920 } });
+page.on("console", (m) => { if (m.type() === "error") console.log(`  [page] ${m.text()}`); });
+page.on("pageerror", (e) => console.log(`  [page error] ${e}`));
+
+const state = () => page.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
+/** Wait until the app shows `episode` of `source` at `frame`, its picture decoded. */
+async function shows(source, episode, frame, timeoutMs = 120000) {
+  const t0 = Date.now();
+  let s = null;
+  while (Date.now() - t0 < timeoutMs) {
+    s = await state();
+    const shown = s && s.shown;
+    if (shown && s.frame === frame && shown.row === frame && shown.episode === episode && (!source || shown.source === source)) return s;
+    if (await page.evaluate(() => window.acegoError)) break;
+    await page.waitForTimeout(100);
+  }
+  console.log(`  last state: ${JSON.stringify(s)}`);
+  return null;
+}
+
+/** Screenshot pixels near `rgb` (±tol per channel): their count and mean x. */
+async function colourPixels(file, rgb, tol = 14) {
+  const png = await page.screenshot({ path: path.join(outDir, file) });
+  return page.evaluate(async ({ b64, rgb, tol }) => {
+    const img = new Image();
+    img.src = "data:image/png;base64," + b64;
+    await img.decode();
+    const c = document.createElement("canvas");
+    c.width = img.width; c.height = img.height;
+    const g = c.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let n = 0, sx = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - rgb[0]) <= tol && Math.abs(d[i + 1] - rgb[1]) <= tol && Math.abs(d[i + 2] - rgb[2]) <= tol) {
+        n++; sx += (i / 4) % c.width;
+      }
+    }
+    return { n, meanX: n ? sx / n : NaN };
+  }, { b64: png.toString("base64"), rgb, tol });
+}
+
+/** Frame `n` of a video decoded by ffmpeg (the reference decoder), box-averaged into the
+ *  16 x 12 grid the page publishes (same cells, integer means). */
+function referenceThumb(file, n) {
+  const probe = execFileSync("ffprobe", ["-v", "error", "-select_streams", "v:0", "-show_entries", "stream=width,height",
+    "-of", "csv=p=0", file]).toString().trim().split(",").map(Number);
+  const [w, h] = probe, cols = 16, rows = 12;
+  const raw = execFileSync("ffmpeg", ["-v", "error", "-i", file, "-vf", `select=eq(n\\,${n})`, "-frames:v", "1",
+    "-f", "rawvideo", "-pix_fmt", "rgb24", "-"], { maxBuffer: 1 << 26 });
+  const sum = new Array(cols * rows * 4).fill(0);
+  for (let i = 0; i < w * h; i++) {
+    const cell = Math.floor(Math.floor(i / w) * rows / h) * cols + Math.floor((i % w) * cols / w);
+    for (let k = 0; k < 3; k++) sum[cell * 4 + k] += raw[i * 3 + k];
+    sum[cell * 4 + 3]++;
+  }
+  const out = [];
+  for (let c = 0; c < cols * rows; c++) for (let k = 0; k < 3; k++) out.push(Math.floor(sum[c * 4 + k] / sum[c * 4 + 3]));
+  return out;
+}
+const mae = (a, b) => a.reduce((s, v, i) => s + Math.abs(v - b[i]), 0) / a.length;
+
+try {
+  // 1. The demo (generated in the page), deep-linked to the spike episode one frame
+  //    before a glitch, then the glitch frame through a typed fragment.
+  const t0 = Date.now();
+  await page.goto(`${base}/index.html#source=ego_demo&episode=7&frame=11&view=heatmap`);
+  let s = await shows("ego_demo", 7, 11);
+  check(s !== null, `demo deep link opens ego_demo episode 7 at frame 11 (${Date.now() - t0} ms)`);
+  check(s && s.episodes === 17, `the demo lists its 17 episodes (${s && s.episodes})`);
+  const hash = await page.evaluate(() => location.hash);
+  check(hash === "#source=ego_demo&episode=7&frame=11&view=heatmap", `the address keeps the link (${hash})`);
+  await page.waitForTimeout(300);
+  const left = [60, 140, 255];
+  const before = await colourPixels("demo_frame11.png", left);
+  await page.evaluate(() => { location.hash = "#source=ego_demo&episode=7&frame=12&view=heatmap"; });
+  s = await shows("ego_demo", 7, 12);
+  check(s !== null, "a typed fragment moves to frame 12");
+  await page.waitForTimeout(300);
+  const glitch = await colourPixels("demo_frame12_spike.png", left);
+  check(before.n > 40 && glitch.n > 40, `the left-hand overlay is drawn (${before.n}, ${glitch.n} pixels)`);
+  check(glitch.meanX > before.meanX + 5, `at the spike the left-hand overlay jumps right (${before.meanX.toFixed(1)} → ${glitch.meanX.toFixed(1)} px)`);
+
+  // 2. Stepping in the app rewrites the address.
+  await page.mouse.click(740, 300);
+  await page.keyboard.press("ArrowRight");
+  s = await shows("ego_demo", 7, 13, 20000);
+  check(s !== null, "ArrowRight steps to frame 13");
+  const stepped = await page.evaluate(() => location.hash);
+  check(stepped.includes("frame=13"), `the address follows the playhead (${stepped})`);
+
+  // 3. LeRobot-written datasets over HTTP (range requests, no folder listings), AV1 video
+  //    decoded by the browser; the picture matches ffmpeg's decode of the same frame.
+  for (const [name, episode, frame, video, n] of [
+    ["synthetic_bimanual_v30", 1, 40, "videos/observation.images.cam_high/chunk-000/file-000.mp4", 150 + 40],
+    ["synthetic_bimanual_v21", 2, 10, "videos/chunk-000/observation.images.cam_high/episode_000002.mp4", 10],
+  ]) {
+    const ranged = stats.ranged;
+    const t1 = Date.now();
+    await page.goto(`${base}/index.html?url=data/${name}#episode=${episode}&frame=${frame}&view=plots`);
+    s = await shows(name, episode, frame);
+    check(s !== null, `${name}: ?url= + fragment opens episode ${episode} at frame ${frame} (${Date.now() - t1} ms)`);
+    check(stats.ranged > ranged, `${name}: read with range requests (${stats.ranged - ranged})`);
+    if (s) {
+      const file = path.join(data, name, video);
+      const d = mae(s.shown.thumb, referenceThumb(file, n));
+      const near = Math.min(mae(s.shown.thumb, referenceThumb(file, n - 2)), mae(s.shown.thumb, referenceThumb(file, n + 2)));
+      check(d < 3 && d < near, `${name}: the picture is frame ${n} of the video (thumbnail off by ${d.toFixed(2)} per value; frames ${n}±2 by ${near.toFixed(2)})`);
+    }
+    await page.screenshot({ path: path.join(outDir, `${name}.png`) });
+  }
+
+  // 4. Stepping through browser-decoded video: every step shows its own frame. The rate
+  //    is printed (headless software rendering; not a pass/fail number).
+  await page.mouse.click(740, 300);
+  const t2 = Date.now();
+  let steps = 0;
+  for (let k = 1; k <= 10 && (await page.keyboard.press("ArrowRight"), await shows("synthetic_bimanual_v21", 2, 10 + k, 20000)); k++) steps = k;
+  check(steps === 10, `ten ArrowRight steps each showed their decoded frame (${steps}; ${(steps * 1000 / (Date.now() - t2)).toFixed(1)} frames/s in headless Chromium)`);
+
+  // 5. Drops: a .zip on the canvas (eframe's drop handler), then a folder's files as the
+  //    page's folder walker hands them over; video of the zip plays from memory.
+  await page.goto(`${base}/index.html#frame=0`);
+  await shows("ego_demo", 0, 0);
+  await page.evaluate(async () => {
+    const bytes = await (await fetch("/zips/v30.zip")).arrayBuffer();
+    const dt = new DataTransfer();
+    dt.items.add(new File([bytes], "v30.zip", { type: "application/zip" }));
+    document.getElementById("acego_canvas").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+  });
+  s = await shows("synthetic_bimanual_v30", 0, 0);
+  check(s !== null, "a dropped .zip of a LeRobot v3.0 folder opens (episode 0, frame 0)");
+  await page.evaluate(() => { location.hash = "#episode=2&frame=30"; });
+  s = await shows("synthetic_bimanual_v30", 2, 30);
+  if (s) {
+    const file = path.join(data, "synthetic_bimanual_v30/videos/observation.images.cam_high/chunk-000/file-000.mp4");
+    const d = mae(s.shown.thumb, referenceThumb(file, 150 + 157 + 30));
+    check(d < 3, `the zip's AV1 video decodes from memory: episode 2 frame 30 (thumbnail off by ${d.toFixed(2)})`);
+  } else check(false, "a link into the dropped zip moves to episode 2 frame 30");
+  const v21 = path.join(data, "synthetic_bimanual_v21");
+  const files = [];
+  (function walk(d) { for (const e of fs.readdirSync(d, { withFileTypes: true })) { const p = path.join(d, e.name); e.isDirectory() ? walk(p) : files.push(path.relative(data, p)); } })(v21);
+  await page.evaluate(async (files) => {
+    const m = await import("/acego_web.js");
+    const contents = await Promise.all(files.map(async (f) => new Uint8Array(await (await fetch("/data/" + f)).arrayBuffer())));
+    m.openFiles(files, contents);
+  }, files);
+  s = await shows("synthetic_bimanual_v21", 0, 0);
+  check(s !== null, `a dropped folder (${files.length} files) opens as its own source`);
+  await page.screenshot({ path: path.join(outDir, "dropped_folder.png") });
+} finally {
+  fs.rmSync(zips, { recursive: true, force: true });
+  await browser.close();
+  server.close();
+}
+console.log(failures ? `${failures} check(s) failed` : "all browser checks passed");
+process.exit(failures ? 1 : 0);
