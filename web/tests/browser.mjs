@@ -26,7 +26,12 @@ function check(ok, what) {
 // A zipped dataset to drop (written by Info-ZIP, an independent writer).
 const zips = fs.mkdtempSync(path.join(outDir, "zips-"));
 execFileSync("zip", ["-q", "-r", path.join(zips, "v30.zip"), "synthetic_bimanual_v30"], { cwd: data });
-const { server, stats, port } = await serve({ "/": dist, "/data/": data, "/zips/": zips });
+// A mixture TOML beside (links to) the two datasets, as a curator would publish it.
+const mix = fs.mkdtempSync(path.join(outDir, "mix-"));
+for (const v of ["v21", "v30"]) fs.symlinkSync(path.join(data, `synthetic_bimanual_${v}`), path.join(mix, v));
+fs.writeFileSync(path.join(mix, "mixture.toml"), ["v30", "v21"].map((v) =>
+  `[[source]]\nname = "${v}"\nkind = "robot"\npath = "${v}"\n`).join("\n"));
+const { server, stats, port } = await serve({ "/": dist, "/data/": data, "/zips/": zips, "/mix/": mix });
 const base = `http://127.0.0.1:${port}`;
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
@@ -145,6 +150,13 @@ try {
     await page.screenshot({ path: path.join(outDir, `${name}.png`) });
   }
 
+  // A mixture TOML over HTTP: both sources, the link picks one.
+  await page.goto(`${base}/index.html?url=mix/mixture.toml#source=v21&episode=1&frame=5`);
+  s = await shows("v21", 1, 5);
+  check(s !== null && s.episodes === 6, `?url= of a mixture TOML opens both sources (${s && s.episodes} episodes) at source v21 episode 1 frame 5`);
+  await page.goto(`${base}/index.html?url=data/synthetic_bimanual_v21#episode=2&frame=10&view=plots`);
+  await shows("synthetic_bimanual_v21", 2, 10);
+
   // 4. Stepping through browser-decoded video: every step shows its own frame. The rate
   //    is printed (headless software rendering; not a pass/fail number).
   await page.mouse.click(740, 300);
@@ -185,6 +197,7 @@ try {
   await page.screenshot({ path: path.join(outDir, "dropped_folder.png") });
 } finally {
   fs.rmSync(zips, { recursive: true, force: true });
+  fs.rmSync(mix, { recursive: true, force: true });
   await browser.close();
   server.close();
 }
