@@ -23,15 +23,19 @@ function check(ok, what) {
   if (!ok) failures++;
 }
 
+const haveData = fs.existsSync(data);
+if (!haveData) console.log(`skipping the LeRobot checks: ${data} is absent`);
 // A zipped dataset to drop (written by Info-ZIP, an independent writer).
 const zips = fs.mkdtempSync(path.join(outDir, "zips-"));
-execFileSync("zip", ["-q", "-r", path.join(zips, "v30.zip"), "synthetic_bimanual_v30"], { cwd: data });
 // A mixture TOML beside (links to) the two datasets, as a curator would publish it.
 const mix = fs.mkdtempSync(path.join(outDir, "mix-"));
-for (const v of ["v21", "v30"]) fs.symlinkSync(path.join(data, `synthetic_bimanual_${v}`), path.join(mix, v));
-fs.writeFileSync(path.join(mix, "mixture.toml"), ["v30", "v21"].map((v) =>
-  `[[source]]\nname = "${v}"\nkind = "robot"\npath = "${v}"\n`).join("\n"));
-const { server, stats, port } = await serve({ "/": dist, "/data/": data, "/zips/": zips, "/mix/": mix });
+if (haveData) {
+  execFileSync("zip", ["-q", "-r", path.join(zips, "v30.zip"), "synthetic_bimanual_v30"], { cwd: data });
+  for (const v of ["v21", "v30"]) fs.symlinkSync(path.join(data, `synthetic_bimanual_${v}`), path.join(mix, v));
+  fs.writeFileSync(path.join(mix, "mixture.toml"), ["v30", "v21"].map((v) =>
+    `[[source]]\nname = "${v}"\nkind = "robot"\npath = "${v}"\n`).join("\n"));
+}
+const { server, stats, port } = await serve({ "/": dist, "/data/": haveData ? data : zips, "/zips/": zips, "/mix/": mix });
 const base = `http://127.0.0.1:${port}`;
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
@@ -129,72 +133,74 @@ try {
   const stepped = await page.evaluate(() => location.hash);
   check(stepped.includes("frame=13"), `the address follows the playhead (${stepped})`);
 
-  // 3. LeRobot-written datasets over HTTP (range requests, no folder listings), AV1 video
-  //    decoded by the browser; the picture matches ffmpeg's decode of the same frame.
-  for (const [name, episode, frame, video, n] of [
-    ["synthetic_bimanual_v30", 1, 40, "videos/observation.images.cam_high/chunk-000/file-000.mp4", 150 + 40],
-    ["synthetic_bimanual_v21", 2, 10, "videos/chunk-000/observation.images.cam_high/episode_000002.mp4", 10],
-  ]) {
-    const ranged = stats.ranged;
-    const t1 = Date.now();
-    await page.goto(`${base}/index.html?url=data/${name}#episode=${episode}&frame=${frame}&view=plots`);
-    s = await shows(name, episode, frame);
-    check(s !== null, `${name}: ?url= + fragment opens episode ${episode} at frame ${frame} (${Date.now() - t1} ms)`);
-    check(stats.ranged > ranged, `${name}: read with range requests (${stats.ranged - ranged})`);
-    if (s) {
-      const file = path.join(data, name, video);
-      const d = mae(s.shown.thumb, referenceThumb(file, n));
-      const near = Math.min(mae(s.shown.thumb, referenceThumb(file, n - 2)), mae(s.shown.thumb, referenceThumb(file, n + 2)));
-      check(d < 3 && d < near, `${name}: the picture is frame ${n} of the video (thumbnail off by ${d.toFixed(2)} per value; frames ${n}±2 by ${near.toFixed(2)})`);
+  if (haveData) {
+    // 3. LeRobot-written datasets over HTTP (range requests, no folder listings), AV1 video
+    //    decoded by the browser; the picture matches ffmpeg's decode of the same frame.
+    for (const [name, episode, frame, video, n] of [
+      ["synthetic_bimanual_v30", 1, 40, "videos/observation.images.cam_high/chunk-000/file-000.mp4", 150 + 40],
+      ["synthetic_bimanual_v21", 2, 10, "videos/chunk-000/observation.images.cam_high/episode_000002.mp4", 10],
+    ]) {
+      const ranged = stats.ranged;
+      const t1 = Date.now();
+      await page.goto(`${base}/index.html?url=data/${name}#episode=${episode}&frame=${frame}&view=plots`);
+      s = await shows(name, episode, frame);
+      check(s !== null, `${name}: ?url= + fragment opens episode ${episode} at frame ${frame} (${Date.now() - t1} ms)`);
+      check(stats.ranged > ranged, `${name}: read with range requests (${stats.ranged - ranged})`);
+      if (s) {
+        const file = path.join(data, name, video);
+        const d = mae(s.shown.thumb, referenceThumb(file, n));
+        const near = Math.min(mae(s.shown.thumb, referenceThumb(file, n - 2)), mae(s.shown.thumb, referenceThumb(file, n + 2)));
+        check(d < 3 && d < near, `${name}: the picture is frame ${n} of the video (thumbnail off by ${d.toFixed(2)} per value; frames ${n}±2 by ${near.toFixed(2)})`);
+      }
+      await page.screenshot({ path: path.join(outDir, `${name}.png`) });
     }
-    await page.screenshot({ path: path.join(outDir, `${name}.png`) });
+
+    // A mixture TOML over HTTP: both sources, the link picks one.
+    await page.goto(`${base}/index.html?url=mix/mixture.toml#source=v21&episode=1&frame=5`);
+    s = await shows("v21", 1, 5);
+    check(s !== null && s.episodes === 6, `?url= of a mixture TOML opens both sources (${s && s.episodes} episodes) at source v21 episode 1 frame 5`);
+    await page.goto(`${base}/index.html?url=data/synthetic_bimanual_v21#episode=2&frame=10&view=plots`);
+    await shows("synthetic_bimanual_v21", 2, 10);
+
+    // 4. Stepping through browser-decoded video: every step shows its own frame. The rate
+    //    is printed (headless software rendering; not a pass/fail number).
+    await page.mouse.click(740, 300);
+    const t2 = Date.now();
+    let steps = 0;
+    for (let k = 1; k <= 10 && (await page.keyboard.press("ArrowRight"), await shows("synthetic_bimanual_v21", 2, 10 + k, 20000)); k++) steps = k;
+    check(steps === 10, `ten ArrowRight steps each showed their decoded frame (${steps}; ${(steps * 1000 / (Date.now() - t2)).toFixed(1)} frames/s in headless Chromium)`);
+
+    // 5. Drops: a .zip on the canvas (eframe's drop handler), then a folder's files as the
+    //    page's folder walker hands them over; video of the zip plays from memory.
+    await page.goto(`${base}/index.html#frame=0`);
+    await shows("ego_demo", 0, 0);
+    await page.evaluate(async () => {
+      const bytes = await (await fetch("/zips/v30.zip")).arrayBuffer();
+      const dt = new DataTransfer();
+      dt.items.add(new File([bytes], "v30.zip", { type: "application/zip" }));
+      document.getElementById("acego_canvas").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+    });
+    s = await shows("synthetic_bimanual_v30", 0, 0);
+    check(s !== null, "a dropped .zip of a LeRobot v3.0 folder opens (episode 0, frame 0)");
+    await page.evaluate(() => { location.hash = "#episode=2&frame=30"; });
+    s = await shows("synthetic_bimanual_v30", 2, 30);
+    if (s) {
+      const file = path.join(data, "synthetic_bimanual_v30/videos/observation.images.cam_high/chunk-000/file-000.mp4");
+      const d = mae(s.shown.thumb, referenceThumb(file, 150 + 157 + 30));
+      check(d < 3, `the zip's AV1 video decodes from memory: episode 2 frame 30 (thumbnail off by ${d.toFixed(2)})`);
+    } else check(false, "a link into the dropped zip moves to episode 2 frame 30");
+    const v21 = path.join(data, "synthetic_bimanual_v21");
+    const files = [];
+    (function walk(d) { for (const e of fs.readdirSync(d, { withFileTypes: true })) { const p = path.join(d, e.name); e.isDirectory() ? walk(p) : files.push(path.relative(data, p)); } })(v21);
+    await page.evaluate(async (files) => {
+      const m = await import("/acego_web.js");
+      const contents = await Promise.all(files.map(async (f) => new Uint8Array(await (await fetch("/data/" + f)).arrayBuffer())));
+      m.openFiles(files, contents);
+    }, files);
+    s = await shows("synthetic_bimanual_v21", 0, 0);
+    check(s !== null, `a dropped folder (${files.length} files) opens as its own source`);
+    await page.screenshot({ path: path.join(outDir, "dropped_folder.png") });
   }
-
-  // A mixture TOML over HTTP: both sources, the link picks one.
-  await page.goto(`${base}/index.html?url=mix/mixture.toml#source=v21&episode=1&frame=5`);
-  s = await shows("v21", 1, 5);
-  check(s !== null && s.episodes === 6, `?url= of a mixture TOML opens both sources (${s && s.episodes} episodes) at source v21 episode 1 frame 5`);
-  await page.goto(`${base}/index.html?url=data/synthetic_bimanual_v21#episode=2&frame=10&view=plots`);
-  await shows("synthetic_bimanual_v21", 2, 10);
-
-  // 4. Stepping through browser-decoded video: every step shows its own frame. The rate
-  //    is printed (headless software rendering; not a pass/fail number).
-  await page.mouse.click(740, 300);
-  const t2 = Date.now();
-  let steps = 0;
-  for (let k = 1; k <= 10 && (await page.keyboard.press("ArrowRight"), await shows("synthetic_bimanual_v21", 2, 10 + k, 20000)); k++) steps = k;
-  check(steps === 10, `ten ArrowRight steps each showed their decoded frame (${steps}; ${(steps * 1000 / (Date.now() - t2)).toFixed(1)} frames/s in headless Chromium)`);
-
-  // 5. Drops: a .zip on the canvas (eframe's drop handler), then a folder's files as the
-  //    page's folder walker hands them over; video of the zip plays from memory.
-  await page.goto(`${base}/index.html#frame=0`);
-  await shows("ego_demo", 0, 0);
-  await page.evaluate(async () => {
-    const bytes = await (await fetch("/zips/v30.zip")).arrayBuffer();
-    const dt = new DataTransfer();
-    dt.items.add(new File([bytes], "v30.zip", { type: "application/zip" }));
-    document.getElementById("acego_canvas").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
-  });
-  s = await shows("synthetic_bimanual_v30", 0, 0);
-  check(s !== null, "a dropped .zip of a LeRobot v3.0 folder opens (episode 0, frame 0)");
-  await page.evaluate(() => { location.hash = "#episode=2&frame=30"; });
-  s = await shows("synthetic_bimanual_v30", 2, 30);
-  if (s) {
-    const file = path.join(data, "synthetic_bimanual_v30/videos/observation.images.cam_high/chunk-000/file-000.mp4");
-    const d = mae(s.shown.thumb, referenceThumb(file, 150 + 157 + 30));
-    check(d < 3, `the zip's AV1 video decodes from memory: episode 2 frame 30 (thumbnail off by ${d.toFixed(2)})`);
-  } else check(false, "a link into the dropped zip moves to episode 2 frame 30");
-  const v21 = path.join(data, "synthetic_bimanual_v21");
-  const files = [];
-  (function walk(d) { for (const e of fs.readdirSync(d, { withFileTypes: true })) { const p = path.join(d, e.name); e.isDirectory() ? walk(p) : files.push(path.relative(data, p)); } })(v21);
-  await page.evaluate(async (files) => {
-    const m = await import("/acego_web.js");
-    const contents = await Promise.all(files.map(async (f) => new Uint8Array(await (await fetch("/data/" + f)).arrayBuffer())));
-    m.openFiles(files, contents);
-  }, files);
-  s = await shows("synthetic_bimanual_v21", 0, 0);
-  check(s !== null, `a dropped folder (${files.length} files) opens as its own source`);
-  await page.screenshot({ path: path.join(outDir, "dropped_folder.png") });
 } finally {
   fs.rmSync(zips, { recursive: true, force: true });
   fs.rmSync(mix, { recursive: true, force: true });
