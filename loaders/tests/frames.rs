@@ -1,6 +1,10 @@
 //! Camera frames and mixture opening on the LeRobot-written datasets and on broken copies.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
+
+use common::shared;
 use std::sync::Arc;
 
 use acego_loaders::bytes_source::LocalSource;
@@ -9,14 +13,6 @@ use acego_loaders::mixture::Mixture;
 use acego_loaders::{LoadError, MemorySource};
 
 const CAM: &str = "observation.images.cam_high";
-
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-    p.exists().then_some(p).or_else(|| {
-        eprintln!("skipping: ../shared/data/lerobot/{name} is absent");
-        None
-    })
-}
 
 fn folder(name: &str) -> Option<Mixture> {
     Some(Mixture::open_folder(Arc::new(LocalSource::new(shared(name)?)), "", name).expect("opens"))

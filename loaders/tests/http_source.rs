@@ -2,7 +2,11 @@
 //! the answers of a static server emulated over the LeRobot-written datasets (range
 //! requests honoured or ignored, folder listings or none, failing files).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
+
+use common::shared;
 use std::sync::Arc;
 
 use acego_loaders::bytes_source::LocalSource;
@@ -10,16 +14,6 @@ use acego_loaders::http_source::{Fetch, Fetched, HttpSource, TAIL_BYTES};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, scan};
 use acego_loaders::{ByteError, ByteSource};
-
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
-}
 
 /// A static file server's answers.
 struct Server {

@@ -1,6 +1,10 @@
 //! The LeRobot reader on the datasets written by the LeRobot library itself.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
+
+use common::shared;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -8,16 +12,6 @@ use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::columns::Column;
 use acego_loaders::lerobot::{CodebaseVersion, Dataset};
 use acego_loaders::{ByteError, ByteSource, LoadError, MemorySource};
-
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
-}
 
 fn open(name: &str) -> Option<Dataset> {
     let root = shared(name)?;

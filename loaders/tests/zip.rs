@@ -2,7 +2,11 @@
 //! (an independent writer): the tree comes back byte for byte, opens and loads; damaged,
 //! truncated, escaping and zip64-less-than-honest archives are refused with the file named.
 
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::shared;
 use std::process::Command;
 use std::sync::Arc;
 
@@ -10,16 +14,6 @@ use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
 use acego_loaders::zip::read_zip;
 use acego_loaders::{ByteSource, MemorySource};
-
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
-}
 
 /// Zip `dir` (under its own folder name) with Python's zipfile; `None` without python3.
 fn python_zip(dir: &Path, out: &Path, method: &str, extra: &str) -> Option<Vec<u8>> {
