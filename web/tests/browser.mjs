@@ -42,7 +42,8 @@ const browser = await chromium.launch({
   args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
     "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"],
 });
-const page = await browser.newPage({ viewport: { width: 1480, height: 920 } });
+const context = await browser.newContext({ viewport: { width: 1480, height: 920 }, permissions: ["clipboard-read", "clipboard-write"] });
+const page = await context.newPage();
 page.on("console", (m) => { if (m.type() === "error") console.log(`  [page] ${m.text()}`); });
 page.on("pageerror", (e) => console.log(`  [page error] ${e}`));
 
@@ -132,6 +133,11 @@ try {
   check(s !== null, "ArrowRight steps to frame 13");
   const stepped = await page.evaluate(() => location.hash);
   check(stepped.includes("frame=13"), `the address follows the playhead (${stepped})`);
+  // "Copy link" (second entry of the menu bar) puts that address on the clipboard.
+  await page.mouse.click(80, 12);
+  await page.waitForTimeout(500);
+  const copied = await page.evaluate(() => navigator.clipboard.readText());
+  check(copied === `${base}/index.html#source=ego_demo&episode=7&frame=13&view=heatmap`, `Copy link copies the deep link (${copied})`);
 
   if (haveData) {
     // 3. LeRobot-written datasets over HTTP (range requests, no folder listings), AV1 video
