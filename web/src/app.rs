@@ -46,6 +46,8 @@ pub struct WebApp {
     initial_link: DeepLink,
     typed_fragment: Rc<RefCell<Option<String>>>,
     drops: Drops,
+    /// The graphics backend wgpu picked (WebGPU, or WebGL2 through GL).
+    renderer: String,
     /// The fragment last written to the address bar.
     written: String,
     published: String,
@@ -81,6 +83,10 @@ impl WebApp {
             initial_link: DeepLink::parse(&hash),
             typed_fragment: page::watch_fragment(&cc.egui_ctx),
             drops: Drops::new(&cc.egui_ctx),
+            renderer: cc
+                .wgpu_render_state
+                .as_ref()
+                .map_or_else(|| "none".into(), |rs| format!("{:?}", rs.adapter.get_info().backend)),
             written: String::new(),
             published: String::new(),
         }
@@ -175,6 +181,7 @@ impl WebApp {
             "episodes": b.inspector.as_ref().map(|i| i.episodes.len()),
             "messages": b.messages,
             "frame_cpu_ms": cpu_s.map(|s| (s * 1000.0).round()),
+            "renderer": self.renderer,
         })
         .to_string();
         if state != self.published {

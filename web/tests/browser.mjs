@@ -37,11 +37,14 @@ if (haveData) {
 }
 const { server, stats, port } = await serve({ "/": dist, "/data/": haveData ? data : zips, "/zips/": zips, "/mix/": mix });
 const base = `http://127.0.0.1:${port}`;
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
-  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-    "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"],
-});
+const FLAGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
+  "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"];
+// WebGL2 (wgpu's GL backend) on SwiftShader; a second run below gets WebGPU on SwiftShader's Vulkan.
+const WEBGL = [...FLAGS, "--disable-gpu"];
+const WEBGPU = [...FLAGS, "--enable-unsafe-webgpu", "--enable-features=Vulkan", "--use-vulkan=swiftshader",
+  "--use-webgpu-adapter=swiftshader"];
+const launch = (args) => chromium.launch({ executablePath: process.env.CHROMIUM || "/usr/bin/chromium", args });
+const browser = await launch(WEBGL);
 const context = await browser.newContext({ viewport: { width: 1480, height: 920 }, permissions: ["clipboard-read", "clipboard-write"] });
 const page = await context.newPage();
 page.on("console", (m) => { if (m.type() === "error") console.log(`  [page] ${m.text()}`); });
@@ -85,6 +88,27 @@ async function colourPixels(file, rgb, tol = 14) {
   }, { b64: png.toString("base64"), rgb, tol });
 }
 
+/** Grey pixels (the robot's meshes) of the 3D panel, bottom of the central column. */
+async function scenePixels(p, file) {
+  const png = await p.screenshot({ path: path.join(outDir, file), clip: { x: 480, y: 700, width: 570, height: 190 } });
+  return p.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = "data:image/png;base64," + b64;
+    await img.decode();
+    const c = document.createElement("canvas");
+    c.width = img.width; c.height = img.height;
+    const g = c.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      const [r, gr, b] = [d[i], d[i + 1], d[i + 2]];
+      if (Math.abs(r - gr) < 10 && Math.abs(gr - b) < 10 && r > 70 && r < 210) n++;
+    }
+    return n;
+  }, png.toString("base64"));
+}
+
 /** Frame `n` of a video decoded by ffmpeg (the reference decoder), box-averaged into the
  *  16 x 12 grid the page publishes (same cells, integer means). */
 function referenceThumb(file, n) {
@@ -113,6 +137,7 @@ try {
   let s = await shows("ego_demo", 7, 11);
   check(s !== null, `demo deep link opens ego_demo episode 7 at frame 11 (${Date.now() - t0} ms)`);
   check(s && s.episodes === 17, `the demo lists its 17 episodes (${s && s.episodes})`);
+  console.log(`     (rendering through wgpu's ${s && s.renderer} backend)`);
   const hash = await page.evaluate(() => location.hash);
   check(hash === "#source=ego_demo&episode=7&frame=11&view=heatmap", `the address keeps the link (${hash})`);
   await page.waitForTimeout(300);
@@ -176,7 +201,17 @@ try {
     for (let k = 1; k <= 10 && (await page.keyboard.press("ArrowRight"), await shows("synthetic_bimanual_v21", 2, 10 + k, 20000)); k++) steps = k;
     check(steps === 10, `ten ArrowRight steps each showed their decoded frame (${steps}; ${(steps * 1000 / (Date.now() - t2)).toFixed(1)} frames/s in headless Chromium)`);
 
-    // 5. Drops: a .zip on the canvas (eframe's drop handler), then a folder's files as the
+    // A dataset that is not there: an error naming the file, and the page keeps working.
+  await page.goto(`${base}/index.html?url=data/no_such_dataset#episode=0`);
+  let missing = null;
+  for (let i = 0; i < 200 && !missing; i++) {
+    const st = await state();
+    missing = st && st.messages.find((m) => m.includes("no_such_dataset/meta/info.json") && m.includes("not found"));
+    if (!missing) await page.waitForTimeout(100);
+  }
+  check(Boolean(missing), `a missing dataset is reported with its file (${missing})`);
+
+  // 5. Drops: a .zip on the canvas (eframe's drop handler), then a folder's files as the
     //    page's folder walker hands them over; video of the zip plays from memory.
     await page.goto(`${base}/index.html#frame=0`);
     await shows("ego_demo", 0, 0);
@@ -206,6 +241,30 @@ try {
     s = await shows("synthetic_bimanual_v21", 0, 0);
     check(s !== null, `a dropped folder (${files.length} files) opens as its own source`);
     await page.screenshot({ path: path.join(outDir, "dropped_folder.png") });
+  }
+
+  // 6. The 3D view (this project's WGSL renderer) in the page: WebGL2 here, then WebGPU.
+  const link3d = `${base}/index.html?3d#source=robot_demo&episode=0&frame=10&view=3d`;
+  await page.goto(link3d);
+  s = await shows("robot_demo", 0, 10);
+  await page.waitForTimeout(500);
+  const webglGrey = await scenePixels(page, "scene3d_webgl.png");
+  check(s && s.renderer === "Gl" && webglGrey > 2000, `3D view on WebGL2: the robot is drawn (${webglGrey} grey pixels; backend ${s && s.renderer})`);
+  const gpuBrowser = await launch(WEBGPU);
+  try {
+    const gpuPage = await gpuBrowser.newPage({ viewport: { width: 1480, height: 920 } });
+    await gpuPage.goto(link3d);
+    let g = null;
+    for (let i = 0; i < 600 && !(g && g.shown); i++) {
+      g = await gpuPage.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
+      await gpuPage.waitForTimeout(100);
+    }
+    await gpuPage.waitForTimeout(500);
+    const gpuGrey = await scenePixels(gpuPage, "scene3d_webgpu.png");
+    check(g && g.renderer === "BrowserWebGpu" && g.shown.row === 10 && Math.abs(gpuGrey - webglGrey) < 0.1 * webglGrey,
+      `3D view on WebGPU: the same scene (${gpuGrey} grey pixels vs ${webglGrey}; backend ${g && g.renderer})`);
+  } finally {
+    await gpuBrowser.close();
   }
 } finally {
   fs.rmSync(zips, { recursive: true, force: true });
