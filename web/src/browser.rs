@@ -165,6 +165,9 @@ impl Platform for Browser {
     }
 
     fn location(&self) -> String {
-        self.location.clone()
+        match &self.http {
+            Some(h) => format!("{} · {:.1} MB fetched", self.location, h.fetched_bytes() as f64 / 1e6),
+            None => self.location.clone(),
+        }
     }
 }

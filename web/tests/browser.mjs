@@ -200,6 +200,13 @@ try {
     let steps = 0;
     for (let k = 1; k <= 10 && (await page.keyboard.press("ArrowRight"), await shows("synthetic_bimanual_v21", 2, 10 + k, 20000)); k++) steps = k;
     check(steps === 10, `ten ArrowRight steps each showed their decoded frame (${steps}; ${(steps * 1000 / (Date.now() - t2)).toFixed(1)} frames/s in headless Chromium)`);
+    // Space plays (the decoder chases the playhead), Space again pauses on a decoded frame.
+    await page.keyboard.press("Space");
+    await page.waitForTimeout(3000);
+    await page.keyboard.press("Space");
+    const paused = (await state()).frame;
+    s = await shows("synthetic_bimanual_v21", 2, paused, 20000);
+    check(paused > 25 && s !== null, `playing the AV1 episode advanced to frame ${paused} and shows it when paused`);
 
     // A dataset that is not there: an error naming the file, and the page keeps working.
   await page.goto(`${base}/index.html?url=data/no_such_dataset#episode=0`);
