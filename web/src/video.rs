@@ -12,10 +12,14 @@ use acego_loaders::frames::RgbImage;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::Closure;
 
-/// Frames decoded per file, by URL.
+/// How many video files stay open (a v2.1 dataset has one file per episode and camera).
+const OPEN_FILES: usize = 8;
+
+/// Frames decoded per file, by URL; the least recently used files are closed.
 #[derive(Default)]
 pub struct VideoFrames {
     players: HashMap<String, Player>,
+    clock: u64,
 }
 
 impl std::fmt::Debug for VideoFrames {
@@ -35,21 +39,45 @@ struct State {
     error: Option<String>,
 }
 
+/// An element's event listener.
+type Listener = (&'static str, Closure<dyn FnMut()>);
+
 struct Player {
     element: web_sys::HtmlVideoElement,
     state: Rc<RefCell<State>>,
-    /// Kept alive as long as the element listens.
-    _listeners: Vec<Closure<dyn FnMut()>>,
+    /// `(event, listener)`, kept alive as long as the element listens.
+    listeners: Vec<Listener>,
+    /// When it was last asked for a frame.
+    used: u64,
+}
+
+impl Drop for Player {
+    /// Stop listening and let the browser release the decoder and the buffered bytes.
+    fn drop(&mut self) {
+        for (event, listener) in &self.listeners {
+            let _ =
+                self.element.remove_event_listener_with_callback(event, listener.as_ref().unchecked_ref());
+        }
+        let _ = self.element.remove_attribute("src");
+        self.element.load();
+    }
 }
 
 impl VideoFrames {
     /// The frame shown at `time_s` of the video at `url`: `Ok(None)` while decoding.
     pub fn frame(&mut self, url: &str, time_s: f64, ctx: &egui::Context) -> Result<Option<RgbImage>, String> {
+        self.clock += 1;
         if !self.players.contains_key(url) {
+            if self.players.len() >= OPEN_FILES
+                && let Some(oldest) = self.players.iter().min_by_key(|(_, p)| p.used).map(|(u, _)| u.clone())
+            {
+                self.players.remove(&oldest);
+            }
             let player = Player::open(url, ctx).map_err(|e| format!("{url}: cannot open video: {e:?}"))?;
             self.players.insert(url.to_owned(), player);
         }
-        let player = &self.players[url];
+        let player = self.players.get_mut(url).expect("inserted above");
+        player.used = self.clock;
         let mut s = player.state.borrow_mut();
         if let Some(e) = &s.error {
             return Err(format!("{url}: {e}"));
@@ -116,11 +144,12 @@ impl Player {
                 ctx.request_repaint();
             })
         };
-        element.add_event_listener_with_callback("loadeddata", on_ready.as_ref().unchecked_ref())?;
-        element.add_event_listener_with_callback("seeked", on_seeked.as_ref().unchecked_ref())?;
-        element.add_event_listener_with_callback("error", on_error.as_ref().unchecked_ref())?;
+        let listeners = vec![("loadeddata", on_ready), ("seeked", on_seeked), ("error", on_error)];
+        for (event, listener) in &listeners {
+            element.add_event_listener_with_callback(event, listener.as_ref().unchecked_ref())?;
+        }
         element.set_src(url);
-        Ok(Self { element, state, _listeners: vec![on_ready, on_seeked, on_error] })
+        Ok(Self { element, state, listeners, used: 0 })
     }
 }
 
