@@ -66,10 +66,10 @@ async function shows(source, episode, frame, timeoutMs = 120000) {
   return null;
 }
 
-/** Screenshot pixels near `rgb` (±tol per channel): their count and mean x. */
-async function colourPixels(file, rgb, tol = 14) {
-  const png = await page.screenshot({ path: path.join(outDir, file) });
-  return page.evaluate(async ({ b64, rgb, tol }) => {
+/** Pixels of a PNG for which the JS expression `test` (over r, g, b) holds: their count
+ *  and mean x. Decoded in the page, so no PNG library is needed here. */
+function countPixels(p, png, test) {
+  return p.evaluate(async ({ b64, test }) => {
     const img = new Image();
     img.src = "data:image/png;base64," + b64;
     await img.decode();
@@ -78,35 +78,26 @@ async function colourPixels(file, rgb, tol = 14) {
     const g = c.getContext("2d");
     g.drawImage(img, 0, 0);
     const d = g.getImageData(0, 0, c.width, c.height).data;
+    const f = new Function("r", "g", "b", `return ${test};`);
     let n = 0, sx = 0;
     for (let i = 0; i < d.length; i += 4) {
-      if (Math.abs(d[i] - rgb[0]) <= tol && Math.abs(d[i + 1] - rgb[1]) <= tol && Math.abs(d[i + 2] - rgb[2]) <= tol) {
-        n++; sx += (i / 4) % c.width;
-      }
+      if (f(d[i], d[i + 1], d[i + 2])) { n++; sx += (i / 4) % c.width; }
     }
     return { n, meanX: n ? sx / n : NaN };
-  }, { b64: png.toString("base64"), rgb, tol });
+  }, { b64: png.toString("base64"), test });
+}
+
+/** Screenshot pixels near `rgb` (±tol per channel). */
+async function colourPixels(file, rgb, tol = 14) {
+  const png = await page.screenshot({ path: path.join(outDir, file) });
+  const [r, g, b] = rgb;
+  return countPixels(page, png, `Math.abs(r - ${r}) <= ${tol} && Math.abs(g - ${g}) <= ${tol} && Math.abs(b - ${b}) <= ${tol}`);
 }
 
 /** Grey pixels (the robot's meshes) of the 3D panel, bottom of the central column. */
 async function scenePixels(p, file) {
   const png = await p.screenshot({ path: path.join(outDir, file), clip: { x: 480, y: 700, width: 570, height: 190 } });
-  return p.evaluate(async (b64) => {
-    const img = new Image();
-    img.src = "data:image/png;base64," + b64;
-    await img.decode();
-    const c = document.createElement("canvas");
-    c.width = img.width; c.height = img.height;
-    const g = c.getContext("2d");
-    g.drawImage(img, 0, 0);
-    const d = g.getImageData(0, 0, c.width, c.height).data;
-    let n = 0;
-    for (let i = 0; i < d.length; i += 4) {
-      const [r, gr, b] = [d[i], d[i + 1], d[i + 2]];
-      if (Math.abs(r - gr) < 10 && Math.abs(gr - b) < 10 && r > 70 && r < 210) n++;
-    }
-    return n;
-  }, png.toString("base64"));
+  return (await countPixels(p, png, "Math.abs(r - g) < 10 && Math.abs(g - b) < 10 && r > 70 && r < 210")).n;
 }
 
 /** Frame `n` of a video decoded by ffmpeg (the reference decoder), box-averaged into the
