@@ -1,11 +1,4 @@
-// Coloured line segments: skeletons, camera frustum, trajectories, axes.
-
-struct Globals {
-    view_proj: mat4x4<f32>,
-    light: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> globals: Globals;
+// Coloured line segments: skeletons, camera frustum, trajectories, axes. Follows globals.wgsl.
 
 struct VertexIn {
     @location(0) position: vec3<f32>,

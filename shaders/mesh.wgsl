@@ -1,12 +1,4 @@
-// Lit, instanced triangle meshes (URDF link visuals).
-
-struct Globals {
-    view_proj: mat4x4<f32>,
-    // xyz: direction towards the light (world), w: ambient term.
-    light: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> globals: Globals;
+// Lit, instanced triangle meshes (URDF link visuals). Follows globals.wgsl.
 
 struct VertexIn {
     @location(0) position: vec3<f32>,

@@ -12,11 +12,13 @@ use egui_wgpu::wgpu;
 #[test]
 fn every_wgsl_file_validates() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+    // The shared declarations go in front of every shader, as the renderer puts them.
+    let globals = std::fs::read_to_string(dir.join("globals.wgsl")).unwrap();
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "wgsl") {
-            let source = std::fs::read_to_string(&path).unwrap();
+        if path.extension().is_some_and(|e| e == "wgsl") && !path.ends_with("globals.wgsl") {
+            let source = globals.clone() + &std::fs::read_to_string(&path).unwrap();
             let module = naga::front::wgsl::parse_str(&source)
                 .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
             naga::valid::Validator::new(
@@ -32,7 +34,7 @@ fn every_wgsl_file_validates() {
             n += 1;
         }
     }
-    assert_eq!(n, 2, "mesh.wgsl and line.wgsl");
+    assert_eq!(n, 2, "mesh.wgsl and line.wgsl (after globals.wgsl)");
 }
 
 fn device() -> Option<(wgpu::Device, wgpu::Queue)> {

@@ -72,9 +72,11 @@ impl std::fmt::Debug for SceneRenderer {
     }
 }
 
-/// WGSL sources, also validated by a naga test.
-pub const MESH_WGSL: &str = include_str!("../../../shaders/mesh.wgsl");
-pub const LINE_WGSL: &str = include_str!("../../../shaders/line.wgsl");
+/// WGSL sources, each behind the shared `Globals` declaration (also validated by a naga test).
+pub const MESH_WGSL: &str =
+    concat!(include_str!("../../../shaders/globals.wgsl"), include_str!("../../../shaders/mesh.wgsl"));
+pub const LINE_WGSL: &str =
+    concat!(include_str!("../../../shaders/globals.wgsl"), include_str!("../../../shaders/line.wgsl"));
 
 fn pipeline(
     device: &wgpu::Device,
