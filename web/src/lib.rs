@@ -26,9 +26,8 @@ mod video;
 #[wasm_bindgen::prelude::wasm_bindgen]
 pub async fn start(canvas_id: String) -> Result<(), wasm_bindgen::JsValue> {
     use wasm_bindgen::JsCast;
-    let canvas = web_sys::window()
-        .and_then(|w| w.document())
-        .and_then(|d| d.get_element_by_id(&canvas_id))
+    let canvas = page::document()?
+        .get_element_by_id(&canvas_id)
         .ok_or_else(|| wasm_bindgen::JsValue::from_str(&format!("no element #{canvas_id}")))?
         .dyn_into::<web_sys::HtmlCanvasElement>()?;
     eframe::WebRunner::new()

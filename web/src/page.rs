@@ -11,6 +11,10 @@ fn window() -> web_sys::Window {
     web_sys::window().expect("running in a page")
 }
 
+pub fn document() -> Result<web_sys::Document, wasm_bindgen::JsValue> {
+    window().document().ok_or_else(|| "no document".into())
+}
+
 /// `location.search`, `location.href` and `location.hash`.
 pub fn address() -> (String, String, String) {
     let l = window().location();
@@ -64,9 +68,12 @@ fn blob_url(bytes: &[u8], mime: &str) -> Result<String, wasm_bindgen::JsValue> {
 pub fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
     let js = |e: wasm_bindgen::JsValue| format!("{name}: download failed: {e:?}");
     let url = blob_url(bytes, mime).map_err(js)?;
-    let document = window().document().ok_or("no document")?;
-    let a: web_sys::HtmlAnchorElement =
-        document.create_element("a").map_err(js)?.dyn_into().map_err(|_| "not an anchor".to_owned())?;
+    let a: web_sys::HtmlAnchorElement = document()
+        .map_err(js)?
+        .create_element("a")
+        .map_err(js)?
+        .dyn_into()
+        .map_err(|_| "not an anchor".to_owned())?;
     a.set_href(&url);
     a.set_download(name);
     a.click();

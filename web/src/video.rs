@@ -98,7 +98,7 @@ impl VideoFrames {
 
 impl Player {
     fn open(url: &str, ctx: &egui::Context) -> Result<Self, wasm_bindgen::JsValue> {
-        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+        let document = crate::page::document()?;
         let element: web_sys::HtmlVideoElement = document.create_element("video")?.dyn_into()?;
         element.set_muted(true);
         element.set_preload("auto");
