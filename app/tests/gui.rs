@@ -9,8 +9,8 @@ use std::sync::Arc;
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, scan};
+use acego_session::Session;
 use acego_view::gui::GuiApp;
-use acego_viewers::inspector::Inspector;
 use egui::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -19,7 +19,7 @@ fn demo_app() -> GuiApp {
     let (_, files) = acego_loaders::demo::in_memory().unwrap();
     let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
-    GuiApp::with_inspector(Inspector::new(m, s))
+    GuiApp::with_session(Session::new(m, s))
 }
 
 fn harness(app: GuiApp) -> Harness<'static, GuiApp> {
@@ -33,10 +33,10 @@ fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: us
     let app = h.state_mut();
     let e = app
         .bench
-        .inspector
+        .session
         .as_ref()
         .unwrap()
-        .episodes
+        .episodes()
         .iter()
         .copied()
         .find(|e| e.source == source && e.position == position)
@@ -78,20 +78,20 @@ fn changing_the_spike_threshold_changes_the_spike_episode_verdict() {
     let mut h = harness(demo_app());
     h.run();
     let spike_row = |h: &Harness<'_, GuiApp>| {
-        let i = h.state().bench.inspector.as_ref().unwrap();
-        let e = i.episodes.iter().find(|e| e.source == 0 && e.position == 7).unwrap();
-        (i.verdict(e), i.evaluation.fired(Rule::Spike))
+        let i = h.state().bench.session.as_ref().unwrap();
+        let e = i.episodes().iter().find(|e| e.source == 0 && e.position == 7).unwrap();
+        (i.verdict(e), i.evaluation().fired(Rule::Spike))
     };
     assert_eq!(spike_row(&h), (Verdict::Reject, 1));
     h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(8.0);
     h.run();
     assert_eq!(spike_row(&h), (Verdict::Keep, 0), "κ = 8: no step is that far out");
-    assert_eq!(h.state().bench.inspector.as_ref().unwrap().thresholds[0].spike_sigma, 8.0);
+    assert_eq!(h.state().bench.session.as_ref().unwrap().thresholds(0).spike_sigma, 8.0);
     h.snapshot("qc_panel_after_spike_sigma_8");
     assert_eq!(
-        h.query_all_by_label_contains("spike_sigma: 3.0 → 8.0").count(),
-        2,
-        "the diff against disk, per source"
+        h.query_all_by_label_contains("qc.spike_sigma: 3.0 → 8.0").count(),
+        1,
+        "the diff against disk: one global key"
     );
 }
 
@@ -155,7 +155,7 @@ fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
     let before = count(&copy);
     let m = acego_loaders::mixture::open_path(&copy).unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
-    let mut app = GuiApp::with_inspector(Inspector::new(m, s));
+    let mut app = GuiApp::with_session(Session::new(m, s));
     app.desktop.path = Some(copy.clone());
     let mut h = harness(app);
     h.run();
@@ -186,7 +186,7 @@ fn a_deep_link_opens_its_episode_frame_and_view_and_reads_back() {
     h.run();
     let b = &h.state().bench;
     let ep = b.episode.as_ref().expect("the linked episode loaded");
-    assert_eq!(b.inspector.as_ref().unwrap().source_name(ep.reference.source), "robot_demo");
+    assert_eq!(b.session.as_ref().unwrap().source_name(ep.reference.source), "robot_demo");
     assert_eq!(ep.loaded.meta.episode_index, 1);
     assert_eq!((b.playback.frame, b.bottom_tab), (30, BottomTab::Coverage));
     assert_eq!(b.link(), link, "the state reads back as the same link");

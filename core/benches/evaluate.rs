@@ -16,7 +16,8 @@ fn main() {
     };
     let t0 = Instant::now();
     for i in 0..rows {
-        let speeds: Vec<f64> = (0..40).map(|_| next()).collect();
+        // Uniform speeds on [0, 1): z = (v − ½)/σ with σ = 1/√12.
+        let z: Vec<(usize, f32)> = (0..40).map(|t| (t, ((next() - 0.5) * 12f64.sqrt()) as f32)).collect();
         let s = EpisodeStats {
             length: 150 + (next() * 600.0) as u32,
             duration_s: 2.0 + next() * 35.0,
@@ -26,7 +27,7 @@ fn main() {
             nonfinite: u32::from(next() < 0.01),
             rotation_error: next() * 2e-3,
             motion_energy: next() * 1e-2,
-            spike: [SpikeStat::of_speeds(&speeds), SpikeStat::of_speeds(&speeds[..30])],
+            spike: [SpikeStat::of_z_scores(&z), SpikeStat::of_z_scores(&z[..30])],
             inter_hand_median_m: next() * 1.2,
             order_fraction: next(),
             speed_correlation: next() * 2.0 - 1.0,
@@ -35,6 +36,10 @@ fn main() {
             sync_offset_s: next() * 0.03,
             face_conf_max: next(),
             task: (i % 3) as u32,
+            task_cluster: (i % 3) as u32,
+            steps: Default::default(),
+            hull: Default::default(),
+            sample: Default::default(),
         };
         table.push((i % 2) as u16, i as u32, &s);
     }

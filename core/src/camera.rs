@@ -1,9 +1,10 @@
 //! Pinhole camera with optional lens distortion (SPEC §5).
 //!
-//! The internal camera frame is OpenCV's (x right, y down, z forward). Points from a source
-//! that declares OpenGL (x right, y up, z backward) are converted with diag(1, −1, −1).
+//! The camera frame is OpenCV's (x right, y down, z forward) for every source: a source that
+//! declares OpenGL (x right, y up, z backward) is converted with diag(1, −1, −1) once, where
+//! its layout builds the unified action, so projection never needs to know the convention.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// Axis convention of a camera frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -14,12 +15,23 @@ pub enum CameraConvention {
 }
 
 impl CameraConvention {
+    /// `R_opencv←this`: diag(1, −1, −1) for OpenGL (a half turn about x, so it is a rotation
+    /// and keeps handedness), the identity for OpenCV.
+    pub fn opencv_from_this(self) -> Matrix3<f64> {
+        match self {
+            CameraConvention::OpenCv => Matrix3::identity(),
+            CameraConvention::OpenGl => Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0)),
+        }
+    }
+
     /// Express a point given in this convention in the OpenCV frame.
     pub fn to_opencv(self, p: Vector3<f64>) -> Vector3<f64> {
-        match self {
-            CameraConvention::OpenCv => p,
-            CameraConvention::OpenGl => Vector3::new(p.x, -p.y, -p.z),
-        }
+        self.opencv_from_this() * p
+    }
+
+    /// Express an orientation given in this convention in the OpenCV frame.
+    pub fn rotation_to_opencv(self, r: &Matrix3<f64>) -> Matrix3<f64> {
+        self.opencv_from_this() * r
     }
 }
 
@@ -89,22 +101,20 @@ pub struct Projection {
     pub valid: bool,
 }
 
-/// A camera stream's model: intrinsics, distortion and axis convention.
+/// A camera stream's model: intrinsics and distortion, in the OpenCV frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraModel {
     pub intrinsics: Intrinsics,
     pub distortion: Distortion,
-    pub convention: CameraConvention,
 }
 
 impl CameraModel {
     pub fn pinhole(intrinsics: Intrinsics) -> Self {
-        Self { intrinsics, distortion: Distortion::None, convention: CameraConvention::OpenCv }
+        Self { intrinsics, distortion: Distortion::None }
     }
 
-    /// Project a point given in this camera's own convention.
+    /// Project a point of the (OpenCV) camera frame.
     pub fn project(&self, p: Vector3<f64>) -> Projection {
-        let p = self.convention.to_opencv(p);
         let k = &self.intrinsics;
         if p.z <= 0.0 || !p.iter().all(|c| c.is_finite()) {
             return Projection { u: f64::NAN, v: f64::NAN, valid: false };

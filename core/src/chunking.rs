@@ -39,6 +39,38 @@ pub fn phase_bucket(phase: f64, buckets: usize) -> usize {
     ((phase * buckets as f64).floor() as usize).min(buckets.saturating_sub(1))
 }
 
+/// b_φ of the chunk starting at `start_step`, in exact integer arithmetic:
+/// min(floor(B_φ · (2t + H_d) / (2 L_e)), B_φ − 1) (the clip of φ at 1 is the `min`).
+pub fn phase_bucket_at(start_step: usize, horizon_steps: usize, episode_len: usize, buckets: usize) -> usize {
+    if episode_len == 0 {
+        return 0;
+    }
+    let num = buckets as u128 * (2 * start_step as u128 + horizon_steps as u128);
+    ((num / (2 * episode_len as u128)) as usize).min(buckets.saturating_sub(1))
+}
+
+/// How many of an episode's chunk starts t = 0..L_e fall in each phase bucket (what
+/// [`phase_bucket_at`] gives step by step, in O(B_φ)).
+pub fn phase_bucket_counts(horizon_steps: usize, episode_len: usize, buckets: usize) -> Vec<usize> {
+    let buckets = buckets.max(1);
+    if episode_len == 0 {
+        return vec![0; buckets];
+    }
+    let (l, h, b) = (episode_len as i128, horizon_steps as i128, buckets as i128);
+    // First step whose bucket is ≥ k: the smallest t with B(2t + H) ≥ 2kL.
+    let first = |k: i128| -> usize {
+        let t = (2 * k * l - b * h + 2 * b - 1).div_euclid(2 * b);
+        t.clamp(0, l) as usize
+    };
+    (0..buckets)
+        .map(|k| {
+            let start = first(k as i128);
+            let end = if k + 1 == buckets { episode_len } else { first(k as i128 + 1) };
+            end.saturating_sub(start)
+        })
+        .collect()
+}
+
 /// b_H = floor(H_d / w_H).
 pub fn horizon_bucket(horizon_steps: usize, bucket_steps: usize) -> usize {
     horizon_steps / bucket_steps.max(1)
@@ -62,7 +94,7 @@ impl ChunkingParams {
     ) -> BatchKey {
         BatchKey {
             task_cluster,
-            phase_bucket: phase_bucket(phase(start_step, horizon, episode_len), self.phase_buckets),
+            phase_bucket: phase_bucket_at(start_step, horizon, episode_len, self.phase_buckets),
             horizon_bucket: horizon_bucket(horizon, self.horizon_bucket_steps),
         }
     }

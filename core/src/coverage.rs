@@ -61,3 +61,21 @@ impl HullAccumulator {
         polygon_area(&self.hull)
     }
 }
+
+/// The convex hull of `points` with at most `cap` vertices: while it has more, the vertex
+/// spanning the smallest triangle with its neighbours is dropped (an inner approximation,
+/// exact whenever the hull has at most `cap` vertices).
+pub fn bounded_hull(points: &[[f64; 2]], cap: usize) -> Vec<[f64; 2]> {
+    let mut hull = convex_hull(points);
+    let cap = cap.max(3);
+    while hull.len() > cap {
+        let n = hull.len();
+        let area = |i: usize| {
+            let (a, b, c) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
+            ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs()
+        };
+        let smallest = (0..n).min_by(|&i, &j| area(i).total_cmp(&area(j))).unwrap_or(0);
+        hull.remove(smallest);
+    }
+    hull
+}

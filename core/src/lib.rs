@@ -11,6 +11,7 @@ pub mod morphology;
 pub mod qc;
 pub mod reliability;
 pub mod rotation;
+pub mod summary;
 pub mod transform;
 
 pub use nalgebra::{Matrix3, Vector3};

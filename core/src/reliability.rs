@@ -6,6 +6,8 @@ use nalgebra::Vector3;
 use crate::action::{ACTION_DIM, Arm, ChannelGroup, UnifiedAction};
 use crate::rotation;
 
+pub mod sketch;
+
 /// Every reliability hyperparameter; defaults from the paper's table and SPEC §7.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -46,6 +48,33 @@ impl Default for ReliabilityParams {
 }
 
 impl ReliabilityParams {
+    /// Every parameter within its meaningful range: `Err((key, reason))` for the first not.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let checks: [(&'static str, f64, f64, f64); 9] = [
+            ("rho_position", self.rho_position, 0.0, 1e3),
+            ("rho_rotation", self.rho_rotation, 0.0, 1e3),
+            ("rho_gripper", self.rho_gripper, 0.0, 1e3),
+            ("rho_active", self.rho_active, 0.0, 1e3),
+            ("alpha", self.alpha, 0.0, 1e3),
+            ("w_min", self.w_min, 0.0, 1.0),
+            ("tau_percentile", self.tau_percentile, 0.0, 100.0),
+            ("w_data_min", self.w_data_min, 0.0, 1.0),
+            ("w_data_max", self.w_data_max, 0.0, 1.0),
+        ];
+        for (key, v, lo, hi) in checks {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err((key, format!("{v} is outside the valid range [{lo}, {hi}]")));
+            }
+        }
+        if self.w_data_min > self.w_data_max {
+            return Err((
+                "w_data_min",
+                format!("{} is larger than w_data_max = {}", self.w_data_min, self.w_data_max),
+            ));
+        }
+        Ok(())
+    }
+
     /// Channel prior ρ_j.
     pub fn rho(&self, j: usize) -> f64 {
         match ChannelGroup::of_channel(j) {

@@ -141,11 +141,9 @@ fn gripper_proxy_and_degeneracy() {
     }
     // d90 − d10 of a linear ramp from 0.05 to 0.05 + s over 11 steps is 0.8 s.
     let ramp = |s: f64| (0..11).map(|i| 0.05 + s * f64::from(i) / 10.0).collect::<Vec<_>>();
-    let (spread, degenerate) = p.gripper_spread(&ramp(0.0186));
-    assert_close(spread, 0.8 * 0.0186, 1e-12, "spread");
-    assert!(degenerate, "14.9 mm < 15 mm");
-    assert!(!p.gripper_spread(&ramp(0.019)).1, "15.2 mm ≥ 15 mm");
-    assert!(!p.gripper_spread(&[f64::NAN, f64::NAN]).1, "never-seen hand is not degenerate");
+    assert_close(HandParams::gripper_spread(&ramp(0.0186)), 0.8 * 0.0186, 1e-12, "spread");
+    assert_close(HandParams::gripper_spread(&ramp(0.019)), 0.8 * 0.019, 1e-12, "spread");
+    assert!(HandParams::gripper_spread(&[f64::NAN, f64::NAN]).is_nan(), "never-seen hand: no spread");
 }
 
 #[test]
@@ -164,12 +162,12 @@ fn hand_track_activity_from_presence_and_finite_joints() {
     assert_eq!(track.blocks[0].gripper, 0.0);
     assert_eq!(track.blocks[1].gripper, 1.0);
     assert!(track.blocks[2].gripper.is_nan());
-    assert!(!track.gripper_degenerate);
-    // A clenched fist the whole episode: constant distance → neutral gripper, tagged.
+    // A clenched fist the whole episode: constant distance, zero spread; the raw gripper is
+    // kept (the fix-up happens under the τ_grip in force, see the episode derivation).
     let fist: Vec<f64> = (0..5).flat_map(|_| right_hand(0.045)).collect();
     let t = hand::hand_track(&fist, &[1.0; 5], Arm::Right, &p);
-    assert!(t.gripper_degenerate);
-    assert!(t.blocks.iter().all(|b| b.gripper == 0.5));
+    assert_eq!(t.gripper_spread_m, 0.0);
+    assert!(t.blocks.iter().all(|b| (b.gripper - p.gripper_from_distance(0.045)).abs() < 1e-12));
     let a = UnifiedAction::from_arms(&ArmBlock::ABSENT, &t.blocks[0]);
     assert_eq!(a.position(Arm::Right), Vector3::zeros());
     assert!(!a.is_active(Arm::Left) && a.is_active(Arm::Right));

@@ -71,8 +71,9 @@ fn kannala_brandt_matches_opencv_fisheye() {
 #[test]
 fn opengl_points_are_converted_to_opencv() {
     // OpenGL looks down −z with y up: (0.1, 0.2, −1) is 1 m ahead, above the centre.
-    let gl = CameraModel { convention: CameraConvention::OpenGl, ..model(Distortion::None) };
-    let p = gl.project(Vector3::new(0.1, 0.2, -1.0));
+    let cam = model(Distortion::None);
+    let to_cv = |p: Vector3<f64>| CameraConvention::OpenGl.to_opencv(p);
+    let p = cam.project(to_cv(Vector3::new(0.1, 0.2, -1.0)));
     assert!(p.valid);
     assert_close(p.u, 500.0 * 0.1 + 320.0, 1e-12, "u");
     assert_close(p.v, 450.0 * -0.2 + 240.0, 1e-12, "v (up is smaller v)");
@@ -80,5 +81,9 @@ fn opengl_points_are_converted_to_opencv() {
         CameraConvention::OpenGl.to_opencv(Vector3::new(1.0, 2.0, 3.0)),
         Vector3::new(1.0, -2.0, -3.0)
     );
-    assert!(!gl.project(Vector3::new(0.0, 0.0, 1.0)).valid, "behind an OpenGL camera");
+    assert!(!cam.project(to_cv(Vector3::new(0.0, 0.0, 1.0))).valid, "behind an OpenGL camera");
+    // Orientations turn by the same half turn about x, which stays a rotation.
+    let r = CameraConvention::OpenGl.rotation_to_opencv(&nalgebra::Matrix3::identity());
+    assert_eq!(r.determinant(), 1.0);
+    assert_eq!(r * Vector3::new(0.0, 1.0, 0.0), Vector3::new(0.0, -1.0, 0.0));
 }

@@ -39,3 +39,20 @@ fn padding_overhead_of_grouped_and_naive_batches() {
     assert_eq!(naive, 40.0 / 200.0);
     assert_eq!(grouped, 0.0);
 }
+
+#[test]
+fn phase_bucket_counts_equal_the_step_by_step_buckets() {
+    for (h, l, b) in
+        [(60, 300, 10), (40, 7, 10), (0, 1, 1), (60, 59, 10), (13, 1000, 7), (200, 10, 3), (1, 0, 4)]
+    {
+        let mut want = vec![0usize; b];
+        for t in 0..l {
+            want[phase_bucket_at(t, h, l, b)] += 1;
+        }
+        assert_eq!(phase_bucket_counts(h, l, b), want, "H = {h}, L = {l}, B = {b}");
+        for t in 0..l {
+            let float = phase_bucket(phase(t, h, l), b);
+            assert_eq!(phase_bucket_at(t, h, l, b), float, "integer and float buckets agree at t = {t}");
+        }
+    }
+}

@@ -61,7 +61,7 @@ fn main() {
         let t = Instant::now();
         let s = scan(&mixture, &ScanOptions::default(), &mut |_, _| {});
         full = full.min(t.elapsed().as_secs_f64());
-        assert_eq!(s.table.len(), EPISODES);
+        assert_eq!(s.len(), EPISODES);
     }
     println!("{EPISODES} episodes × {STEPS} steps, hand_pose, {} columns", columns.len());
     println!("raw parquet decode of the layout columns: {:>10.0} frames/s", frames / raw);

@@ -30,12 +30,22 @@ pub struct MixtureConfig {
 
 impl MixtureConfig {
     /// Parse TOML text; `file` names it in errors (toml's message names the key and line).
+    /// Every threshold, weight and parameter is checked: a value outside its range is an
+    /// error naming the key and its line.
     pub fn parse(file: &str, text: &str) -> Result<Self, LoadError> {
         let config: Self = toml::from_str(text).map_err(|e| {
-            let message = e.message().to_owned();
+            let mut message = e.message().to_owned();
+            if message.contains("`tau_grip_m`") {
+                message += " (τ_grip is the QC threshold `gripper_spread_min_m`: set it in [qc] or [qc.source.NAME])";
+            }
             let at =
                 e.span().map(|s| line_of(text, s.start)).map(|l| format!(" (line {l})")).unwrap_or_default();
             LoadError::file(file, format!("{message}{at}"))
+        })?;
+        config.validate().map_err(|(path, message)| {
+            let at = key_line(text, &path).map(|l| format!(" (line {l})")).unwrap_or_default();
+            let key: Vec<String> = path.iter().map(ToString::to_string).collect();
+            LoadError::field(file, key.join("."), format!("{message}{at}"))
         })?;
         let mut seen = std::collections::BTreeSet::new();
         for s in &config.sources {
@@ -55,9 +65,35 @@ impl MixtureConfig {
         Ok(config)
     }
 
-    /// The TOML text of this config (what the GUI saves).
-    pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).unwrap_or_default()
+    /// Every value that has a valid range: `Err((key path, reason))` for the first outside.
+    pub fn validate(&self) -> Result<(), (Vec<KeyPart>, String)> {
+        let qc = |rest: &[&str]| -> Vec<KeyPart> {
+            std::iter::once(KeyPart::Key("qc".into()))
+                .chain(rest.iter().map(|k| KeyPart::Key((*k).into())))
+                .collect()
+        };
+        self.qc.global.validate().map_err(|(key, m)| (qc(&[key]), m))?;
+        for (name, o) in &self.qc.source {
+            self.qc.global.with_overrides(o).validate().map_err(|(key, m)| {
+                let path = if o.get(key).is_some() { qc(&["source", name, key]) } else { qc(&[key]) };
+                (path, format!("{m} (in force for source `{name}`)"))
+            })?;
+        }
+        for (i, s) in self.sources.iter().enumerate() {
+            let at =
+                |key: &str| vec![KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key(key.into())];
+            in_range(s.weight, 0.0, 1e12).map_err(|m| (at("weight"), m))?;
+            if let Some(w) = s.w_data {
+                in_range(w, 0.0, 1.0).map_err(|m| (at("w_data"), m))?;
+            }
+        }
+        self.reliability
+            .validate()
+            .map_err(|(key, m)| (vec![KeyPart::Key("reliability".into()), KeyPart::Key(key.into())], m))?;
+        self.chunking
+            .validate()
+            .map_err(|(key, m)| (vec![KeyPart::Key("chunking".into()), KeyPart::Key(key.into())], m))?;
+        Ok(())
     }
 
     /// Thresholds in force for a source: `[qc]` with `[qc.source.NAME]` applied.
@@ -70,7 +106,49 @@ impl MixtureConfig {
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
+    text.get(..offset.min(text.len())).unwrap_or(text).matches('\n').count() + 1
+}
+
+/// One step of a key path: a table key or an index into an array of tables.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum KeyPart {
+    Key(String),
+    Index(usize),
+}
+
+impl std::fmt::Display for KeyPart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            KeyPart::Key(k) => f.write_str(k),
+            KeyPart::Index(i) => write!(f, "{i}"),
+        }
+    }
+}
+
+/// The line of the value at `path` in TOML text (the key's own line when it is written).
+pub fn key_line(text: &str, path: &[KeyPart]) -> Option<usize> {
+    let doc = toml_edit::Document::parse(text).ok()?;
+    let mut item = doc.as_item();
+    let mut line = None;
+    for part in path {
+        item = match part {
+            KeyPart::Key(k) => item.get(k.as_str())?,
+            KeyPart::Index(i) => item.get(*i)?,
+        };
+        line = item.span().map(|s| line_of(text, s.start)).or(line);
+    }
+    line
+}
+
+/// `Ok` when `v` is a finite number in [lo, hi].
+pub fn in_range(v: f64, lo: f64, hi: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        Err(format!("{v} is not a finite number"))
+    } else if !(lo..=hi).contains(&v) {
+        Err(format!("{v} is outside the valid range [{lo}, {hi}]"))
+    } else {
+        Ok(())
+    }
 }
 
 /// `[qc]`: global thresholds plus `[qc.source.NAME]` overrides.
@@ -132,6 +210,19 @@ impl Default for ChunkingConfig {
 }
 
 impl ChunkingConfig {
+    /// T* up to an hour, at least one bucket and batch of one.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let count = |v: usize, hi: usize| {
+            if v == 0 || v > hi { Err(format!("{v} is outside the valid range [1, {hi}]")) } else { Ok(()) }
+        };
+        if !(self.target_s > 0.0 && self.target_s <= 3600.0) {
+            return Err(("target_s", format!("{} is outside the valid range (0, 3600] s", self.target_s)));
+        }
+        count(self.phase_buckets, 10_000).map_err(|m| ("phase_buckets", m))?;
+        count(self.horizon_bucket_steps, 1_000_000).map_err(|m| ("horizon_bucket_steps", m))?;
+        count(self.batch_size, 10_000_000).map_err(|m| ("batch_size", m))
+    }
+
     pub fn params(&self) -> ChunkingParams {
         ChunkingParams {
             target_s: self.target_s,

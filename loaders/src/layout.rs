@@ -6,13 +6,15 @@ use std::collections::BTreeMap;
 
 use acego_core::action::hand::{self, HAND_JOINT_FLOATS, HandParams};
 use acego_core::action::{self, Arm, ArmBlock, GripperMap, Orientation, UnifiedAction};
-use acego_core::camera::Intrinsics;
+use acego_core::camera::{CameraConvention, Intrinsics};
 use acego_core::rotation::{self, Axis, EulerConvention, QuatOrder};
 use acego_core::transform::CameraFromSource;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::columns::EpisodeColumns;
-use crate::config::{EulerConfig, ExtrinsicConfig, LayoutName, OrientationFormat, SourceConfig};
+use crate::config::{
+    ConventionName, EulerConfig, ExtrinsicConfig, LayoutName, OrientationFormat, SourceConfig,
+};
 use crate::lerobot::DatasetInfo;
 
 /// Roles each layout reads, with the preset column names.
@@ -89,6 +91,9 @@ pub struct Layout {
     pub extrinsic: Extrinsic,
     pub gripper: GripperMap,
     pub hand: HandParams,
+    /// The source camera's axis convention: what the layout reads is converted from it to
+    /// OpenCV, so the unified action is in the same frame for every source.
+    pub convention: CameraConvention,
 }
 
 /// The camera extrinsic of an `eef_pose` source.
@@ -133,6 +138,10 @@ impl Layout {
             extrinsic,
             gripper,
             hand: config.hand.unwrap_or_default(),
+            convention: match config.camera.as_ref().map(|c| c.convention) {
+                Some(ConventionName::Opengl) => CameraConvention::OpenGl,
+                _ => CameraConvention::OpenCv,
+            },
         })
     }
 
@@ -145,9 +154,20 @@ impl Layout {
         v
     }
 
-    /// Convert one episode. `Err((column, message))` when a required column is missing or
-    /// has the wrong width.
+    /// Convert one episode into the OpenCV head-camera frame. `Err((column, message))` when
+    /// a required column is missing or has the wrong width.
     pub fn convert(&self, data: &EpisodeColumns) -> Result<EpisodeActions, (String, String)> {
+        let mut converted = self.convert_in_source_convention(data)?;
+        if self.convention != CameraConvention::OpenCv {
+            converted.convert_to_opencv(self.convention);
+        }
+        Ok(converted)
+    }
+
+    fn convert_in_source_convention(
+        &self,
+        data: &EpisodeColumns,
+    ) -> Result<EpisodeActions, (String, String)> {
         match self.name {
             LayoutName::Ace16 => {
                 let rows = self.fixed::<16>(data, "action")?;
@@ -217,10 +237,8 @@ impl Layout {
             let first: [f64; 6] = c.get(0..6)?.try_into().ok()?;
             first.iter().all(|v| v.is_finite()).then(|| Intrinsics::from_array(first))
         });
-        let summary = |t: &Option<(hand::HandTrack, Vec<f64>)>| {
-            t.as_ref().map(|(t, _)| (t.gripper_spread_m, t.gripper_degenerate))
-        };
-        let [left, right] = [summary(&tracks[0]), summary(&tracks[1])];
+        let spread = |t: &Option<(hand::HandTrack, Vec<f64>)>| t.as_ref().map(|(t, _)| t.gripper_spread_m);
+        let [left, right] = [spread(&tracks[0]), spread(&tracks[1])];
         let presence_of = |h: &str| self.require(data, &format!("{h}_presence"), 1);
         let (pl, pr) = (presence_of("left")?, presence_of("right")?);
         let seen = |present: bool, p: Option<&[f64]>, t: usize| {
@@ -233,7 +251,7 @@ impl Layout {
         Ok(EpisodeActions {
             actions,
             hand_joints: joints,
-            gripper: [left, right],
+            gripper_spread_m: [left, right],
             intrinsics,
             quat_norm_error: None,
             observed,
@@ -378,8 +396,8 @@ pub struct EpisodeActions {
     pub actions: Vec<UnifiedAction>,
     /// `hand_pose`: the raw joints per hand (L × 63, camera frame) for the skeleton.
     pub hand_joints: [Option<Vec<f64>>; 2],
-    /// `hand_pose`: per hand (d90 − d10, degenerate).
-    pub gripper: [Option<(f64, bool)>; 2],
+    /// `hand_pose`: per hand the gripper spread d90 − d10 (the fix-up applies below τ_grip).
+    pub gripper_spread_m: [Option<f64>; 2],
     /// Per-episode intrinsics from the layout's camera column.
     pub intrinsics: Option<Intrinsics>,
     /// Where quaternions are stored: |‖q‖ − 1| per step and arm.
@@ -390,13 +408,34 @@ pub struct EpisodeActions {
 }
 
 impl EpisodeActions {
+    /// Turn positions, orientations and hand joints given in `from`'s camera axes into
+    /// OpenCV's (a rotation, so rot6d stays orthonormal and the gripper spread unchanged).
+    fn convert_to_opencv(&mut self, from: CameraConvention) {
+        let r = from.opencv_from_this();
+        for a in &mut self.actions {
+            for arm in Arm::BOTH {
+                let o = arm.offset();
+                for k in [o, o + 3, o + 6] {
+                    let v = r * Vector3::new(a.0[k], a.0[k + 1], a.0[k + 2]);
+                    a.0[k..k + 3].copy_from_slice(v.as_slice());
+                }
+            }
+        }
+        for joints in self.hand_joints.iter_mut().flatten() {
+            for j in joints.chunks_exact_mut(3) {
+                let v = r * Vector3::new(j[0], j[1], j[2]);
+                j.copy_from_slice(v.as_slice());
+            }
+        }
+    }
+
     fn plain(actions: Vec<UnifiedAction>) -> Self {
         let observed = actions.iter().map(|a| [a.is_active(Arm::Left), a.is_active(Arm::Right)]).collect();
         Self {
             observed,
             actions,
             hand_joints: [None, None],
-            gripper: [None, None],
+            gripper_spread_m: [None, None],
             intrinsics: None,
             quat_norm_error: None,
         }

@@ -21,7 +21,6 @@ pub mod output;
 mod parquet_io;
 pub mod robot;
 pub mod scan;
-pub mod summary;
 #[cfg(feature = "native")]
 pub mod video;
 pub mod zip;

@@ -4,11 +4,11 @@
 
 use std::sync::Arc;
 
-use acego_core::camera::{CameraConvention, CameraModel, Distortion, Intrinsics};
+use acego_core::camera::{CameraModel, Distortion, Intrinsics};
 
 use crate::bytes_source::{ByteSource, join, parent};
 use crate::columns::EpisodeColumns;
-use crate::config::{CameraConfig, ConventionName, DistortionModel, MixtureConfig, SourceConfig, SourceKind};
+use crate::config::{CameraConfig, DistortionModel, MixtureConfig, SourceConfig, SourceKind};
 use crate::error::LoadError;
 use crate::layout::{self, EpisodeActions, Layout};
 use crate::lerobot::{Dataset, EpisodeMeta};
@@ -20,6 +20,8 @@ pub struct Mixture {
     pub config: MixtureConfig,
     /// Where the config lives in `files` (`None` for a bare folder).
     pub config_path: Option<String>,
+    /// The config file's text as read (edits are saved into it, keeping its comments).
+    pub config_text: Option<String>,
     /// Files, rooted at the config file's folder (or the bare dataset folder).
     pub files: Arc<dyn ByteSource>,
     pub registry: Registry,
@@ -50,7 +52,6 @@ pub struct SourceCamera {
     pub intrinsics: Option<Intrinsics>,
     pub intrinsics_column: Option<String>,
     pub distortion: Distortion,
-    pub convention: CameraConvention,
 }
 
 impl SourceCamera {
@@ -62,7 +63,7 @@ impl SourceCamera {
         {
             (k.width, k.height) = (w, h);
         }
-        Some(CameraModel { intrinsics: k, distortion: self.distortion, convention: self.convention })
+        Some(CameraModel { intrinsics: k, distortion: self.distortion })
     }
 }
 
@@ -126,10 +127,6 @@ impl Mixture {
         for sc in &config.sources {
             let root = join(&base, &sc.path)?;
             let mut source = Source::open(files.clone(), &root, sc.clone());
-            // One τ_grip: the QC threshold decides both the fix-up verdict and the neutral gripper.
-            if let Some(l) = source.layout.as_mut() {
-                l.hand.tau_grip_m = config.thresholds_for(&sc.name).gripper_spread_min_m;
-            }
             if let Some(id) = &sc.robot
                 && registry.lookup(id).is_none()
             {
@@ -137,7 +134,14 @@ impl Mixture {
             }
             sources.push(source);
         }
-        Ok(Self { config, config_path: Some(config_path.to_owned()), files, registry, sources })
+        Ok(Self {
+            config,
+            config_path: Some(config_path.to_owned()),
+            config_text: Some(text),
+            files,
+            registry,
+            sources,
+        })
     }
 
     /// Open a bare LeRobot folder (`root` inside `files`) as a one-source mixture.
@@ -168,7 +172,14 @@ impl Mixture {
         };
         let source = Source::with_dataset(Ok(dataset), sc);
         let config = MixtureConfig { sources: vec![source.config.clone()], ..Default::default() };
-        Ok(Self { config, config_path: None, files, registry: Registry::default(), sources: vec![source] })
+        Ok(Self {
+            config,
+            config_path: None,
+            config_text: None,
+            files,
+            registry: Registry::default(),
+            sources: vec![source],
+        })
     }
 
     pub fn source(&self, name: &str) -> Option<&Source> {
@@ -291,11 +302,7 @@ fn resolve_camera(
             }
         },
     };
-    let convention = match c.convention {
-        ConventionName::Opencv => CameraConvention::OpenCv,
-        ConventionName::Opengl => CameraConvention::OpenGl,
-    };
-    Some(SourceCamera { key, image_size, intrinsics, intrinsics_column, distortion, convention })
+    Some(SourceCamera { key, image_size, intrinsics, intrinsics_column, distortion })
 }
 
 /// Open what a user points at: a mixture TOML file, or a LeRobot folder (local files).

@@ -68,8 +68,27 @@ fn demo_round_trips_through_the_loaders() {
             .load_episode(ep.episode_index)
             .unwrap_or_else(|e| panic!("{} {}: {e}", ep.source, ep.name));
         let actions = loaded.actions.expect("layout converts");
+        // The generator's intent includes the gripper fix-up, applied under the default τ_grip.
+        let derived = acego_core::qc::derive_episode(
+            &acego_core::qc::EpisodeActionsRef {
+                actions: &actions.actions,
+                observed: Some(&actions.observed),
+                camera: loaded.camera.as_ref(),
+                gripper_spread_m: actions.gripper_spread_m,
+                neutral_gripper: 0.5,
+            },
+            &acego_core::qc::QcThresholds::default(),
+            None,
+            &Default::default(),
+        );
+        assert_eq!(
+            derived.fixed_up.contains(&true),
+            ep.expected_rule == Some("gripper_degenerate"),
+            "{}",
+            ep.name
+        );
         assert_eq!(actions.actions.len(), ep.intended.len(), "{}", ep.name);
-        for (t, (got, want)) in actions.actions.iter().zip(&ep.intended).enumerate() {
+        for (t, (got, want)) in derived.actions.iter().zip(&ep.intended).enumerate() {
             for j in 0..ACTION_DIM {
                 assert!(
                     same(got.0[j], want.0[j]),

@@ -119,6 +119,48 @@ fn mixture_keys_are_a_contract() {
         parse(&format!("{source}[qc]\nspike_sigma = 2.5\n[qc.source.a]\nspike_fraction = 0.1\n")).unwrap();
     let t = c.thresholds_for("a");
     assert_eq!((t.spike_sigma, t.spike_fraction, t.duration_min_s), (2.5, 0.1, 4.0));
-    // What the GUI saves parses back to the same config.
-    assert_eq!(parse(&c.to_toml()).unwrap(), c);
+}
+
+#[test]
+fn absurd_values_are_refused_with_the_key_and_its_line() {
+    let parse = |text: &str| acego_loaders::config::MixtureConfig::parse("mix.toml", text);
+    let source = "[[source]]\nname = \"a\"\nkind = \"robot\"\npath = \"a\"\n";
+    for (text, key, line, words) in [
+        (format!("{source}[qc]\nspike_fraction = 0.7\n"), "qc.spike_fraction", 6, "valid range [0, 0.5]"),
+        (format!("{source}[qc]\nstatic_energy = -1.0\n"), "qc.static_energy", 6, "valid range"),
+        (format!("{source}[qc]\nspike_sigma = nan\n"), "qc.spike_sigma", 6, "not a finite number"),
+        (
+            format!("{source}[qc]\nduration_min_s = 40.0\n"),
+            "qc.duration_min_s",
+            6,
+            "larger than duration_max_s",
+        ),
+        (
+            format!("{source}[qc.source.a]\nprojection_min_fraction = 2.0\n"),
+            "qc.source.a.projection_min_fraction",
+            6,
+            "in force for source `a`",
+        ),
+        (format!("{source}[qc]\ndupe = 1\n[qc.source.a]\n"), "dupe", 0, "unknown field"),
+        (format!("{source}weight = -0.5\n"), "source.0.weight", 5, "valid range"),
+        (format!("{source}\n[chunking]\ntarget_s = 1e308\n"), "chunking.target_s", 7, "valid range"),
+        (format!("{source}[chunking]\nphase_buckets = 0\n"), "chunking.phase_buckets", 6, "valid range"),
+        (format!("{source}[reliability]\nw_min = 1.5\n"), "reliability.w_min", 6, "valid range"),
+        (format!("{source}[source.hand]\ntau_grip_m = 0.02\n"), "tau_grip_m", 0, "gripper_spread_min_m"),
+    ] {
+        let e = parse(&text).unwrap_err().to_string();
+        assert!(e.starts_with("mix.toml"), "{e}");
+        assert!(e.contains(key), "{key}: {e}");
+        assert!(e.contains(words), "{words}: {e}");
+        if line > 0 {
+            assert!(e.contains(&format!("(line {line})")), "line {line}: {e}");
+        }
+    }
+    // An optional threshold turned off for one source only.
+    let c = parse(&format!(
+        "{source}[qc]\nbimanual_speed_correlation_min = 0.3\n[qc.source.a]\nbimanual_speed_correlation_min = \"off\"\n"
+    ))
+    .unwrap();
+    assert_eq!(c.qc.global.bimanual_speed_correlation_min, Some(0.3));
+    assert_eq!(c.thresholds_for("a").bimanual_speed_correlation_min, None);
 }

@@ -78,7 +78,7 @@ fn drive<T>(source: &HttpSource, server: &mut Server, mut op: impl FnMut() -> T)
 fn open_and_scan(files: Arc<dyn ByteSource>) -> Result<(Mixture, String), String> {
     let m = Mixture::open_folder(files, "", "remote").map_err(|e| e.to_string())?;
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
-    let table = format!("{:?}", s.table);
+    let table = format!("{s:?}");
     Ok((m, table))
 }
 

@@ -1,16 +1,18 @@
 //! The QC engine on the demo mixture: every injected defect is caught by exactly its rule,
-//! clean episodes are kept, and the live re-verdict equals a full recomputation.
+//! clean episodes are kept, the rules agree with their definitions on the raw actions for
+//! random thresholds, and the live re-verdict equals a full evaluation.
 
 use std::sync::{Arc, OnceLock};
 
+use acego_core::qc::StatsTable;
 use acego_core::qc::{QcThresholds, Rule, Verdict, evaluate};
 use acego_loaders::MemorySource;
 use acego_loaders::demo::{self, DEFECTS};
 use acego_loaders::mixture::Mixture;
-use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
+use acego_loaders::scan::{ScanOptions, scan};
 
-fn scanned() -> &'static (Mixture, MixtureScan) {
-    static S: OnceLock<(Mixture, MixtureScan)> = OnceLock::new();
+fn scanned() -> &'static (Mixture, StatsTable) {
+    static S: OnceLock<(Mixture, StatsTable)> = OnceLock::new();
     S.get_or_init(|| {
         let (_, files) = demo::in_memory().unwrap();
         let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
@@ -26,12 +28,12 @@ fn thresholds(m: &Mixture) -> Vec<QcThresholds> {
 #[test]
 fn each_defect_is_caught_by_exactly_its_rule() {
     let (m, s) = scanned();
-    let eval = evaluate(&s.table, &thresholds(m));
+    let eval = evaluate(s, &thresholds(m));
     let mut report = String::new();
     let mut ok = true;
-    for i in 0..s.table.len() {
-        let source = &m.sources[usize::from(s.table.source[i])].config.name;
-        let ep = s.table.episode_index[i] as usize;
+    for i in 0..s.len() {
+        let source = &m.sources[usize::from(s.source[i])].config.name;
+        let ep = s.episode_index[i] as usize;
         let fired: Vec<&str> = eval.rows[i].fired_rules().map(Rule::id).collect();
         let expected: Vec<&str> =
             DEFECTS.iter().filter(|d| d.0 == source && d.1 == ep).map(|d| d.2).collect();
@@ -111,104 +113,53 @@ fn spike_direct(actions: &[acego_core::action::UnifiedAction], kappa: f64, rho: 
 }
 
 #[test]
-fn live_reverdict_equals_full_recomputation() {
+fn rules_agree_with_their_definitions_and_live_updates_with_full_evaluation() {
     let (m, s) = scanned();
     let mut rng = Rng(42);
-    let loaded: Vec<_> = (0..s.table.len())
-        .map(|i| {
-            m.sources[usize::from(s.table.source[i])].load_episode(s.table.episode_index[i] as usize).unwrap()
-        })
+    let loaded: Vec<_> = (0..s.len())
+        .map(|i| m.sources[usize::from(s.source[i])].load_episode(s.episode_index[i] as usize).unwrap())
         .collect();
-    for round in 0..60 {
-        let per_source: Vec<QcThresholds> = m.sources.iter().map(|_| random_thresholds(&mut rng)).collect();
-        let live = evaluate(&s.table, &per_source);
-        // Full recomputation: every episode read and its statistics computed again.
-        let fresh = scan(m, &ScanOptions::default(), &mut |_, _| {});
-        // Debug text compares NaN ("not applicable") fields as equal, unlike `==`.
-        assert!(
-            format!("{:?}", fresh.table) == format!("{:?}", s.table),
-            "statistics do not depend on thresholds"
-        );
-        assert_eq!(evaluate(&fresh.table, &per_source), live, "round {round}");
-        // And the spike rule against its definition on the raw actions.
-        for (i, ep) in loaded.iter().enumerate() {
-            let t = &per_source[usize::from(s.table.source[i])];
-            let (fires, fraction) =
-                spike_direct(&ep.actions.as_ref().unwrap().actions, t.spike_sigma, t.spike_fraction);
-            let cached =
-                s.table.spike_fraction(i, 0, t.spike_sigma).max(s.table.spike_fraction(i, 1, t.spike_sigma));
-            assert_eq!(fires, live.rows[i].fired(Rule::Spike), "round {round}, row {i}");
-            if cached < 0.5 {
-                assert_eq!(fraction, cached, "round {round}, row {i}");
+    let (mut incremental, _) = acego_core::qc::LiveEvaluation::new(s, &thresholds(m));
+    let mut per_source = thresholds(m);
+    let (mut exact, mut inexact) = (0, 0);
+    for round in 0..500 {
+        // Whole random sets on every source, or one threshold of one source at a time (as a
+        // curator drags a slider), alternating between the sources.
+        if round % 3 == 0 {
+            per_source = m.sources.iter().map(|_| random_thresholds(&mut rng)).collect();
+        } else {
+            let k = round % per_source.len();
+            match round % 4 {
+                0 | 1 => per_source[k].spike_sigma = rng.range(1.0, 5.0),
+                2 => per_source[k].spike_fraction = rng.range(0.0, 0.3),
+                _ => per_source[k].duration_min_s = rng.range(2.0, 6.0),
             }
         }
-        if round >= 3 {
-            break; // re-scanning is the slow part; the cheap checks below cover many more sets
-        }
-    }
-    let (mut incremental, _) = acego_core::qc::LiveEvaluation::new(&s.table, &thresholds(m));
-    for round in 0..500 {
-        let mut per_source: Vec<QcThresholds> =
-            m.sources.iter().map(|_| random_thresholds(&mut rng)).collect();
-        if round % 2 == 1 {
-            // One threshold at a time, as a curator drags a slider.
-            per_source = thresholds(m);
-            per_source[round % 2].spike_sigma = rng.range(1.0, 5.0);
-        }
-        let live = evaluate(&s.table, &per_source);
-        assert_eq!(incremental.update(&s.table, &per_source), live, "incremental update, round {round}");
-        // Verdict bits and reasons come from the same checks.
-        let eval_reasons = acego_loaders::manifest::rows(m, &s.table, &live, &per_source);
-        for (i, r) in eval_reasons.iter().enumerate() {
-            let fired: Vec<&str> = live.rows[i].fired_rules().map(Rule::id).collect();
-            assert_eq!(fired, r.reasons.iter().map(|x| x.rule).collect::<Vec<_>>(), "round {round}, row {i}");
-        }
+        let full = evaluate(s, &per_source);
+        assert_eq!(incremental.update(s, &per_source), full, "incremental update, round {round}");
         for (i, ep) in loaded.iter().enumerate() {
-            let t = &per_source[usize::from(s.table.source[i])];
-            let (fires, _) =
+            let t = &per_source[usize::from(s.source[i])];
+            let (fires, fraction) =
                 spike_direct(&ep.actions.as_ref().unwrap().actions, t.spike_sigma, t.spike_fraction);
-            assert_eq!(fires, live.rows[i].fired(Rule::Spike), "round {round}, row {i}");
-            let d = s.table.duration_s[i];
-            let duration_bad = s.table.is_human[i] && (d < t.duration_min_s || d > t.duration_max_s);
-            assert_eq!(duration_bad, live.rows[i].fired(Rule::Duration));
+            // Exact unless the stored statistic says it interpolated (ρ·n past the kept z).
+            if s.spike_inexact(i, t.spike_sigma, t.spike_fraction) {
+                inexact += 1;
+            } else {
+                exact += 1;
+                assert_eq!(fires, full.rows[i].fired(Rule::Spike), "round {round}, row {i}");
+            }
+            let cached = s.spike_fraction(i, 0, t.spike_sigma).max(s.spike_fraction(i, 1, t.spike_sigma));
+            if cached * f64::from(s.spike[i][0].steps.max(s.spike[i][1].steps))
+                < acego_core::qc::SPIKE_KEPT as f64
+            {
+                assert!((fraction - cached).abs() < 1e-12, "round {round}, row {i}: {fraction} vs {cached}");
+            }
+            let d = s.duration_s[i];
+            let duration_bad = s.is_human[i] && (d < t.duration_min_s || d > t.duration_max_s);
+            assert_eq!(duration_bad, full.rows[i].fired(Rule::Duration));
         }
     }
-}
-
-#[test]
-fn manifest_round_trips_through_parquet_and_jsonl() {
-    use acego_loaders::manifest;
-    let (m, s) = scanned();
-    let t = thresholds(m);
-    let eval = evaluate(&s.table, &t);
-    let rows = manifest::rows(m, &s.table, &eval, &t);
-    let jsonl = manifest::manifest_jsonl(m, &rows, "acego-view test");
-    let lines: Vec<serde_json::Value> =
-        String::from_utf8(jsonl).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    assert_eq!(lines.len(), rows.len() + 1);
-    assert_eq!(lines[0]["type"], "header");
-    assert_eq!(lines[0]["config"]["qc"]["spike_sigma"], 3.0);
-    assert_eq!(lines[8]["source"], "ego_demo");
-    assert_eq!(lines[8]["episode_index"], 7);
-    assert_eq!(lines[8]["reasons"][0]["rule"], "spike");
-    let bytes = manifest::manifest_parquet(m, &rows, "acego-view test").unwrap();
-    let reader =
-        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes))
-            .unwrap();
-    let kv = reader.metadata().file_metadata().key_value_metadata().unwrap().clone();
-    assert!(
-        kv.iter()
-            .any(|k| k.key == "acego_view.tool_version" && k.value.as_deref() == Some("acego-view test"))
-    );
-    let batches: Vec<_> = reader.build().unwrap().collect::<Result<_, _>>().unwrap();
-    let data = acego_loaders::columns::from_batches(&batches).unwrap();
-    assert_eq!(data.len, rows.len());
-    assert!(data.get("reasons").is_none(), "list<struct> columns are skipped, not an error");
-    let (hours, _) = data.numeric("hours").unwrap();
-    assert!(hours.iter().zip(&rows).all(|(h, r)| *h == r.hours));
-    let Some(acego_loaders::columns::Column::Text { values }) = data.get("verdict") else { panic!() };
-    let verdicts: Vec<&str> = values.iter().map(|v| v.as_deref().unwrap()).collect();
-    assert_eq!(verdicts, rows.iter().map(|r| r.verdict).collect::<Vec<_>>());
+    assert!(inexact * 20 < exact, "interpolated spike verdicts are rare: {inexact} of {}", exact + inexact);
 }
 
 #[test]
@@ -222,11 +173,11 @@ fn lerobot_written_datasets_scan_without_errors() {
         }
         let m = acego_loaders::mixture::open_path(&dir).unwrap();
         let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
-        assert_eq!(s.table.len(), 3);
-        assert!(s.table.errors.is_empty(), "{:?}", s.table.errors);
+        assert_eq!(s.len(), 3);
+        assert!(s.errors.is_empty(), "{:?}", s.errors);
         // Layout-independent rules ran: the AV1 video is in sync with the rows.
-        assert!(s.table.sync_offset_s.iter().all(|o| *o < 1.0 / 60.0), "{:?}", s.table.sync_offset_s);
-        let eval = evaluate(&s.table, &thresholds(&m));
+        assert!(s.sync_offset_s.iter().all(|o| *o < 1.0 / 60.0), "{:?}", s.sync_offset_s);
+        let eval = evaluate(&s, &thresholds(&m));
         assert!(eval.rows.iter().all(|r| !r.applies(Rule::Spike) && r.applies(Rule::Sync)));
         assert_eq!(eval.sources[0].kept, 3);
     }
@@ -247,45 +198,11 @@ fn an_unreadable_episode_is_rejected_and_the_scan_goes_on() {
     files.insert(broken, bytes[..bytes.len() / 3].to_vec());
     let m = Mixture::open_folder(Arc::new(files), "", "broken").unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
-    assert_eq!(s.table.len(), 3);
-    let error = s.table.error(1).expect("episode 1 is unreadable");
+    assert_eq!(s.len(), 3);
+    let error = s.error(1).expect("episode 1 is unreadable");
     assert!(error.contains("episode_000001.parquet"), "{error}");
-    assert!(s.table.error(0).is_none() && s.table.error(2).is_none());
-    let eval = evaluate(&s.table, &thresholds(&m));
+    assert!(s.error(0).is_none() && s.error(2).is_none());
+    let eval = evaluate(&s, &thresholds(&m));
     assert_eq!(eval.rows[1].verdict, Verdict::Reject);
     assert_eq!(eval.rows[1].fired_rules().collect::<Vec<_>>(), [Rule::Unreadable]);
-    let rows = acego_loaders::manifest::rows(&m, &s.table, &eval, &thresholds(&m));
-    let json = acego_loaders::manifest::summary_json(&m, &eval, &rows, "t");
-    assert_eq!(json["episodes"][1]["reasons"][0]["rule"], "unreadable");
-    assert!(json["episodes"][1]["reasons"][0]["error"].as_str().unwrap().contains("episode_000001.parquet"));
-}
-
-#[test]
-fn reliability_weights_for_the_viewers() {
-    let (m, s) = scanned();
-    let t = thresholds(m);
-    let eval = evaluate(&s.table, &t);
-    let summary = acego_loaders::summary::summarize(m, s, &eval);
-    let human = &summary.sources[0];
-    let r = human.reliability.as_ref().unwrap();
-    assert!(r.tau.iter().all(|t| t.jump_m > 0.0 && t.jerk_m > 0.0));
-    assert!(r.w_data.iter().all(|w| (0.25..=1.0).contains(w)));
-    let ep = m.sources[0].load_episode(7).unwrap(); // the spike episode
-    let actions = &ep.actions.unwrap().actions;
-    let mask: Vec<[bool; 2]> = actions
-        .iter()
-        .map(|a| [a.is_active(acego_core::action::Arm::Left), a.is_active(acego_core::action::Arm::Right)])
-        .collect();
-    let w = human.weights(actions, &mask, &m.config.reliability);
-    assert_eq!(w.len(), actions.len());
-    // The glitch steps (every 25th frame from 12) are down-weighted, ordinary ones are not.
-    assert!(w[12][0] < w[5][0] && w[12][0] >= 0.2 * r.w_data[0] - 1e-12, "{} vs {}", w[12][0], w[5][0]);
-    assert!((w[5][0] - r.w_data[0]).abs() < 1e-12, "ρ = 1 · w_data · w_step = 1");
-    assert!((w[5][3] - 0.001 * r.w_data[0]).abs() < 1e-12, "rotation channels get ρ_low");
-    let robot = &summary.sources[1];
-    assert_eq!(robot.weights(actions, &mask, &m.config.reliability)[5][0], 1.0, "robots: W = M");
-    assert_eq!(robot.horizon_steps, 40);
-    assert_eq!(human.horizon_steps, 60);
-    assert!(summary.padding_grouped <= summary.padding_naive);
-    assert!(human.coverage[0].area_m2 > 0.0 && summary.coverage_ratio[0].is_some());
 }

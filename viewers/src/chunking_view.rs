@@ -3,10 +3,10 @@
 
 use egui_plot::{Bar, BarChart, Legend, Plot};
 
-use crate::inspector::Inspector;
+use acego_session::Session;
 
-pub fn show(ui: &mut egui::Ui, inspector: &Inspector) {
-    let s = &inspector.summary;
+pub fn show(ui: &mut egui::Ui, session: &Session) {
+    let s = session.summary();
     ui.label(format!(
         "padding overhead: naive batches {:.1}%, key-grouped {:.1}% · key = (task, phase bucket, horizon bucket)",
         100.0 * s.padding_naive,

@@ -1,14 +1,13 @@
 //! Workspace coverage (SPEC §10): end-effector positions on the camera x–z plane, robot vs
 //! human, with their convex hulls and areas.
 
-use acego_loaders::config::SourceKind;
 use egui::Color32;
 use egui_plot::{Legend, Plot, PlotPoints, Points, Polygon};
 
-use crate::inspector::Inspector;
+use acego_session::Session;
 
-pub fn show(ui: &mut egui::Ui, inspector: &Inspector) {
-    let s = &inspector.summary;
+pub fn show(ui: &mut egui::Ui, session: &Session) {
+    let s = session.summary();
     ui.label(match s.coverage_ratio {
         [Some(l), Some(r)] => format!("human / robot hull area: left {l:.2}×, right {r:.2}×"),
         _ => "human / robot ratio needs both kinds of sources".to_owned(),
@@ -20,9 +19,10 @@ pub fn show(ui: &mut egui::Ui, inspector: &Inspector) {
         .y_axis_label("z (m)")
         .show(ui, |plot| {
             for src in &s.sources {
-                let base = match src.kind {
-                    SourceKind::Robot => Color32::from_rgb(70, 130, 230),
-                    SourceKind::HumanVideo => Color32::from_rgb(230, 130, 60),
+                let base = if src.is_robot {
+                    Color32::from_rgb(70, 130, 230)
+                } else {
+                    Color32::from_rgb(230, 130, 60)
                 };
                 for (h, arm) in src.coverage.iter().zip(["left", "right"]) {
                     let name = format!("{} {arm} ({:.4} m²)", src.name, h.area_m2);

@@ -5,8 +5,8 @@ use acego_core::qc::{Rule, Verdict};
 use acego_loaders::config::SourceKind;
 use egui::RichText;
 
-use crate::inspector::{EpisodeRef, Inspector};
 use crate::style::verdict_color;
+use acego_session::{EpisodeRef, Session};
 
 /// What the list shows.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -51,9 +51,9 @@ impl SortKey {
         }
     }
 
-    fn value(self, inspector: &Inspector, e: &EpisodeRef) -> f64 {
-        let t = &inspector.scan.table;
-        let kappa = inspector.thresholds[e.source].spike_sigma;
+    fn value(self, session: &Session, e: &EpisodeRef) -> f64 {
+        let t = session.table();
+        let kappa = session.thresholds(e.source).spike_sigma;
         match self {
             SortKey::Index => e.row as f64,
             SortKey::Duration => t.duration_s[e.row],
@@ -68,18 +68,18 @@ impl SortKey {
 }
 
 /// The episodes passing the filter, in the chosen order.
-pub fn filtered(inspector: &Inspector, f: &ListFilter) -> Vec<EpisodeRef> {
-    let mut v: Vec<EpisodeRef> = inspector
-        .episodes
+pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
+    let mut v: Vec<EpisodeRef> = session
+        .episodes()
         .iter()
         .filter(|e| f.source.is_none_or(|s| s == e.source))
-        .filter(|e| f.kind.is_none_or(|k| inspector.mixture.sources[e.source].kind() == k))
-        .filter(|e| f.verdict.is_none_or(|v| inspector.verdict(e) == v))
-        .filter(|e| f.rule.is_none_or(|r| inspector.evaluation.rows[e.row].fired(r)))
+        .filter(|e| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
+        .filter(|e| f.verdict.is_none_or(|v| session.verdict(e) == v))
+        .filter(|e| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
         .copied()
         .collect();
     if f.sort != SortKey::Index || f.descending {
-        let key = |e: &EpisodeRef| f.sort.value(inspector, e);
+        let key = |e: &EpisodeRef| f.sort.value(session, e);
         v.sort_by(|a, b| key(a).total_cmp(&key(b)));
         if f.descending {
             v.reverse();
@@ -89,15 +89,15 @@ pub fn filtered(inspector: &Inspector, f: &ListFilter) -> Vec<EpisodeRef> {
 }
 
 /// Filter controls; returns true when the filter changed.
-pub fn filter_bar(ui: &mut egui::Ui, inspector: &Inspector, f: &mut ListFilter) -> bool {
+pub fn filter_bar(ui: &mut egui::Ui, session: &Session, f: &mut ListFilter) -> bool {
     let before = f.clone();
     ui.horizontal_wrapped(|ui| {
         egui::ComboBox::new("filter-source", "source")
-            .selected_text(f.source.map_or("all sources".to_owned(), |s| inspector.source_name(s).to_owned()))
+            .selected_text(f.source.map_or("all sources".to_owned(), |s| session.source_name(s).to_owned()))
             .show_ui(ui, |ui| {
                 ui.selectable_value(&mut f.source, None, "all sources");
-                for s in 0..inspector.mixture.sources.len() {
-                    ui.selectable_value(&mut f.source, Some(s), inspector.source_name(s));
+                for s in 0..session.mixture().sources.len() {
+                    ui.selectable_value(&mut f.source, Some(s), session.source_name(s));
                 }
             });
         egui::ComboBox::new("filter-kind", "kind")
@@ -136,7 +136,7 @@ pub fn filter_bar(ui: &mut egui::Ui, inspector: &Inspector, f: &mut ListFilter) 
 /// The rows; returns the clicked episode.
 pub fn list(
     ui: &mut egui::Ui,
-    inspector: &Inspector,
+    session: &Session,
     rows: &[EpisodeRef],
     selected: Option<EpisodeRef>,
 ) -> Option<EpisodeRef> {
@@ -148,13 +148,13 @@ pub fn list(
         rows.len(),
         |ui, range| {
             for e in &rows[range] {
-                let v = inspector.verdict(e);
-                let fired: Vec<&str> = inspector.fired(e).into_iter().map(Rule::id).collect();
+                let v = session.verdict(e);
+                let fired: Vec<&str> = session.fired(e).into_iter().map(Rule::id).collect();
                 let text = format!(
                     "{:<12} #{:<5} {:>5.1} s  {}",
-                    inspector.source_name(e.source),
-                    inspector.scan.table.episode_index[e.row],
-                    inspector.scan.table.duration_s[e.row],
+                    session.source_name(e.source),
+                    session.table().episode_index[e.row],
+                    session.table().duration_s[e.row],
                     fired.join(", ")
                 );
                 ui.horizontal(|ui| {
@@ -175,7 +175,7 @@ pub fn list(
 
 /// The next (or previous) flagged episode after `current` in `rows`.
 pub fn next_flagged(
-    inspector: &Inspector,
+    session: &Session,
     rows: &[EpisodeRef],
     current: Option<EpisodeRef>,
     forward: bool,
@@ -189,5 +189,5 @@ pub fn next_flagged(
             (None, _) => k - 1,
         })
         .map(|i| rows[i])
-        .find(|e| inspector.verdict(e) != Verdict::Keep)
+        .find(|e| session.verdict(e) != Verdict::Keep)
 }

@@ -7,8 +7,8 @@ use acego_core::action::Arm;
 use acego_core::action::hand::{BONES, HAND_JOINT_FLOATS, HAND_JOINTS};
 use egui::{Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2, pos2, vec2};
 
-use crate::episode::EpisodeData;
 use crate::style::{arm_color, weight_color};
+use acego_session::Episode;
 
 /// Zoom and pan of the image (kept by the caller between frames).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,7 +27,7 @@ impl Default for ImageView {
 pub const TRAIL_S: f64 = 2.0;
 
 /// Image size in pixels: the camera model's, else the texture's, else 320×240.
-pub fn image_size(data: &EpisodeData, texture: Option<&egui::TextureHandle>) -> Vec2 {
+pub fn image_size(data: &Episode, texture: Option<&egui::TextureHandle>) -> Vec2 {
     if let Some(c) = &data.loaded.camera
         && c.intrinsics.width > 0.0
         && c.intrinsics.height > 0.0
@@ -44,18 +44,18 @@ pub fn image_rect(rect: Rect, size: Vec2, view: &ImageView) -> Rect {
 }
 
 /// The overlay for step `t`, in screen coordinates of `image` (the image's screen rect).
-pub fn overlay_shapes(data: &EpisodeData, t: usize, image: Rect, size: Vec2) -> Vec<Shape> {
+pub fn overlay_shapes(data: &Episode, t: usize, image: Rect, size: Vec2) -> Vec<Shape> {
     let mut shapes = Vec::new();
-    let Some(projections) = &data.projections else { return shapes };
+    let Some(projections) = data.projections() else { return shapes };
     let scale = image.width() / size.x;
     let to_screen = |u: f64, v: f64| pos2(image.min.x + u as f32 * scale, image.min.y + v as f32 * scale);
-    let human = data.w_step.is_some();
+    let human = data.w_step().is_some();
     let len = data.len();
     let trail = (TRAIL_S * data.fps_hz).round() as usize;
     for arm in Arm::BOTH {
         let p = &projections[arm.index()];
         let color_at = |k: usize| -> Color32 {
-            match (&data.weights, human) {
+            match (data.weights(), human) {
                 (Some(w), true) => weight_color(w[k][arm.offset()]),
                 _ => arm_color(arm),
             }
@@ -94,11 +94,11 @@ pub fn overlay_shapes(data: &EpisodeData, t: usize, image: Rect, size: Vec2) -> 
 }
 
 /// The 21-joint hand skeleton at step `t`, when the layout stores joints.
-fn skeleton(data: &EpisodeData, arm: Arm, t: usize, to_screen: &dyn Fn(f64, f64) -> Pos2) -> Vec<Shape> {
+fn skeleton(data: &Episode, arm: Arm, t: usize, to_screen: &dyn Fn(f64, f64) -> Pos2) -> Vec<Shape> {
     let (Some(actions), Some(cam)) = (&data.loaded.actions, &data.loaded.camera) else { return Vec::new() };
     let Some(joints) = &actions.hand_joints[arm.index()] else { return Vec::new() };
     let Some(j) = joints.get(t * HAND_JOINT_FLOATS..(t + 1) * HAND_JOINT_FLOATS) else { return Vec::new() };
-    if !actions.actions[t].is_active(arm) {
+    if !actions.actions.get(t).is_some_and(|a| a.is_active(arm)) {
         return Vec::new();
     }
     let uv: Vec<Option<Pos2>> = (0..HAND_JOINTS)
@@ -114,7 +114,7 @@ fn skeleton(data: &EpisodeData, arm: Arm, t: usize, to_screen: &dyn Fn(f64, f64)
 /// Draw the frame (or a placeholder) and the overlay; drag pans, scroll zooms.
 pub fn show(
     ui: &mut egui::Ui,
-    data: &EpisodeData,
+    data: &Episode,
     t: usize,
     texture: Option<&egui::TextureHandle>,
     view: &mut ImageView,
@@ -160,7 +160,7 @@ pub fn show(
     legend(&painter, rect, data);
 }
 
-fn legend(painter: &egui::Painter, rect: Rect, data: &EpisodeData) {
+fn legend(painter: &egui::Painter, rect: Rect, data: &Episode) {
     let font = egui::FontId::proportional(12.0);
     let mut y = rect.min.y + 6.0;
     let x = rect.min.x + 8.0;
@@ -169,17 +169,17 @@ fn legend(painter: &egui::Painter, rect: Rect, data: &EpisodeData) {
         painter.text(pos2(x + 12.0, y), egui::Align2::LEFT_TOP, text, font.clone(), color);
         y += 15.0;
     };
-    if data.projections.is_none() {
+    if data.projections().is_none() {
         line("no camera-space trajectories (no layout or no intrinsics)".into(), Color32::LIGHT_GRAY);
         return;
     }
     for arm in Arm::BOTH {
         line(
-            format!("{} {}", arm.name(), if data.w_step.is_some() { "hand" } else { "arm" }),
+            format!("{} {}", arm.name(), if data.w_step().is_some() { "hand" } else { "arm" }),
             arm_color(arm),
         );
     }
-    let colour = if data.w_step.is_some() { "colour = W (position)" } else { "colour = arm" };
+    let colour = if data.w_step().is_some() { "colour = W (position)" } else { "colour = arm" };
     line(
         format!("trail {TRAIL_S:.0} s · chunk H_d = {} steps · hollow = M 0 · {colour}", data.horizon_steps),
         Color32::WHITE,

@@ -6,8 +6,8 @@ use acego_core::action::{ACTION_DIM, Arm, channel_name};
 use acego_core::reliability::ReliabilityParams;
 use egui::{Color32, ColorImage, Rect, Sense, Stroke, TextureOptions, pos2, vec2};
 
-use crate::episode::EpisodeData;
 use crate::style::weight_color;
+use acego_session::Episode;
 
 /// W mapped to colour on a log scale, so ρ_low = 0.001 channels stay visible.
 fn shade(w: f64) -> Color32 {
@@ -32,13 +32,13 @@ pub fn heatmap_image(weights: &[[f64; ACTION_DIM]]) -> ColorImage {
 /// Draw the heatmap; `texture` caches the image between frames (rebuilt when `None`).
 pub fn show(
     ui: &mut egui::Ui,
-    data: &EpisodeData,
+    data: &Episode,
     frame: usize,
     texture: &mut Option<egui::TextureHandle>,
     w_data: [f64; 2],
     params: &ReliabilityParams,
 ) {
-    let Some(weights) = &data.weights else {
+    let Some(weights) = data.weights() else {
         ui.label("no unified action: reliability needs a layout");
         return;
     };
@@ -75,7 +75,7 @@ pub fn show(
         let t = (((p.x - map.min.x) / map.width()) * len as f32) as usize;
         let j = (((p.y - map.min.y) / row_h) as usize).min(ACTION_DIM - 1);
         let h = Arm::of_channel(j).index();
-        let w_step = data.w_step.as_ref().map_or(1.0, |w| w[h].get(t).copied().unwrap_or(f64::NAN));
+        let w_step = data.w_step().map_or(1.0, |w| w[h].get(t).copied().unwrap_or(f64::NAN));
         let raw = data.actions().and_then(|a| a.get(t)).map_or(f64::NAN, |a| a.0[j]);
         let text = format!(
             "{} at step {t}\nρ_j = {}\nw_data = {:.3}\nw_step = {w_step:.3}\nW = {:.4}\nvalue = {raw:.4}",

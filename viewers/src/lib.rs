@@ -1,15 +1,13 @@
 //! The views of acego-view, drawn with egui and shared by the GUI and the headless report:
 //! the episode view (camera frame + projected trajectories), timeline, reliability heatmap,
-//! episode list, sources and QC panels, over the [`inspector::Inspector`] model.
+//! episode list, sources and QC panels, over the live [`acego_session::Session`].
 
 pub mod chunking_view;
 pub mod coverage_view;
 pub mod deep_link;
-pub mod episode;
 pub mod episode_list;
 pub mod episode_view;
 pub mod heatmap;
-pub mod inspector;
 pub mod morphology_view;
 pub mod plots;
 pub mod qc_panel;

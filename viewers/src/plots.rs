@@ -5,7 +5,7 @@ use acego_core::action::{ACTION_DIM, channel_name};
 use acego_core::reliability::smooth_window3;
 use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
 
-use crate::episode::EpisodeData;
+use acego_session::Episode;
 
 /// Which channels are plotted (kept by the caller).
 #[derive(Debug, Clone, PartialEq)]
@@ -26,7 +26,7 @@ impl Default for PlotSelection {
     }
 }
 
-pub fn show(ui: &mut egui::Ui, data: &EpisodeData, frame: usize, sel: &mut PlotSelection) {
+pub fn show(ui: &mut egui::Ui, data: &Episode, frame: usize, sel: &mut PlotSelection) {
     let fps = data.fps_hz;
     let Some(actions) = data.actions() else {
         raw_columns(ui, data, frame, sel);
@@ -57,7 +57,7 @@ pub fn show(ui: &mut egui::Ui, data: &EpisodeData, frame: usize, sel: &mut PlotS
     );
 }
 
-fn raw_columns(ui: &mut egui::Ui, data: &EpisodeData, frame: usize, sel: &mut PlotSelection) {
+fn raw_columns(ui: &mut egui::Ui, data: &Episode, frame: usize, sel: &mut PlotSelection) {
     let columns: Vec<&String> =
         data.loaded.columns.columns.iter().filter(|(_, c)| c.numeric().is_some()).map(|(k, _)| k).collect();
     let Some(first) = columns.first() else {

@@ -1,10 +1,11 @@
-//! The QC panel: every threshold of SPEC §9 as an editable control (all sources, or one
-//! source's override), verdict counts and kept/rejected hours per rule updating on every
-//! edit through the live re-verdict, the diff against the thresholds on disk, Save and Export.
+//! The QC panel: every threshold of the typed table as a control (`[qc]` for all sources, or
+//! one source's overrides), with its unit, valid range and doc line; edits go through the
+//! session, which refuses invalid values with the reason and re-derives everything else.
+//! Verdict counts, the diff against disk, undo/redo, Revert, Save and Export.
 
-use acego_core::qc::{QcThresholds, Rule};
-
-use crate::inspector::Inspector;
+use acego_core::qc::{Rule, THRESHOLDS, ThresholdKind, ThresholdSpec, ThresholdValue};
+use acego_session::{Scope, Session};
+use egui::{Color32, RichText};
 
 /// What the user asked for that needs the application (file I/O).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -13,111 +14,186 @@ pub enum QcAction {
     ExportManifest,
 }
 
-/// Which thresholds the controls edit.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// Which thresholds the controls edit, and the last refusal.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct QcScope {
-    /// `None`: every source at once.
+    /// `None`: `[qc]`, every source without an override.
     pub source: Option<usize>,
+    /// Why the last edit was refused.
+    pub error: Option<String>,
 }
 
-/// Edit one threshold set through its TOML table, so every field gets a control without a
-/// second list of fields: numbers as drag values, flags as checkboxes, word lists as text.
-/// Returns the edited set when something changed.
-pub fn threshold_controls(ui: &mut egui::Ui, t: &QcThresholds) -> Option<QcThresholds> {
-    let Ok(mut table) = toml::Table::try_from(t) else { return None };
-    let mut changed = false;
-    egui::Grid::new("qc-thresholds").num_columns(2).striped(true).show(ui, |ui| {
-        for (key, _) in QcThresholds::default().entries() {
-            let label = ui.label(key).id;
-            match table.get_mut(key) {
-                Some(toml::Value::Float(v)) => {
-                    let speed = (v.abs() * 0.01).max(1e-6);
-                    changed |= ui
-                        .add(egui::DragValue::new(v).speed(speed).max_decimals(6))
-                        .labelled_by(label)
-                        .changed();
-                }
-                Some(toml::Value::Integer(v)) => {
-                    changed |= ui.add(egui::DragValue::new(v)).labelled_by(label).changed();
-                }
-                Some(toml::Value::Boolean(b)) => changed |= ui.checkbox(b, "").labelled_by(label).changed(),
-                Some(toml::Value::Array(words)) => {
-                    let mut text: String =
-                        words.iter().filter_map(toml::Value::as_str).collect::<Vec<_>>().join(" ");
-                    if ui
-                        .add(egui::TextEdit::singleline(&mut text).desired_width(160.0))
-                        .labelled_by(label)
-                        .changed()
-                    {
-                        *words =
-                            text.split_whitespace().map(|w| toml::Value::String(w.to_lowercase())).collect();
-                        changed = true;
+impl QcScope {
+    fn scope(&self) -> Scope {
+        self.source.map_or(Scope::Global, Scope::Source)
+    }
+}
+
+/// An edit asked for by a control.
+enum Edit {
+    Set(&'static str, ThresholdValue),
+    Clear(&'static str),
+}
+
+fn tooltip(spec: &ThresholdSpec) -> String {
+    let range = match spec.kind {
+        ThresholdKind::Number | ThresholdKind::Optional => {
+            format!("\nvalid range [{}, {}] {}", spec.min, spec.max, spec.unit)
+        }
+        _ => String::new(),
+    };
+    format!("{}\nrule `{}`{range}", spec.doc, spec.rule.id())
+}
+
+fn number(ui: &mut egui::Ui, spec: &ThresholdSpec, v: &mut f64, label: egui::Id) -> bool {
+    let speed = (v.abs() * 0.01).max(1e-6);
+    let unit = if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) };
+    ui.add(egui::DragValue::new(v).speed(speed).max_decimals(6).range(spec.min..=spec.max).suffix(unit))
+        .labelled_by(label)
+        .changed()
+}
+
+/// One threshold's control (labelled by `label`); the edit it asks for, if any.
+fn control(
+    ui: &mut egui::Ui,
+    spec: &ThresholdSpec,
+    value: ThresholdValue,
+    label: egui::Id,
+) -> Option<ThresholdValue> {
+    match value {
+        ThresholdValue::Number(mut v) => number(ui, spec, &mut v, label).then_some(ThresholdValue::Number(v)),
+        ThresholdValue::Flag(mut b) => {
+            ui.checkbox(&mut b, "").labelled_by(label).changed().then_some(ThresholdValue::Flag(b))
+        }
+        ThresholdValue::Optional(current) => {
+            let mut on = current.is_some();
+            // Turned on, it starts mid-range; the user sets it from there.
+            let mut v = current.unwrap_or(0.5 * (spec.min + spec.max));
+            let mut changed = ui
+                .checkbox(&mut on, "on")
+                .labelled_by(label)
+                .on_hover_text("off: the check does not run")
+                .changed();
+            if on {
+                changed |= number(ui, spec, &mut v, label);
+            }
+            changed.then_some(ThresholdValue::Optional(on.then_some(v)))
+        }
+        ThresholdValue::Words(words) => {
+            let mut text = words.join(" ");
+            let edit = ui.add(egui::TextEdit::singleline(&mut text).desired_width(160.0)).labelled_by(label);
+            edit.changed()
+                .then(|| ThresholdValue::Words(text.split_whitespace().map(str::to_lowercase).collect()))
+        }
+    }
+}
+
+/// The controls of every threshold at the panel's scope.
+fn threshold_grid(ui: &mut egui::Ui, session: &Session, scope: &QcScope) -> Option<Edit> {
+    let mut edit = None;
+    let state = session.threshold_state();
+    egui::Grid::new("qc-thresholds").num_columns(3).striped(true).show(ui, |ui| {
+        for spec in THRESHOLDS {
+            let overridden = scope.source.and_then(|s| state.overrides.get(s)?.get(spec.key));
+            let label = match (scope.source, &overridden) {
+                (Some(_), Some(_)) => RichText::new(spec.key).strong().color(Color32::from_rgb(240, 200, 90)),
+                _ => RichText::new(spec.key),
+            };
+            let id = ui.label(label).on_hover_text(tooltip(spec)).id;
+            // A source's scope shows what is in force there; editing it writes an override.
+            let value = match scope.source {
+                Some(s) => session.thresholds(s).get(spec.key),
+                None => state.global.get(spec.key),
+            };
+            let Some(value) = value else { continue };
+            let changed = ui.horizontal(|ui| control(ui, spec, value, id)).inner;
+            if let Some(v) = changed {
+                edit = Some(Edit::Set(spec.key, v));
+            }
+            match (scope.source, overridden) {
+                (Some(_), Some(_)) => {
+                    if ui.small_button("× override").on_hover_text("use the [qc] value again").clicked() {
+                        edit = Some(Edit::Clear(spec.key));
                     }
                 }
-                // An optional threshold that is off: a button turns it on.
-                None => {
-                    if ui.button("off — enable").clicked() {
-                        table.insert(key.to_owned(), toml::Value::Float(0.3));
-                        changed = true;
-                    }
+                (None, _) => {
+                    let n = state.overrides.iter().filter(|o| o.get(spec.key).is_some()).count();
+                    ui.label(if n > 0 { format!("{n} override(s)") } else { String::new() });
                 }
-                Some(_) => {
-                    ui.label("—");
+                _ => {
+                    ui.label("");
                 }
             }
             ui.end_row();
         }
     });
-    if !changed {
-        return None;
-    }
-    toml::Value::Table(table).try_into().ok()
+    edit
 }
 
 /// The whole panel; returns an action for the application, if any.
-pub fn show(ui: &mut egui::Ui, inspector: &mut Inspector, scope: &mut QcScope) -> Option<QcAction> {
+pub fn show(ui: &mut egui::Ui, session: &mut Session, scope: &mut QcScope) -> Option<QcAction> {
     let mut action = None;
     egui::ComboBox::new("qc-scope", "edit")
         .selected_text(
             scope
                 .source
-                .map_or("all sources".to_owned(), |s| format!("override: {}", inspector.source_name(s))),
+                .map_or("[qc] all sources".to_owned(), |s| format!("override: {}", session.source_name(s))),
         )
         .show_ui(ui, |ui| {
-            ui.selectable_value(&mut scope.source, None, "all sources");
-            for s in 0..inspector.mixture.sources.len() {
+            ui.selectable_value(&mut scope.source, None, "[qc] all sources");
+            for s in 0..session.mixture().sources.len() {
                 ui.selectable_value(
                     &mut scope.source,
                     Some(s),
-                    format!("override: {}", inspector.source_name(s)),
+                    format!("override: {}", session.source_name(s)),
                 );
             }
         });
-    let shown = inspector.thresholds[scope.source.unwrap_or(0)].clone();
-    if let Some(edited) = threshold_controls(ui, &shown) {
-        let mut all = inspector.thresholds.clone();
-        match scope.source {
-            Some(s) => all[s] = edited,
-            None => all.iter_mut().for_each(|t| *t = edited.clone()),
-        }
-        inspector.set_thresholds(all);
+    if let Some(edit) = threshold_grid(ui, session, scope) {
+        let result = match edit {
+            Edit::Set(key, v) => session.set_threshold(scope.scope(), key, v),
+            Edit::Clear(key) => match scope.source {
+                Some(s) => session.clear_override(s, key).map(|_| ()),
+                None => Ok(()),
+            },
+        };
+        scope.error = result.err();
+    }
+    if let Some(e) = &scope.error {
+        ui.colored_label(Color32::from_rgb(240, 90, 90), format!("refused: {e}"));
     }
     ui.separator();
-    verdict_counts(ui, inspector);
-    let diff = inspector.threshold_diff();
+    verdict_counts(ui, session);
+    let diff = session.diff();
     ui.separator();
     ui.label(format!("changes vs. disk: {}", diff.len()));
-    for (key, disk, now) in diff.iter().take(12) {
-        ui.monospace(format!("{key}: {disk} → {now}"));
+    let shown = |v: &Option<ThresholdValue>| v.as_ref().map_or("—".to_owned(), ThresholdValue::display);
+    for row in diff.iter().take(12) {
+        let at = match row.scope {
+            Scope::Global => "qc".to_owned(),
+            Scope::Source(s) => format!("qc.source.{}", session.source_name(s)),
+        };
+        ui.monospace(format!("{at}.{}: {} → {}", row.key, shown(&row.before), shown(&row.after)));
     }
     ui.horizontal(|ui| {
+        if ui.add_enabled(session.can_undo(), egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
+            session.undo();
+        }
+        if ui
+            .add_enabled(session.can_redo(), egui::Button::new("Redo"))
+            .on_hover_text("Ctrl+Shift+Z")
+            .clicked()
+        {
+            session.redo();
+        }
         if ui.add_enabled(!diff.is_empty(), egui::Button::new("Revert")).clicked() {
-            let disk = inspector.thresholds_on_disk.clone();
-            inspector.set_thresholds(disk);
+            session.revert();
         }
         if ui
             .button("Save")
-            .on_hover_text("write the thresholds into the mixture TOML (atomically)")
+            .on_hover_text(
+                "write the edited thresholds into the mixture TOML, keeping its comments (atomically)",
+            )
             .clicked()
         {
             action = Some(QcAction::Save);
@@ -130,14 +206,15 @@ pub fn show(ui: &mut egui::Ui, inspector: &mut Inspector, scope: &mut QcScope) -
 }
 
 /// Kept / rejected / fix-up and hours per source, and episodes per rule.
-pub fn verdict_counts(ui: &mut egui::Ui, inspector: &Inspector) {
+pub fn verdict_counts(ui: &mut egui::Ui, session: &Session) {
+    let evaluation = session.evaluation();
     egui::Grid::new("qc-counts").num_columns(6).striped(true).show(ui, |ui| {
         for h in ["source", "episodes", "kept", "rejected", "fixup", "kept h / rejected h"] {
             ui.strong(h);
         }
         ui.end_row();
-        for (s, c) in inspector.evaluation.sources.iter().enumerate() {
-            ui.label(inspector.source_name(s));
+        for (s, c) in evaluation.sources.iter().enumerate() {
+            ui.label(session.source_name(s));
             ui.label(c.episodes.to_string());
             ui.label(c.kept.to_string());
             ui.label(c.rejected.to_string());
@@ -152,8 +229,8 @@ pub fn verdict_counts(ui: &mut egui::Ui, inspector: &Inspector) {
         ui.strong("hours");
         ui.end_row();
         for r in Rule::ALL {
-            let n = inspector.evaluation.fired(r);
-            let hours: f64 = inspector.evaluation.sources.iter().map(|s| s.per_rule_hours[r as usize]).sum();
+            let n = evaluation.fired(r);
+            let hours: f64 = evaluation.sources.iter().map(|s| s.per_rule_hours[r as usize]).sum();
             ui.label(r.id()).on_hover_text(r.description());
             ui.label(n.to_string());
             ui.label(format!("{hours:.3}"));

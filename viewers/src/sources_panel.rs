@@ -4,12 +4,12 @@
 use acego_loaders::config::SourceKind;
 use egui::{Color32, RichText};
 
-use crate::inspector::Inspector;
+use acego_session::Session;
 
-pub fn show(ui: &mut egui::Ui, inspector: &Inspector) {
-    for (s, source) in inspector.mixture.sources.iter().enumerate() {
-        let summary = &inspector.summary.sources[s];
-        let c = &inspector.evaluation.sources[s];
+pub fn show(ui: &mut egui::Ui, session: &Session) {
+    for (s, source) in session.mixture().sources.iter().enumerate() {
+        let summary = &session.summary().sources[s];
+        let c = &session.evaluation().sources[s];
         ui.horizontal(|ui| {
             let (badge, color) = match source.kind() {
                 SourceKind::Robot => ("robot", Color32::from_rgb(90, 140, 220)),

@@ -4,8 +4,8 @@
 use acego_core::action::Arm;
 use egui::{Color32, Rect, Sense, Stroke, pos2, vec2};
 
-use crate::episode::EpisodeData;
 use crate::style::{rule_color, weight_color};
+use acego_session::Episode;
 
 /// Playback state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,7 +65,7 @@ impl Playback {
 }
 
 /// Controls and the scrubber with markers and w_step strips.
-pub fn show(ui: &mut egui::Ui, data: &EpisodeData, playback: &mut Playback) {
+pub fn show(ui: &mut egui::Ui, data: &Episode, playback: &mut Playback) {
     let len = data.len().max(1);
     ui.horizontal(|ui| {
         if ui.button(if playback.playing { "pause" } else { "play" }).clicked() {
@@ -88,7 +88,7 @@ pub fn show(ui: &mut egui::Ui, data: &EpisodeData, playback: &mut Playback) {
         let t_s = playback.frame as f64 / data.fps_hz;
         ui.label(format!("frame {} / {}   t = {t_s:.2} s", playback.frame, len - 1));
     });
-    let strips = if data.w_step.is_some() { 2 } else { 0 };
+    let strips = if data.w_step().is_some() { 2 } else { 0 };
     let height = 26.0 + 8.0 * strips as f32;
     let (rect, response) =
         ui.allocate_exact_size(vec2(ui.available_width(), height), Sense::click_and_drag());
@@ -101,11 +101,11 @@ pub fn show(ui: &mut egui::Ui, data: &EpisodeData, playback: &mut Playback) {
     let painter = ui.painter_at(rect);
     let bar = Rect::from_min_size(rect.min, vec2(rect.width(), 18.0));
     painter.rect_filled(bar, 3.0, Color32::from_gray(45));
-    for m in &data.markers {
+    for m in data.markers() {
         let x = x_of(m.step);
         painter.line_segment([pos2(x, bar.min.y), pos2(x, bar.max.y)], Stroke::new(1.5, rule_color(m.rule)));
     }
-    if let Some(w) = &data.w_step {
+    if let Some(w) = data.w_step() {
         for arm in Arm::BOTH {
             let y = bar.max.y + 4.0 + 8.0 * arm.index() as f32;
             for (k, v) in w[arm.index()].iter().enumerate() {

@@ -8,11 +8,11 @@ use std::collections::HashMap;
 use acego_loaders::frames::RgbImage;
 use acego_loaders::mixture::{LoadedEpisode, Source};
 
+use acego_session::{Episode, EpisodeRef, Session};
+
 use crate::deep_link::{BottomTab, DeepLink};
-use crate::episode::EpisodeData;
 use crate::episode_list::{self, ListFilter};
 use crate::episode_view::{self, ImageView};
-use crate::inspector::{EpisodeRef, Inspector};
 use crate::plots::PlotSelection;
 use crate::qc_panel::{self, QcAction, QcScope};
 use crate::scene3d::panel::ScenePanel;
@@ -40,16 +40,16 @@ pub trait Platform {
         false
     }
     /// Save the edited QC settings; the message says where.
-    fn save_config(&mut self, inspector: &Inspector) -> Result<String, String>;
+    fn save_config(&mut self, session: &Session) -> Result<String, String>;
     /// Write the episode manifest (JSONL + Parquet); the message says where.
-    fn export_manifest(&mut self, inspector: &Inspector) -> Result<String, String>;
+    fn export_manifest(&mut self, session: &Session) -> Result<String, String>;
     /// Where the mixture came from, for the status bar.
     fn location(&self) -> String;
 }
 
 /// The inspector's UI state.
 pub struct Workbench {
-    pub inspector: Option<Inspector>,
+    pub session: Option<Session>,
     /// Opening in progress: (done, total) of the scan, or `None` when idle.
     pub progress: Option<(usize, usize)>,
     /// Errors and warnings; a bad episode lands here, never a crash.
@@ -57,10 +57,10 @@ pub struct Workbench {
     pub show_messages: bool,
     filter: ListFilter,
     rows: Vec<EpisodeRef>,
-    /// The inspector generation `rows` was filtered at.
+    /// The session generation `rows` was filtered at.
     rows_generation: u64,
     pub selected: Option<EpisodeRef>,
-    pub episode: Option<EpisodeData>,
+    pub episode: Option<Episode>,
     /// The frame to show once the selected episode has loaded (deep links).
     wanted_frame: usize,
     pub playback: Playback,
@@ -91,7 +91,7 @@ impl std::fmt::Debug for Workbench {
 impl Default for Workbench {
     fn default() -> Self {
         Self {
-            inspector: None,
+            session: None,
             progress: None,
             messages: Vec::new(),
             show_messages: false,
@@ -118,8 +118,8 @@ impl Default for Workbench {
 impl Workbench {
     /// Show a freshly opened mixture: its notices go to the messages, its first episode
     /// is selected.
-    pub fn install(&mut self, inspector: Inspector) {
-        for s in &inspector.mixture.sources {
+    pub fn install(&mut self, session: Session) {
+        for s in &session.mixture().sources {
             self.messages.extend(s.notices.iter().cloned());
             if let Err(e) = &s.dataset {
                 self.messages.push(format!("source `{}`: {e}", s.config.name));
@@ -127,15 +127,16 @@ impl Workbench {
         }
         self.progress = None;
         self.episode = None;
-        self.rows = episode_list::filtered(&inspector, &self.filter);
+        self.rows = episode_list::filtered(&session, &self.filter);
         self.selected = self.rows.first().copied();
-        self.inspector = Some(inspector);
+        self.rows_generation = session.generation();
+        self.session = Some(session);
         self.reset_episode_view(0);
     }
 
     /// Forget what is shown (a new mixture is being opened).
     pub fn clear(&mut self) {
-        self.inspector = None;
+        self.session = None;
         self.episode = None;
         self.selected = None;
         self.rows.clear();
@@ -166,12 +167,12 @@ impl Workbench {
     /// Load the selected episode if it is not loaded yet (again on later frames while its
     /// bytes are still being fetched).
     pub fn load_selected(&mut self, platform: &mut dyn Platform) {
-        let (Some(inspector), Some(e)) = (&self.inspector, self.selected) else { return };
+        let (Some(session), Some(e)) = (&self.session, self.selected) else { return };
         if self.episode.is_some() {
             return;
         }
         platform.begin_reads();
-        let loaded = EpisodeData::load(inspector, e);
+        let loaded = session.load_episode(e).map_err(|e| e.to_string());
         if platform.reads_pending() {
             return;
         }
@@ -181,7 +182,7 @@ impl Workbench {
                 self.episode = Some(d);
             }
             Err(err) => {
-                let name = inspector.source_name(e.source).to_owned();
+                let name = session.source_name(e.source).to_owned();
                 self.error(format!("{name} episode {}: {err}", e.position));
                 // Not retried: the selection stays, shown empty.
                 self.selected = None;
@@ -191,13 +192,13 @@ impl Workbench {
 
     /// Where the view is, as a deep link.
     pub fn link(&self) -> DeepLink {
-        let Some(inspector) = &self.inspector else { return DeepLink::default() };
+        let Some(session) = &self.session else { return DeepLink::default() };
         let Some(e) = self.selected else {
             return DeepLink { view: Some(self.bottom_tab), ..Default::default() };
         };
         DeepLink {
-            source: Some(inspector.source_name(e.source).to_owned()),
-            episode: Some(inspector.scan.table.episode_index[e.row] as usize),
+            source: Some(session.source_name(e.source).to_owned()),
+            episode: Some(session.table().episode_index[e.row] as usize),
             frame: Some(if self.episode.is_some() { self.playback.frame } else { self.wanted_frame }),
             view: Some(self.bottom_tab),
         }
@@ -208,18 +209,17 @@ impl Workbench {
         if let Some(v) = link.view {
             self.bottom_tab = v;
         }
-        let Some(inspector) = &self.inspector else { return };
+        let Some(session) = &self.session else { return };
         let source = match &link.source {
-            Some(name) => match inspector.mixture.sources.iter().position(|s| &s.config.name == name) {
+            Some(name) => match session.mixture().sources.iter().position(|s| &s.config.name == name) {
                 Some(s) => Some(s),
                 None => return self.error(format!("link: no source `{name}` in this mixture")),
             },
             None => None,
         };
         let Some(index) = link.episode else { return };
-        let found = inspector.episodes.iter().copied().find(|e| {
-            source.is_none_or(|s| e.source == s)
-                && inspector.scan.table.episode_index[e.row] as usize == index
+        let found = session.episodes().iter().copied().find(|e| {
+            source.is_none_or(|s| e.source == s) && session.table().episode_index[e.row] as usize == index
         });
         let Some(e) = found else {
             return self.error(format!(
@@ -229,7 +229,7 @@ impl Workbench {
         };
         let frame = link.frame.unwrap_or(0);
         if self.selected == Some(e) && self.episode.is_some() {
-            let len = self.episode.as_ref().map_or(1, EpisodeData::len);
+            let len = self.episode.as_ref().map_or(1, Episode::len);
             self.playback.frame = frame.min(len.saturating_sub(1));
         } else {
             self.selected = Some(e);
@@ -244,7 +244,7 @@ impl Workbench {
         platform: &mut dyn Platform,
         camera: &str,
     ) -> Option<egui::TextureHandle> {
-        let (inspector, episode) = (self.inspector.as_ref()?, self.episode.as_ref()?);
+        let (session, episode) = (self.session.as_ref()?, self.episode.as_ref()?);
         let frame = self.playback.frame.min(episode.len().saturating_sub(1));
         let cached = self.frame_textures.get(camera);
         if let Some((e, f, tex)) = cached
@@ -253,7 +253,7 @@ impl Workbench {
         {
             return Some(tex.clone());
         }
-        let source = &inspector.mixture.sources[episode.reference.source];
+        let source = &session.mixture().sources[episode.reference.source];
         match platform.frame(source, &episode.loaded, camera, frame) {
             Ok(Some(f)) => {
                 let image = egui::ColorImage::from_rgb([f.width as usize, f.height as usize], &f.rgb);
@@ -276,6 +276,14 @@ impl Workbench {
     pub fn ui(&mut self, root: &mut egui::Ui, platform: &mut dyn Platform) {
         let ctx = &root.ctx().clone();
         self.load_selected(platform);
+        self.shortcuts(ctx);
+        // Thresholds changed since the episode was derived: re-derive it before drawing, so
+        // no view shows weights or markers of other thresholds than those on screen.
+        if let (Some(session), Some(ep)) = (&self.session, &mut self.episode)
+            && session.refresh(ep)
+        {
+            self.heatmap_texture = None;
+        }
         let dt = f64::from(ctx.input(|i| i.stable_dt));
         if let Some(ep) = &self.episode {
             self.playback.keys(ctx, ep.len());
@@ -287,13 +295,13 @@ impl Workbench {
         let (next, prev) = ctx.input(|i| (i.key_pressed(egui::Key::N), i.key_pressed(egui::Key::P)));
         if (next || prev)
             && !ctx.egui_wants_keyboard_input()
-            && let Some(inspector) = &self.inspector
-            && let Some(e) = episode_list::next_flagged(inspector, &self.rows, self.selected, next)
+            && let Some(session) = &self.session
+            && let Some(e) = episode_list::next_flagged(session, &self.rows, self.selected, next)
         {
             self.select(e);
         }
         self.menu_and_status(root, platform);
-        if self.inspector.is_none() {
+        if self.session.is_none() {
             egui::CentralPanel::default().show(root, |ui| {
                 ui.centered_and_justified(|ui| {
                     ui.heading(if self.progress.is_some() { "loading…" } else { "nothing open" })
@@ -340,6 +348,23 @@ impl Workbench {
         });
     }
 
+    /// Ctrl+Z / Ctrl+Shift+Z: undo and redo threshold edits (not while typing).
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let Some(session) = &mut self.session else { return };
+        let (undo, redo) = ctx.input_mut(|i| {
+            let redo = i.consume_key(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+            (!redo && i.consume_key(egui::Modifiers::COMMAND, egui::Key::Z), redo)
+        });
+        if undo {
+            session.undo();
+        } else if redo {
+            session.redo();
+        }
+    }
+
     fn menu_and_status(&mut self, root: &mut egui::Ui, platform: &mut dyn Platform) {
         egui::Panel::top("menu").show(root, |ui| {
             egui::MenuBar::new().ui(ui, |ui| {
@@ -353,10 +378,10 @@ impl Workbench {
                     let fraction = if total == 0 { 0.0 } else { done as f32 / total as f32 };
                     ui.add(egui::ProgressBar::new(fraction).desired_width(200.0));
                     ui.label(format!("scanning {done}/{total}"));
-                } else if let Some(i) = &self.inspector {
-                    let kept: usize = i.evaluation.sources.iter().map(|s| s.kept).sum();
-                    let rejected: usize = i.evaluation.sources.iter().map(|s| s.rejected).sum();
-                    ui.label(format!("{} episodes · kept {kept} · rejected {rejected}", i.episodes.len()));
+                } else if let Some(s) = &self.session {
+                    let kept: usize = s.evaluation().sources.iter().map(|c| c.kept).sum();
+                    let rejected: usize = s.evaluation().sources.iter().map(|c| c.rejected).sum();
+                    ui.label(format!("{} episodes · kept {kept} · rejected {rejected}", s.episodes().len()));
                 }
                 ui.label(platform.location());
             });
@@ -373,18 +398,18 @@ impl Workbench {
     }
 
     fn left_panel(&mut self, root: &mut egui::Ui) {
-        let Some(inspector) = &self.inspector else { return };
+        let Some(session) = &self.session else { return };
         let mut clicked = None;
         egui::Panel::left("episodes").default_size(420.0).show(root, |ui| {
             ui.heading("Sources");
-            sources_panel::show(ui, inspector);
+            sources_panel::show(ui, session);
             ui.separator();
             ui.heading(format!("Episodes ({})", self.rows.len()));
-            if episode_list::filter_bar(ui, inspector, &mut self.filter) {
-                self.rows = episode_list::filtered(inspector, &self.filter);
+            if episode_list::filter_bar(ui, session, &mut self.filter) {
+                self.rows = episode_list::filtered(session, &self.filter);
             }
             ui.label("N / P: next / previous flagged episode");
-            clicked = episode_list::list(ui, inspector, &self.rows, self.selected);
+            clicked = episode_list::list(ui, session, &self.rows, self.selected);
         });
         if let Some(e) = clicked {
             self.select(e);
@@ -396,36 +421,32 @@ impl Workbench {
         egui::Panel::right("qc").default_size(330.0).show(root, |ui| {
             ui.heading("QC thresholds");
             egui::ScrollArea::vertical().show(ui, |ui| {
-                let Some(inspector) = &mut self.inspector else { return };
-                action = qc_panel::show(ui, inspector, &mut self.qc_scope);
+                let Some(session) = &mut self.session else { return };
+                action = qc_panel::show(ui, session, &mut self.qc_scope);
                 if let Some(e) = self.selected {
                     ui.separator();
-                    selected_reasons(ui, inspector, e);
+                    selected_reasons(ui, session, e);
                 }
             });
         });
         // Verdicts changed: refilter once (a verdict or rule filter may now match differently).
-        if let Some(inspector) = &self.inspector
-            && inspector.generation != self.rows_generation
+        if let Some(session) = &self.session
+            && session.generation() != self.rows_generation
         {
-            self.rows_generation = inspector.generation;
-            if self.filter.verdict.is_some() || self.filter.rule.is_some() {
-                self.rows = episode_list::filtered(inspector, &self.filter);
-            }
+            self.rows_generation = session.generation();
+            self.rows = episode_list::filtered(session, &self.filter);
         }
-        let Some(inspector) = &mut self.inspector else { return };
+        let Some(session) = &mut self.session else { return };
         let result = match action {
-            Some(QcAction::Save) => platform.save_config(inspector).inspect(|_| {
-                inspector.thresholds_on_disk = inspector.thresholds.clone();
-            }),
-            Some(QcAction::ExportManifest) => platform.export_manifest(inspector),
+            Some(QcAction::Save) => platform.save_config(session).inspect(|_| session.mark_saved()),
+            Some(QcAction::ExportManifest) => platform.export_manifest(session),
             None => return,
         };
         self.messages.push(result.unwrap_or_else(|e| e));
     }
 
     fn bottom_panel(&mut self, root: &mut egui::Ui) {
-        let (Some(inspector), Some(ep)) = (&self.inspector, &self.episode) else { return };
+        let (Some(session), Some(ep)) = (&self.session, &self.episode) else { return };
         egui::Panel::bottom("timeline").resizable(true).default_size(300.0).show(root, |ui| {
             timeline::show(ui, ep, &mut self.playback);
             ui.horizontal(|ui| {
@@ -435,17 +456,19 @@ impl Workbench {
             });
             match self.bottom_tab {
                 BottomTab::Heatmap => {
-                    let w_data =
-                        ep.source_summary(inspector).reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
-                    let params = &inspector.mixture.config.reliability;
+                    let w_data = session.summary().sources[ep.reference.source]
+                        .reliability
+                        .as_ref()
+                        .map_or([1.0; 2], |r| r.w_data);
+                    let params = &session.mixture().config.reliability;
                     heatmap::show(ui, ep, self.playback.frame, &mut self.heatmap_texture, w_data, params);
                 }
                 BottomTab::Plots => plots::show(ui, ep, self.playback.frame, &mut self.plot_selection),
-                BottomTab::Coverage => coverage_view::show(ui, inspector),
+                BottomTab::Coverage => coverage_view::show(ui, session),
                 BottomTab::Scene3d => match &self.render_state {
                     Some(rs) => {
                         let scene = self.scene.get_or_insert_with(|| ScenePanel::new(&rs.device));
-                        scene.show(ui, rs, inspector, ep, self.playback.frame);
+                        scene.show(ui, rs, session, ep, self.playback.frame);
                     }
                     None => {
                         ui.label("the 3D view needs the window's wgpu renderer");
@@ -453,8 +476,8 @@ impl Workbench {
                 },
                 BottomTab::Morphology => {
                     let s = ep.reference.source;
-                    let name = inspector.source_name(s);
-                    match &inspector.robots[s] {
+                    let name = session.source_name(s);
+                    match session.robot(s) {
                         Some(Ok(robot)) => morphology_view::show(ui, name, Some(&robot.graph)),
                         Some(Err(e)) => {
                             ui.label(format!("robot of `{name}` did not load: {e}"));
@@ -468,13 +491,14 @@ impl Workbench {
 }
 
 /// The selected episode's caption and the rules it fails, with values and thresholds.
-fn selected_reasons(ui: &mut egui::Ui, inspector: &Inspector, e: EpisodeRef) {
+fn selected_reasons(ui: &mut egui::Ui, session: &Session, e: EpisodeRef) {
     ui.strong("selected episode");
-    let t = &inspector.thresholds[e.source];
-    let caption = inspector.scan.table.tasks.get(inspector.scan.table.task[e.row] as usize);
+    let t = session.thresholds(e.source);
+    let table = session.table();
+    let caption = table.tasks.get(table.task[e.row] as usize);
     let ok = caption.is_some_and(|c| acego_core::qc::caption_ok(c, t));
     ui.label(format!("“{}”", caption.map_or("", String::as_str)));
-    for r in acego_core::qc::rules::reasons(&inspector.scan.table, e.row, t, ok) {
+    for r in acego_core::qc::rules::reasons(table, e.row, t, ok) {
         ui.label(format!("{}: {:.4} vs {:.4} — {}", r.rule.id(), r.value, r.threshold, r.detail));
     }
 }

@@ -8,9 +8,9 @@ use std::sync::Arc;
 use acego_loaders::ByteSource;
 use acego_loaders::http_source::HttpSource;
 use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
-use acego_loaders::scan::{ScanOptions, scan};
+use acego_loaders::scan::ScanOptions;
+use acego_session::Session;
 use acego_viewers::deep_link::DeepLink;
-use acego_viewers::inspector::Inspector;
 use acego_viewers::workbench::Workbench;
 
 use crate::browser::Browser;
@@ -28,10 +28,9 @@ fn entry(target: &Target) -> EntryPoint {
 }
 
 /// Open a mixture and scan it.
-fn open_mixture(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Inspector, String> {
+fn open_mixture(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Session, String> {
     let mixture = Mixture::open_entry(files, entry).map_err(|e| e.to_string())?;
-    let s = scan(&mixture, &ScanOptions::default(), &mut |_, _| {});
-    Ok(Inspector::new(mixture, s))
+    Ok(Session::open(mixture, &ScanOptions::default(), &mut |_, _| {}))
 }
 
 pub struct WebApp {
@@ -122,8 +121,8 @@ impl WebApp {
         };
         self.opening = None;
         match result {
-            Ok(inspector) => {
-                self.bench.install(inspector);
+            Ok(session) => {
+                self.bench.install(session);
                 self.bench.follow(&self.initial_link);
             }
             Err(e) => {
@@ -142,12 +141,12 @@ impl WebApp {
             open_mixture(Arc::new(files), &entry).map(|i| (name, i))
         });
         match opened {
-            Ok((name, inspector)) => {
+            Ok((name, session)) => {
                 self.opening = None;
                 self.browser.http = None;
                 self.browser.location = format!("{name} (dropped, in memory)");
                 self.bench.clear();
-                self.bench.install(inspector);
+                self.bench.install(session);
             }
             Err(e) => self.bench.error(e),
         }
@@ -159,7 +158,7 @@ impl WebApp {
             let link = DeepLink::parse(&typed);
             self.bench.follow(&link);
         }
-        if self.opening.is_some() || self.bench.inspector.is_none() {
+        if self.opening.is_some() || self.bench.session.is_none() {
             return;
         }
         let fragment = self.bench.link().fragment();
@@ -178,7 +177,7 @@ impl WebApp {
             "episode_loaded": b.episode.is_some(),
             "frame": b.episode.as_ref().map(|_| b.playback.frame),
             "shown": self.browser.shown,
-            "episodes": b.inspector.as_ref().map(|i| i.episodes.len()),
+            "episodes": b.session.as_ref().map(|s| s.episodes().len()),
             "messages": b.messages,
             "frame_cpu_ms": cpu_s.map(|s| (s * 1000.0).round()),
             "renderer": self.renderer,

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use acego_loaders::frames::{FrameLocation, RgbImage, locate};
 use acego_loaders::http_source::HttpSource;
 use acego_loaders::mixture::{LoadedEpisode, Source};
-use acego_viewers::inspector::Inspector;
+use acego_session::{Session, TOOL_VERSION};
 use acego_viewers::workbench::{Platform, Workbench};
 
 use crate::video::VideoFrames;
@@ -149,17 +149,17 @@ impl Platform for Browser {
         }
     }
 
-    fn save_config(&mut self, inspector: &Inspector) -> Result<String, String> {
-        let name = inspector.mixture.sources.first().map_or("mixture", |s| s.config.name.as_str());
+    fn save_config(&mut self, session: &Session) -> Result<String, String> {
+        let name = session.mixture().sources.first().map_or("mixture", |s| s.config.name.as_str());
         let file = format!("{name}.acego.toml");
-        page::download(&file, "application/toml", inspector.config_with_edits().to_toml().as_bytes())?;
+        let text = session.save_text(Some(name)).map_err(|e| format!("not saved: {e}"))?;
+        page::download(&file, "application/toml", text.as_bytes())?;
         Ok(format!("downloaded {file}"))
     }
 
-    fn export_manifest(&mut self, inspector: &Inspector) -> Result<String, String> {
-        let rows = inspector.manifest_rows();
-        let version = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
-        let jsonl = acego_loaders::manifest::manifest_jsonl(&inspector.mixture, &rows, version);
+    fn export_manifest(&mut self, session: &Session) -> Result<String, String> {
+        let (config, rows) = (session.config_json(), session.manifest_rows());
+        let jsonl = acego_loaders::manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
         page::download("manifest.jsonl", "application/x-ndjson", &jsonl)?;
         Ok("downloaded manifest.jsonl".into())
     }

@@ -7,8 +7,7 @@ use std::process::ExitCode;
 use acego_core::action::{ACTION_DIM, Arm, channel_name};
 use acego_loaders::frames::FrameReader;
 use acego_loaders::scan::ScanOptions;
-use acego_viewers::episode::EpisodeData;
-use acego_viewers::inspector::Inspector;
+use acego_session::Episode;
 use anyhow::Context;
 use re_sdk_types::archetypes::{
     EncodedImage, Image, LineStrips3D, Mesh3D, Pinhole, Points2D, Points3D, Scalars, TextDocument,
@@ -25,24 +24,22 @@ pub fn episode_path(source: &str, index: u32) -> String {
 
 pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let mixture = crate::open::open(args.path.as_deref(), None)?;
-    let checked = check(mixture, &ScanOptions::default());
-    let rows = checked.rows.clone();
-    let inspector = Inspector::new(checked.mixture, checked.scan);
+    let session = check(mixture, &ScanOptions::default());
     let tmp = args.out.with_extension("rrd.partial");
     let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
         .save(&tmp)
         .with_context(|| format!("{}", tmp.display()))?;
     let mut frames = FrameReader::new();
     let mut exported = 0;
-    for e in inspector.episodes.clone() {
-        let source = inspector.source_name(e.source).to_owned();
-        let index = inspector.scan.table.episode_index[e.row];
+    for &e in session.episodes() {
+        let source = session.source_name(e.source).to_owned();
+        let index = session.table().episode_index[e.row];
         if args.source.as_deref().is_some_and(|s| s != source)
             || args.episodes.as_ref().is_some_and(|list| !list.contains(&index))
         {
             continue;
         }
-        let data = match EpisodeData::load(&inspector, e) {
+        let data = match session.load_episode(e) {
             Ok(d) => d,
             Err(err) => {
                 eprintln!("warning: skipping {source} episode {index}: {err}");
@@ -50,7 +47,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
             }
         };
         let base = episode_path(&source, index);
-        let row = &rows[e.row];
+        let row = session.manifest_row(e.row);
         let reasons: Vec<String> = row
             .reasons
             .iter()
@@ -83,10 +80,10 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
                 rec.log_static(format!("{base}/trajectory/{}", arm.name()), &LineStrips3D::new([strip]))?;
             }
         }
-        if let Some(Ok(robot)) = &inspector.robots[e.source] {
+        if let Some(Ok(robot)) = session.robot(e.source) {
             log_robot_meshes(&rec, &format!("{base}/robot"), robot)?;
         }
-        let src = &inspector.mixture.sources[e.source];
+        let src = &session.mixture().sources[e.source];
         let timestamps = data.loaded.columns.numeric("timestamp").map(|(v, _)| v.to_vec());
         for t in 0..data.len() {
             rec.set_time_sequence("frame_index", t as i64);
@@ -108,7 +105,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
                     .map(|p| [p.x as f32, p.y as f32, p.z as f32])
                     .collect();
                 rec.log(format!("{base}/ee"), &Points3D::new(points))?;
-                if let Some(p) = &data.projections {
+                if let Some(p) = data.projections() {
                     let uv: Vec<[f32; 2]> = Arm::BOTH
                         .iter()
                         .filter(|arm| p[arm.index()][t].valid)
@@ -117,13 +114,13 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
                     rec.log(format!("{base}/camera/image/ee"), &Points2D::new(uv))?;
                 }
             }
-            if let Some(Ok(robot)) = &inspector.robots[e.source] {
-                let values = acego_viewers::scene3d::joint_values(&inspector, &data, t, robot);
+            if let Some(Ok(robot)) = session.robot(e.source) {
+                let values = acego_viewers::scene3d::joint_values(&session, &data, t, robot);
                 for (link, pose) in &robot.graph.forward_kinematics(&values) {
                     rec.log(format!("{base}/robot/{link}"), &transform(pose))?;
                 }
             }
-            if let Some(w) = &data.weights {
+            if let Some(w) = data.weights() {
                 for (j, value) in w[t].iter().enumerate() {
                     rec.log(format!("{base}/reliability/{}", channel_name(j)), &Scalars::single(*value))?;
                 }
@@ -143,7 +140,7 @@ fn log_frame(
     path: &str,
     frames: &mut FrameReader,
     source: &acego_loaders::mixture::Source,
-    data: &EpisodeData,
+    data: &Episode,
     camera: &str,
     t: usize,
 ) -> anyhow::Result<()> {

@@ -5,24 +5,14 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use acego_core::qc::{Evaluation, Rule, evaluate};
+use acego_core::qc::{Evaluation, Rule};
 use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
 use acego_loaders::output::write_file_atomic;
-use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
+use acego_loaders::scan::ScanOptions;
+use acego_session::{Session, TOOL_VERSION};
 
 use crate::cli::QcArgs;
-
-pub const TOOL_VERSION: &str = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
-
-/// A scanned and evaluated mixture.
-#[derive(Debug)]
-pub struct Checked {
-    pub mixture: Mixture,
-    pub scan: MixtureScan,
-    pub evaluation: Evaluation,
-    pub rows: Vec<manifest::ManifestRow>,
-}
 
 /// Rule ids of `--fail-on`, checked before any work.
 pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
@@ -36,11 +26,11 @@ pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
         .collect()
 }
 
-/// Scan with a progress bar on a terminal.
-pub fn check(mixture: Mixture, options: &ScanOptions) -> Checked {
+/// Scan into a session, with a progress bar on a terminal.
+pub fn check(mixture: Mixture, options: &ScanOptions) -> Session {
     let tty = std::io::stderr().is_terminal();
     let mut last = std::time::Instant::now();
-    let scan = scan(&mixture, options, &mut |done, total| {
+    Session::open(mixture, options, &mut |done, total| {
         if tty && (done == total || last.elapsed().as_millis() > 100) {
             last = std::time::Instant::now();
             let width = 30;
@@ -51,11 +41,7 @@ pub fn check(mixture: Mixture, options: &ScanOptions) -> Checked {
             }
             let _ = std::io::stderr().flush();
         }
-    });
-    let thresholds = manifest::thresholds(&mixture);
-    let evaluation = evaluate(&scan.table, &thresholds);
-    let rows = manifest::rows(&mixture, &scan.table, &evaluation, &thresholds);
-    Checked { mixture, scan, evaluation, rows }
+    })
 }
 
 /// 1 when any `fail_on` rule fired, else 0.
@@ -85,18 +71,20 @@ pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> anyhow::Result<(
 
 /// Write `<stem>.jsonl` and `<stem>.parquet` for `--manifest OUT` (any extension of OUT is
 /// replaced).
-pub fn write_manifest(c: &Checked, out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
-    ensure_outside_sources(&c.mixture, out)?;
+pub fn write_manifest(session: &Session, out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
+    ensure_outside_sources(session.mixture(), out)?;
     let (jsonl, parquet) = (out.with_extension("jsonl"), out.with_extension("parquet"));
-    write_file_atomic(&jsonl, &manifest::manifest_jsonl(&c.mixture, &c.rows, TOOL_VERSION))?;
-    let bytes = manifest::manifest_parquet(&c.mixture, &c.rows, TOOL_VERSION)
+    let (config, rows) = (session.config_json(), session.manifest_rows());
+    write_file_atomic(&jsonl, &manifest::manifest_jsonl(&config, &rows, TOOL_VERSION))?;
+    let bytes = manifest::manifest_parquet(&config, &rows, TOOL_VERSION)
         .map_err(|e| anyhow::anyhow!("{}: {e}", parquet.display()))?;
     write_file_atomic(&parquet, &bytes)?;
     Ok((jsonl, parquet))
 }
 
-fn print_table(c: &Checked) {
-    let fired: Vec<Rule> = Rule::ALL.into_iter().filter(|r| c.evaluation.fired(*r) > 0).collect();
+fn print_table(session: &Session) {
+    let evaluation = session.evaluation();
+    let fired: Vec<Rule> = Rule::ALL.into_iter().filter(|r| evaluation.fired(*r) > 0).collect();
     print!(
         "{:<16} {:<12} {:>8} {:>8} {:>6} {:>8} {:>6}",
         "source", "kind", "episodes", "hours", "kept", "rejected", "fixup"
@@ -105,7 +93,7 @@ fn print_table(c: &Checked) {
         print!(" {:>w$}", r.id(), w = r.id().len().max(4));
     }
     println!();
-    for (s, counts) in c.mixture.sources.iter().zip(&c.evaluation.sources) {
+    for (s, counts) in session.mixture().sources.iter().zip(&evaluation.sources) {
         print!(
             "{:<16} {:<12} {:>8} {:>8.3} {:>6} {:>8} {:>6}",
             s.config.name,
@@ -121,7 +109,7 @@ fn print_table(c: &Checked) {
         }
         println!();
     }
-    let summary = acego_loaders::summary::summarize(&c.mixture, &c.scan, &c.evaluation);
+    let summary = session.summary();
     println!();
     for s in &summary.sources {
         let mut line = format!("{:<16} f = {} Hz, H_d = {} steps", s.name, s.fps_hz, s.horizon_steps);
@@ -143,7 +131,7 @@ fn print_table(c: &Checked) {
         100.0 * summary.padding_naive,
         100.0 * summary.padding_grouped
     );
-    for s in &c.mixture.sources {
+    for s in &session.mixture().sources {
         for n in &s.notices {
             println!("note: {n}");
         }
@@ -153,15 +141,15 @@ fn print_table(c: &Checked) {
 pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
     let fail_on = parse_fail_on(&args.fail_on)?;
     let mixture = crate::open::open(args.path.as_deref(), args.config.as_deref())?;
-    let c = check(mixture, &ScanOptions::default());
+    let session = check(mixture, &ScanOptions::default());
     if let Some(out) = &args.manifest {
-        let (jsonl, parquet) = write_manifest(&c, out)?;
+        let (jsonl, parquet) = write_manifest(&session, out)?;
         eprintln!("manifest: {} and {}", jsonl.display(), parquet.display());
     }
     if args.json {
-        println!("{}", manifest::summary_json(&c.mixture, &c.evaluation, &c.rows, TOOL_VERSION));
+        println!("{}", session.summary_json());
     } else {
-        print_table(&c);
+        print_table(&session);
     }
-    Ok(gate(&c.evaluation, &fail_on))
+    Ok(gate(session.evaluation(), &fail_on))
 }

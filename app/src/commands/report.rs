@@ -13,16 +13,15 @@ use acego_loaders::frames::FrameReader;
 use acego_loaders::manifest;
 use acego_loaders::output::TreeWriter;
 use acego_loaders::scan::ScanOptions;
-use acego_viewers::episode::EpisodeData;
+use acego_session::{Episode, EpisodeRef, Session, TOOL_VERSION};
 use acego_viewers::episode_view::{self, ImageView};
-use acego_viewers::inspector::{EpisodeRef, Inspector};
 use acego_viewers::scene3d::{OrbitCamera, Primitives, SceneRenderer};
 use acego_viewers::{chunking_view, coverage_view, heatmap, qc_panel};
 use egui_kittest::Harness;
 use image::RgbaImage;
 
 use crate::cli::ReportArgs;
-use crate::commands::qc::{TOOL_VERSION, check, ensure_outside_sources, gate, parse_fail_on};
+use crate::commands::qc::{check, ensure_outside_sources, gate, parse_fail_on};
 
 /// Frames per contact sheet.
 const SHEET_FRAMES: usize = 6;
@@ -79,8 +78,8 @@ fn png(img: &RgbaImage) -> Vec<u8> {
 
 /// Steps to show for an episode: where its rules fire (spike, NaN, off-image steps),
 /// else evenly spaced.
-fn sheet_steps(data: &EpisodeData) -> Vec<usize> {
-    let mut steps: Vec<usize> = data.markers.iter().map(|m| m.step).collect();
+fn sheet_steps(data: &Episode) -> Vec<usize> {
+    let mut steps: Vec<usize> = data.markers().iter().map(|m| m.step).collect();
     steps.dedup();
     if steps.len() > SHEET_FRAMES {
         let stride = steps.len() as f64 / SHEET_FRAMES as f64;
@@ -96,11 +95,11 @@ fn sheet_steps(data: &EpisodeData) -> Vec<usize> {
 /// The overlay view at each step, tiled 3 wide.
 fn contact_sheet(
     off: &mut Offscreen<'_>,
-    inspector: &Inspector,
-    data: &Rc<EpisodeData>,
+    session: &Session,
+    data: &Rc<Episode>,
     frames: &mut FrameReader,
 ) -> Result<RgbaImage, String> {
-    let source = &inspector.mixture.sources[data.reference.source];
+    let source = &session.mixture().sources[data.reference.source];
     let camera = data.main_camera.clone().or_else(|| data.cameras.first().cloned());
     let mut tiles = Vec::new();
     for t in sheet_steps(data) {
@@ -131,25 +130,19 @@ fn contact_sheet(
     Ok(sheet)
 }
 
-fn heatmap_png(
-    off: &mut Offscreen<'_>,
-    inspector: &Inspector,
-    data: &Rc<EpisodeData>,
-) -> Result<RgbaImage, String> {
-    let w_data = data.source_summary(inspector).reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
-    let params = inspector.mixture.config.reliability;
+fn heatmap_png(off: &mut Offscreen<'_>, session: &Session, data: &Rc<Episode>) -> Result<RgbaImage, String> {
+    let w_data =
+        session.summary().sources[data.reference.source].reliability.as_ref().map_or([1.0; 2], |r| r.w_data);
+    let params = session.mixture().config.reliability;
     let mut texture = None;
     let data = Rc::clone(data);
     off.render([900.0, 240.0], move |ui| heatmap::show(ui, &data, 0, &mut texture, w_data, &params))
 }
 
 /// Each robot source's URDF at the zero pose, rendered by the 3D view's renderer.
-fn robot_renders(inspector: &Inspector) -> Vec<(String, Vec<u8>)> {
-    let robots: Vec<(usize, &acego_loaders::robot::LoadedRobot)> = inspector
-        .robots
-        .iter()
-        .enumerate()
-        .filter_map(|(s, r)| Some((s, r.as_ref()?.as_ref().ok()?)))
+fn robot_renders(session: &Session) -> Vec<(String, Vec<u8>)> {
+    let robots: Vec<(usize, &acego_loaders::robot::LoadedRobot)> = (0..session.mixture().sources.len())
+        .filter_map(|s| Some((s, session.robot(s)?.as_ref().ok()?)))
         .collect();
     if robots.is_empty() {
         return Vec::new();
@@ -171,7 +164,7 @@ fn robot_renders(inspector: &Inspector) -> Vec<(String, Vec<u8>)> {
             );
             let (w, h, rgba) = renderer.read_back(&rs.device, &rs.queue)?;
             let img = RgbaImage::from_raw(w, h, rgba)?;
-            Some((format!("robot_{}.png", inspector.source_name(s)), png(&img)))
+            Some((format!("robot_{}.png", session.source_name(s)), png(&img)))
         })
         .collect()
 }
@@ -234,15 +227,11 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let mixture = crate::open::open(args.path.as_deref(), args.config.as_deref())?;
     ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
-    let checked = check(mixture, &options);
-    let summary_json =
-        manifest::summary_json(&checked.mixture, &checked.evaluation, &checked.rows, TOOL_VERSION);
-    let jsonl = manifest::manifest_jsonl(&checked.mixture, &checked.rows, TOOL_VERSION);
-    let parquet = manifest::manifest_parquet(&checked.mixture, &checked.rows, TOOL_VERSION)
-        .map_err(|e| anyhow::anyhow!(e))?;
-    let evaluation = checked.evaluation.clone();
-    let rows = checked.rows.clone();
-    let inspector = Inspector::new(checked.mixture, checked.scan);
+    let session = check(mixture, &options);
+    let (config, rows) = (session.config_json(), session.manifest_rows());
+    let summary_json = session.summary_json();
+    let jsonl = manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
+    let parquet = manifest::manifest_parquet(&config, &rows, TOOL_VERSION).map_err(|e| anyhow::anyhow!(e))?;
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
     // however many episodes get pictures, and a failed run leaves the old report intact.
     let mut files = TreeWriter::new(&args.out)?;
@@ -255,31 +244,31 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         anyhow::anyhow!("no wgpu adapter for offscreen rendering: install Mesa's Vulkan drivers (Debian: mesa-vulkan-drivers)")
     })?;
     let coverage =
-        off.render([900.0, 480.0], |ui| coverage_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
+        off.render([900.0, 480.0], |ui| coverage_view::show(ui, &session)).map_err(anyhow::Error::msg)?;
     files.add("coverage.png", &png(&coverage))?;
     let counts = off
-        .render([700.0, 520.0], |ui| qc_panel::verdict_counts(ui, &inspector))
+        .render([700.0, 520.0], |ui| qc_panel::verdict_counts(ui, &session))
         .map_err(anyhow::Error::msg)?;
     files.add("qc_counts.png", &png(&counts))?;
     let chunks =
-        off.render([900.0, 360.0], |ui| chunking_view::show(ui, &inspector)).map_err(anyhow::Error::msg)?;
+        off.render([900.0, 360.0], |ui| chunking_view::show(ui, &session)).map_err(anyhow::Error::msg)?;
     files.add("chunking.png", &png(&chunks))?;
-    for (name, bytes) in robot_renders(&inspector) {
+    for (name, bytes) in robot_renders(&session) {
         files.add(&name, &bytes)?;
     }
     let keep = episode_filter(args.episodes.as_deref());
     let mut frames = FrameReader::new();
     let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
     let mut sections = String::new();
-    let total = inspector.episodes.len();
-    for (k, e) in inspector.episodes.clone().into_iter().enumerate() {
+    let total = session.episodes().len();
+    for (k, e) in session.episodes().iter().copied().enumerate() {
         eprint!("\rrendering {}/{total}", k + 1);
-        let name = inspector.source_name(e.source).to_owned();
-        let index = inspector.scan.table.episode_index[e.row];
+        let name = session.source_name(e.source).to_owned();
+        let index = session.table().episode_index[e.row];
         if !keep(&name, index) {
             continue;
         }
-        let verdict = evaluation.rows[e.row].verdict;
+        let verdict = session.verdict(&e);
         // Flagged episodes always; a few kept ones per source so reviewers see good data.
         if verdict == Verdict::Keep {
             let n = kept_samples.entry(e.source).or_default();
@@ -288,22 +277,22 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             }
             *n += 1;
         }
-        sections += &episode_section(&mut off, &inspector, e, &rows[e.row], &mut frames, &mut files)?;
+        sections += &episode_section(&mut off, &session, e, &rows[e.row], &mut frames, &mut files)?;
     }
     eprintln!();
-    files.add("index.html", index_html(&inspector, &evaluation, &rows, &sections).as_bytes())?;
+    files.add("index.html", index_html(&session, &rows, &sections).as_bytes())?;
     if let Some(path) = &args.sarif {
         acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;
     }
     files.finish()?;
     eprintln!("report: {}", args.out.join("index.html").display());
-    Ok(gate(&evaluation, &fail_on))
+    Ok(gate(session.evaluation(), &fail_on))
 }
 
 /// The PNGs and the HTML section of one episode (an error is shown in its place).
 fn episode_section(
     off: &mut Offscreen<'_>,
-    inspector: &Inspector,
+    session: &Session,
     e: EpisodeRef,
     row: &manifest::ManifestRow,
     frames: &mut FrameReader,
@@ -318,14 +307,9 @@ fn episode_section(
         row.verdict,
         row.verdict
     );
-    let task = inspector
-        .scan
-        .table
-        .tasks
-        .get(inspector.scan.table.task[e.row] as usize)
-        .cloned()
-        .unwrap_or_default();
-    let _ = write!(html, "<p>“{}” · {:.1} s</p>", esc(&task), inspector.scan.table.duration_s[e.row]);
+    let table = session.table();
+    let task = table.tasks.get(table.task[e.row] as usize).cloned().unwrap_or_default();
+    let _ = write!(html, "<p>“{}” · {:.1} s</p>", esc(&task), table.duration_s[e.row]);
     if !row.reasons.is_empty() {
         html += "<table><tr><th>rule</th><th>value</th><th>threshold</th><th>why</th></tr>";
         for r in &row.reasons {
@@ -340,14 +324,14 @@ fn episode_section(
         }
         html += "</table>";
     }
-    match EpisodeData::load(inspector, e) {
+    match session.load_episode(e) {
         Err(err) => {
-            let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err));
+            let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err.to_string()));
         }
         Ok(data) => {
             let data = Rc::new(data);
-            let sheet = contact_sheet(off, inspector, &data, frames);
-            let heat = heatmap_png(off, inspector, &data);
+            let sheet = contact_sheet(off, session, &data, frames);
+            let heat = heatmap_png(off, session, &data);
             for (suffix, image) in [("sheet", sheet), ("heatmap", heat)] {
                 match image {
                     Ok(img) => {
@@ -365,11 +349,11 @@ fn episode_section(
     Ok(html + "</section>\n")
 }
 
-fn robot_imgs(inspector: &Inspector) -> String {
+fn robot_imgs(session: &Session) -> String {
     let mut out = String::new();
-    for (s, r) in inspector.robots.iter().enumerate() {
-        let name = inspector.source_name(s);
-        match r {
+    for s in 0..session.mixture().sources.len() {
+        let name = session.source_name(s);
+        match session.robot(s) {
             Some(Ok(robot)) => {
                 let _ = write!(
                     out,
@@ -387,15 +371,10 @@ fn robot_imgs(inspector: &Inspector) -> String {
     out
 }
 
-fn index_html(
-    inspector: &Inspector,
-    evaluation: &acego_core::qc::Evaluation,
-    rows: &[manifest::ManifestRow],
-    sections: &str,
-) -> String {
+fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str) -> String {
     let mut cards = String::new();
-    for (s, c) in evaluation.sources.iter().enumerate() {
-        let summary = &inspector.summary.sources[s];
+    for (s, c) in session.evaluation().sources.iter().enumerate() {
+        let summary = &session.summary().sources[s];
         let share = summary
             .reliability
             .as_ref()
@@ -408,8 +387,8 @@ fn index_html(
         let _ = write!(
             cards,
             "<div class=\"card\"><h3>{}</h3><p>{} · {} Hz · H_d {} · {} episodes · {:.3} h</p><p>kept {} · rejected {} · fix-up {} · signal share {}</p><p>{}</p></div>",
-            esc(inspector.source_name(s)),
-            summary.kind.as_str(),
+            esc(session.source_name(s)),
+            if summary.is_robot { "robot" } else { "human_video" },
             summary.fps_hz,
             summary.horizon_steps,
             c.episodes,
@@ -467,6 +446,6 @@ document.querySelectorAll('#episodes th').forEach((th, col) => th.addEventListen
 }}));
 </script></body></html>"#,
         tool = TOOL_VERSION,
-        robots = robot_imgs(inspector),
+        robots = robot_imgs(session),
     )
 }

@@ -8,26 +8,25 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, channel};
 
 use acego_loaders::frames::{FrameReader, RgbImage};
-use acego_loaders::mixture::{LoadedEpisode, Mixture, Source};
+use acego_loaders::mixture::{LoadedEpisode, Source};
 use acego_loaders::output::write_file_atomic;
-use acego_loaders::scan::{MixtureScan, ScanOptions, scan};
-use acego_viewers::inspector::Inspector;
+use acego_loaders::scan::ScanOptions;
+use acego_session::{Session, TOOL_VERSION};
 use acego_viewers::workbench::{Platform, Workbench};
 
 pub use acego_viewers::deep_link::BottomTab;
 
-type Loaded = Result<(Mixture, MixtureScan), String>;
+type Loaded = Result<Session, String>;
 
 /// Open (or generate the demo) and scan on a worker thread, reporting progress.
 fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loaded> {
     let (tx, rx) = channel();
     std::thread::spawn(move || {
         let result = crate::open::open(path.as_deref(), None).map_err(|e| format!("{e:#}")).map(|mixture| {
-            let s = scan(&mixture, &ScanOptions::default(), &mut |done, total| {
+            Session::open(mixture, &ScanOptions::default(), &mut |done, total| {
                 progress[0].store(done, Ordering::Relaxed);
                 progress[1].store(total, Ordering::Relaxed);
-            });
-            (mixture, s)
+            })
         });
         let _ = tx.send(result);
     });
@@ -66,34 +65,30 @@ impl Platform for Desktop {
         self.frames.frame(source, episode, camera, row).map(|f| Some(f.image)).map_err(|e| e.to_string())
     }
 
-    fn save_config(&mut self, inspector: &Inspector) -> Result<String, String> {
-        let mut config = inspector.config_with_edits();
-        let target = match &inspector.mixture.config_path {
-            Some(p) => PathBuf::from(inspector.mixture.files.describe(p)),
+    fn save_config(&mut self, session: &Session) -> Result<String, String> {
+        let (target, text) = match &session.mixture().config_path {
+            Some(p) => (PathBuf::from(session.mixture().files.describe(p)), session.save_text(None)),
             // A bare dataset folder: a new mixture TOML beside it, never inside the dataset.
             None => {
                 let folder = self.path.clone().unwrap_or_default();
                 let name =
                     folder.file_name().map_or_else(|| "dataset".into(), |n| n.to_string_lossy().into_owned());
-                for s in &mut config.sources {
-                    s.path.clone_from(&name);
-                }
-                folder.with_file_name(format!("{name}.acego.toml"))
+                (folder.with_file_name(format!("{name}.acego.toml")), session.save_text(Some(&name)))
             }
         };
-        write_file_atomic(&target, config.to_toml().as_bytes()).map_err(|e| e.to_string())?;
+        let text = text.map_err(|e| format!("not saved: {e}"))?;
+        write_file_atomic(&target, text.as_bytes()).map_err(|e| format!("not saved: {e}"))?;
         Ok(format!("saved thresholds to {}", target.display()))
     }
 
-    fn export_manifest(&mut self, inspector: &Inspector) -> Result<String, String> {
+    fn export_manifest(&mut self, session: &Session) -> Result<String, String> {
         let Some(out) = rfd::FileDialog::new().set_file_name("manifest.jsonl").save_file() else {
             return Ok("export cancelled".into());
         };
-        let rows = inspector.manifest_rows();
-        let version = crate::commands::qc::TOOL_VERSION;
-        let jsonl = acego_loaders::manifest::manifest_jsonl(&inspector.mixture, &rows, version);
+        let (config, rows) = (session.config_json(), session.manifest_rows());
+        let jsonl = acego_loaders::manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
         write_file_atomic(&out.with_extension("jsonl"), &jsonl).map_err(|e| e.to_string())?;
-        let pq = acego_loaders::manifest::manifest_parquet(&inspector.mixture, &rows, version)
+        let pq = acego_loaders::manifest::manifest_parquet(&config, &rows, TOOL_VERSION)
             .map_err(|e| format!("{}: {e}", out.display()))?;
         write_file_atomic(&out.with_extension("parquet"), &pq).map_err(|e| e.to_string())?;
         Ok(format!("manifest written to {}", out.with_extension("jsonl").display()))
@@ -119,10 +114,10 @@ impl GuiApp {
         app
     }
 
-    /// An app already holding a scanned mixture (tests, the headless report).
-    pub fn with_inspector(inspector: Inspector) -> Self {
+    /// An app already holding a session (tests).
+    pub fn with_session(session: Session) -> Self {
         let mut app = Self::new_empty();
-        app.bench.install(inspector);
+        app.bench.install(session);
         app
     }
 
@@ -146,9 +141,9 @@ impl GuiApp {
     fn poll_loading(&mut self, ctx: &egui::Context) {
         let Some(rx) = &self.loading else { return };
         match rx.try_recv() {
-            Ok(Ok((mixture, s))) => {
+            Ok(Ok(session)) => {
                 self.loading = None;
-                self.bench.install(Inspector::new(mixture, s));
+                self.bench.install(session);
             }
             Ok(Err(e)) => {
                 self.loading = None;

@@ -46,9 +46,8 @@ pub struct HandParams {
     pub stroke_min_m: f64,
     /// Thumb–palm distance mapped to g = 1 (m).
     pub stroke_max_m: f64,
-    /// τ_grip: an episode whose d90 − d10 is below this has a degenerate gripper (m).
-    pub tau_grip_m: f64,
-    /// Constant gripper value given to a degenerate episode ([ours] 0.5).
+    /// Constant gripper value given to an episode whose gripper is degenerate ([ours] 0.5);
+    /// τ_grip itself is the QC threshold `gripper_spread_min_m`.
     pub neutral_gripper: f64,
     /// A hand is active when presence ≥ this and its joints are finite ([ours] 0.5).
     pub presence_min: f64,
@@ -56,13 +55,7 @@ pub struct HandParams {
 
 impl Default for HandParams {
     fn default() -> Self {
-        Self {
-            stroke_min_m: 0.04,
-            stroke_max_m: 0.10,
-            tau_grip_m: 0.015,
-            neutral_gripper: 0.5,
-            presence_min: 0.5,
-        }
+        Self { stroke_min_m: 0.04, stroke_max_m: 0.10, neutral_gripper: 0.5, presence_min: 0.5 }
     }
 }
 
@@ -105,15 +98,14 @@ impl HandParams {
         ((d_m - self.stroke_min_m) / (self.stroke_max_m - self.stroke_min_m)).clamp(0.0, 1.0)
     }
 
-    /// The spread d90 − d10 of the distances and whether it is below τ_grip.
-    /// Only finite distances count; an episode without any is not degenerate (nothing to fix).
-    pub fn gripper_spread(&self, distances_m: &[f64]) -> (f64, bool) {
+    /// The spread d90 − d10 of the distances; only finite distances count (NaN without any:
+    /// nothing to judge or fix).
+    pub fn gripper_spread(distances_m: &[f64]) -> f64 {
         let finite: Vec<f64> = distances_m.iter().copied().filter(|d| d.is_finite()).collect();
         if finite.is_empty() {
-            return (f64::NAN, false);
+            return f64::NAN;
         }
-        let spread = percentile(&finite, 90.0) - percentile(&finite, 10.0);
-        (spread, spread < self.tau_grip_m)
+        percentile(&finite, 90.0) - percentile(&finite, 10.0)
     }
 
     /// Whether one step's observation makes the hand active: presence ≥ threshold and every
@@ -129,35 +121,29 @@ pub struct HandTrack {
     pub blocks: Vec<ArmBlock>,
     /// Thumb–palm distance per step (NaN where inactive).
     pub distance_m: Vec<f64>,
-    /// d90 − d10 over the active steps.
+    /// d90 − d10 over the active steps (the `gripper_degenerate` rule and its fix-up read it).
     pub gripper_spread_m: f64,
-    /// The gripper was replaced by the neutral value (fix-up `gripper_degenerate`).
-    pub gripper_degenerate: bool,
 }
 
 /// Convert one hand of an episode. `joints_cam` holds L × 63 floats (metres, camera frame),
 /// `presence` L values. Inactive steps keep the values that could be computed, with α = 0.
+/// The gripper is the raw mapping: the `gripper_degenerate` fix-up (neutral gripper) is
+/// applied later, under the τ_grip in force.
 pub fn hand_track(joints_cam: &[f64], presence: &[f64], side: Arm, params: &HandParams) -> HandTrack {
     let steps = presence.len().min(joints_cam.len() / HAND_JOINT_FLOATS);
     let frames = || (0..steps).map(|t| &joints_cam[t * HAND_JOINT_FLOATS..(t + 1) * HAND_JOINT_FLOATS]);
     let active: Vec<bool> = frames().zip(presence).map(|(j, &p)| params.is_active(j, p)).collect();
     let distance_m: Vec<f64> =
         frames().zip(&active).map(|(j, &a)| if a { thumb_palm_distance_m(j) } else { f64::NAN }).collect();
-    let (gripper_spread_m, gripper_degenerate) = params.gripper_spread(&distance_m);
+    let gripper_spread_m = HandParams::gripper_spread(&distance_m);
     let blocks = frames()
         .zip(&active)
         .zip(&distance_m)
         .map(|((j, &active), &d)| {
             let rot6d = hand_frame(j, side).map_or([f64::NAN; 6], |r| crate::rotation::rot6d_from_matrix(&r));
-            let gripper = if !active {
-                f64::NAN
-            } else if gripper_degenerate {
-                params.neutral_gripper
-            } else {
-                params.gripper_from_distance(d)
-            };
+            let gripper = if active { params.gripper_from_distance(d) } else { f64::NAN };
             ArmBlock { position: joint(j, WRIST).into(), rot6d, gripper, active }
         })
         .collect();
-    HandTrack { blocks, distance_m, gripper_spread_m, gripper_degenerate }
+    HandTrack { blocks, distance_m, gripper_spread_m }
 }

@@ -5,12 +5,17 @@
 //! never sees frames, so changing a threshold re-derives every verdict from the statistics
 //! alone, and that equals a full recomputation exactly.
 
+pub mod episode;
 pub mod rules;
 pub mod stats;
 mod thresholds;
 
+pub use episode::{EpisodeActionsRef, EpisodeDerived, Marker, SourceReliability, derive_episode};
 pub use rules::{
     Check, Evaluation, LiveEvaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok, evaluate,
 };
-pub use stats::{EpisodeInput, EpisodeStats, SPIKE_FRACTION_CAP, SpikeStat, StatsTable};
-pub use thresholds::{QcOverrides, QcThresholds};
+pub use stats::{EpisodeInput, EpisodeStats, SPIKE_FRACTION_CAP, SPIKE_KEPT, SpikeStat, StatsTable};
+pub use thresholds::{
+    OFF, QcOverrides, QcThresholds, RawValue, THRESHOLDS, ThresholdKind, ThresholdSpec, ThresholdValue,
+    value_of,
+};

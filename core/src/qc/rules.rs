@@ -1,8 +1,8 @@
 //! The rules of SPEC §9 over a [`StatsTable`]: each a stable id and version; each check
 //! gives the measured value and the threshold it was held against.
 
-use super::stats::StatsTable;
-use super::thresholds::QcThresholds;
+use super::stats::{StatsTable, spike_k};
+use super::thresholds::{QcThresholds, THRESHOLDS};
 
 /// Every rule, in report order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -250,7 +250,7 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
             "no hand moves: max motion energy (m²/s²)",
         ),
         Rule::Spike => {
-            if table.spike[i].iter().all(|h| h.2 < 2) {
+            if table.spike[i].iter().all(|h| h.steps < 2) {
                 return Check::NotApplicable;
             }
             let f = table.spike_fraction(i, 0, t.spike_sigma).max(table.spike_fraction(i, 1, t.spike_sigma));
@@ -363,40 +363,13 @@ impl Evaluation {
     }
 }
 
-/// Whether a threshold change can change `rule`'s outcome (the fields `check` reads for it).
-fn inputs_changed(rule: Rule, a: &QcThresholds, b: &QcThresholds) -> bool {
-    match rule {
-        Rule::Unreadable | Rule::CompleteFinite => false,
-        Rule::Duration => {
-            (a.duration_min_s, a.duration_max_s, a.duration_applies_to_robots)
-                != (b.duration_min_s, b.duration_max_s, b.duration_applies_to_robots)
-        }
-        Rule::CompleteContiguous => a.timestamp_tolerance_frac != b.timestamp_tolerance_frac,
-        Rule::CompleteQuat => a.quat_tolerance != b.quat_tolerance,
-        Rule::Static => a.static_energy != b.static_energy,
-        Rule::Spike => (a.spike_sigma, a.spike_fraction) != (b.spike_sigma, b.spike_fraction),
-        Rule::Bimanual => {
-            (
-                a.bimanual_distance_min_m,
-                a.bimanual_distance_max_m,
-                a.bimanual_order_fraction,
-                a.bimanual_speed_correlation_min,
-            ) != (
-                b.bimanual_distance_min_m,
-                b.bimanual_distance_max_m,
-                b.bimanual_order_fraction,
-                b.bimanual_speed_correlation_min,
-            )
-        }
-        Rule::GripperDegenerate => a.gripper_spread_min_m != b.gripper_spread_min_m,
-        Rule::Projection => a.projection_min_fraction != b.projection_min_fraction,
-        Rule::Sync => a.sync_max_offset_frac != b.sync_max_offset_frac,
-        Rule::Caption => {
-            (a.caption_required, &a.caption_verbs, &a.caption_nouns)
-                != (b.caption_required, &b.caption_verbs, &b.caption_nouns)
-        }
-        Rule::FaceConf => a.face_conf_max != b.face_conf_max,
-    }
+/// The rules whose outcome a change from `a` to `b` can change: those that read a threshold
+/// whose value differs (each threshold declares its rule).
+fn rules_changed(a: &QcThresholds, b: &QcThresholds) -> u16 {
+    THRESHOLDS
+        .iter()
+        .filter(|spec| a.get(spec.key) != b.get(spec.key))
+        .fold(0, |bits, spec| bits | spec.rule.bit())
 }
 
 /// One rule over every row, writing its bit. Monomorphized per rule (`R` constant), so
@@ -414,7 +387,7 @@ fn pass<const R: usize>(
         let s = usize::from(table.source[i]).min(last);
         let t = &thresholds[s];
         let (na, fire) = if R == Rule::Spike as usize {
-            let na = table.unreadable[i] || table.spike[i].iter().all(|h| h.2 < 2);
+            let na = table.unreadable[i] || table.spike[i].iter().all(|h| h.steps < 2);
             (na, !na && spike_fires(table, i, t))
         } else {
             let caption = R == Rule::Caption as usize
@@ -526,25 +499,9 @@ pub struct LiveEvaluation {
     thresholds: Vec<QcThresholds>,
     bits: Bits,
     /// Per row and hand: the k-th largest z for the row's current ρ (k = ⌊ρ·n⌋ + 1; −∞ when
-    /// k > n). A κ change then compares one number per hand instead of reading the z-scores.
+    /// k > n; NaN past the kept z-scores). A κ change then compares one number per hand
+    /// instead of reading the z-scores.
     spike_kth: Vec<[f32; 2]>,
-}
-
-/// The k-th largest z of row `i`, hand `h`, for fraction ρ (see [`StatsTable::spike_exceeds`]).
-fn spike_kth(table: &StatsTable, i: usize, h: usize, rho: f64) -> f32 {
-    let (start, len, steps) = table.spike[i][h];
-    let k = spike_k(rho, steps);
-    if k > steps as usize {
-        return f32::NEG_INFINITY;
-    }
-    let z = &table.spike_z[start as usize..(start + len) as usize];
-    z.get(k - 1).or(z.last()).copied().unwrap_or(f32::NEG_INFINITY)
-}
-
-/// k = ⌊ρ·n⌋ + 1; the saturating cast is the floor for ρ·n ≥ 0 (and 0 for NaN or < 0),
-/// without a libm `floor` call in the live loop.
-fn spike_k(rho: f64, steps: u32) -> usize {
-    (rho * f64::from(steps)) as usize + 1
 }
 
 impl LiveEvaluation {
@@ -554,7 +511,7 @@ impl LiveEvaluation {
         let evaluation = tally(table, thresholds.len(), &bits);
         let rho =
             |i: usize| thresholds[usize::from(table.source[i]).min(thresholds.len() - 1)].spike_fraction;
-        let spike_kth = (0..table.len()).map(|i| [0, 1].map(|h| spike_kth(table, i, h, rho(i)))).collect();
+        let spike_kth = (0..table.len()).map(|i| [0, 1].map(|h| table.spike_kth(i, h, rho(i)))).collect();
         (Self { thresholds: thresholds.to_vec(), bits, spike_kth }, evaluation)
     }
 
@@ -568,12 +525,17 @@ impl LiveEvaluation {
             let (old, new) = (self.thresholds[s].spike_fraction, thresholds[s].spike_fraction);
             let kth = &mut self.spike_kth[i];
             for (h, z) in kth.iter_mut().enumerate() {
-                if old != new && spike_k(old, table.spike[i][h].2) != spike_k(new, table.spike[i][h].2) {
-                    *z = spike_kth(table, i, h, new);
+                let steps = table.spike[i][h].steps;
+                if old != new && spike_k(old, steps) != spike_k(new, steps) {
+                    *z = table.spike_kth(i, h, new);
                 }
             }
-            let kappa = thresholds[s].spike_sigma as f32;
-            let fire = (kth[0] > kappa) | (kth[1] > kappa);
+            let kappa = thresholds[s].spike_sigma;
+            // NaN: k is past the kept z-scores, decided from the grid counts.
+            let fires = |h: usize, z: f32| {
+                if z.is_nan() { table.spike_beyond_kept(i, h, kappa, new) } else { z > kappa as f32 }
+            };
+            let fire = fires(0, kth[0]) | fires(1, kth[1]);
             let na = self.bits.not_applicable[i] & bit != 0;
             self.bits.fired[i] = (self.bits.fired[i] & !bit) | if fire && !na { bit } else { 0 };
         }
@@ -586,12 +548,8 @@ impl LiveEvaluation {
             *self = fresh;
             return evaluation;
         }
-        let mut changed = 0u16;
-        for rule in Rule::ALL {
-            if self.thresholds.iter().zip(thresholds).any(|(a, b)| inputs_changed(rule, a, b)) {
-                changed |= rule.bit();
-            }
-        }
+        let changed =
+            self.thresholds.iter().zip(thresholds).fold(0, |bits, (a, b)| bits | rules_changed(a, b));
         if changed & Rule::Spike.bit() != 0 {
             self.spike_pass(table, thresholds);
         }

@@ -5,12 +5,28 @@ use nalgebra::Vector3;
 
 use crate::action::{Arm, UnifiedAction};
 use crate::camera::CameraModel;
+use crate::coverage;
+use crate::reliability::StepDifferences;
 use crate::reliability::percentile_of_sorted;
+use crate::reliability::sketch::{Cell, StepSketch};
 use crate::rotation;
 
-/// The spike statistic keeps the largest z-scores up to this fraction of steps (see
-/// [`SpikeStat`]); spike-fraction thresholds up to the cap are answered exactly.
+/// The largest spike fraction ρ the rule accepts (the threshold's valid range).
 pub const SPIKE_FRACTION_CAP: f64 = 0.5;
+/// The spike statistic keeps at most this many of a hand's largest z-scores, so its size
+/// does not grow with the episode: the verdict is exact whenever ⌊ρ·n⌋ + 1 ≤ this (every ρ
+/// for episodes of up to this many speeds), and read from [`Z_GRID`] counts beyond.
+pub const SPIKE_KEPT: usize = 64;
+/// z-score levels at which every hand also keeps the count of steps above: 1.0, 1.5, … 8.5.
+pub const Z_GRID: usize = 16;
+/// The z-score of grid level `k`.
+pub fn z_grid(k: usize) -> f32 {
+    1.0 + 0.5 * k as f32
+}
+/// Most hull vertices kept per episode and arm (the smallest-area vertices are dropped).
+pub const HULL_KEPT: usize = 16;
+/// Coverage points kept per episode and arm for plots.
+pub const SAMPLE_POINTS: usize = 4;
 
 /// What the statistics pass reads of one episode; plain slices so core stays I/O-free.
 #[derive(Debug, Clone, Copy, Default)]
@@ -39,54 +55,106 @@ pub struct EpisodeInput<'a> {
     pub face_conf_max: Option<f64>,
     /// Index of the episode's narration in the table's task list.
     pub task: u32,
+    /// c_task, the task cluster of its batch key (the task index unless a column says).
+    pub task_cluster: u32,
 }
 
 /// Spike statistic of one hand.
 ///
 /// The rule asks whether the fraction of steps with v_t > μ_v + κσ_v exceeds ρ. It is
 /// evaluated on z-scores z_t = (v_t − μ_v)/σ_v rounded to f32, so "v_t > μ + κσ" is
-/// "z_t > κ" — the same comparison the full recomputation makes. Keeping the z-scores
-/// sorted makes the count for any κ a binary search, and exact. Only the largest
-/// ⌊cap·n⌋ + 1 are kept: if all of them exceed κ the fraction is at least that many over n,
-/// above the cap and so above any ρ ≤ cap — the verdict stays exact for every κ and every
-/// ρ ≤ [`SPIKE_FRACTION_CAP`].
+/// "z_t > κ" — the same comparison the full recomputation makes. "More than ρ·n steps exceed
+/// κ" holds exactly when the k-th largest z exceeds κ, k = ⌊ρ·n⌋ + 1; the largest
+/// [`SPIKE_KEPT`] z-scores answer that exactly for every κ whenever k is within them. Past
+/// them, the counts above the [`Z_GRID`] levels bracket the count above κ: the verdict is
+/// exact when the bracket decides it, and interpolated between levels otherwise.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SpikeStat {
     /// Number of speeds (steps whose previous step is active too).
     pub steps: u32,
     /// The largest z-scores, descending.
     pub top_z: Vec<f32>,
+    /// Steps with z above each grid level (saturating).
+    pub above: [u16; Z_GRID],
+}
+
+/// The z-scores of one hand's speeds v_t = ‖p_t − p_{t−1}‖ (steps whose previous step is
+/// active too), by step. The spike rule and the timeline's spike markers both read these.
+pub fn speed_z_scores(actions: &[UnifiedAction], arm: Arm) -> Vec<(usize, f32)> {
+    let speeds: Vec<(usize, f64)> = (1..actions.len())
+        .filter_map(|t| {
+            Some((t, (actions[t].active_position(arm)? - actions[t - 1].active_position(arm)?).norm()))
+        })
+        .collect();
+    let n = speeds.len();
+    if n < 2 {
+        return speeds.into_iter().map(|(t, _)| (t, 0.0)).collect();
+    }
+    let mean = speeds.iter().map(|s| s.1).sum::<f64>() / n as f64;
+    let var = speeds.iter().map(|s| (s.1 - mean).powi(2)).sum::<f64>() / n as f64;
+    let sd = var.sqrt();
+    speeds.into_iter().map(|(t, v)| (t, if sd > 0.0 { ((v - mean) / sd) as f32 } else { 0.0 })).collect()
 }
 
 impl SpikeStat {
-    pub fn of_speeds(speeds: &[f64]) -> Self {
-        let n = speeds.len();
+    pub fn of_z_scores(z: &[(usize, f32)]) -> Self {
+        let n = z.len();
         if n < 2 {
-            return Self { steps: n as u32, top_z: Vec::new() };
+            return Self { steps: n as u32, ..Default::default() };
         }
-        let mean = speeds.iter().sum::<f64>() / n as f64;
-        let var = speeds.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
-        let sd = var.sqrt();
-        let mut z: Vec<f32> =
-            speeds.iter().map(|v| if sd > 0.0 { ((v - mean) / sd) as f32 } else { 0.0 }).collect();
-        z.sort_by(|a, b| b.total_cmp(a));
-        z.truncate(((SPIKE_FRACTION_CAP * n as f64).floor() as usize + 1).min(n));
-        Self { steps: n as u32, top_z: z }
+        let mut above = [0u16; Z_GRID];
+        for (_, v) in z {
+            for (k, a) in above.iter_mut().enumerate() {
+                if *v > z_grid(k) {
+                    *a = a.saturating_add(1);
+                }
+            }
+        }
+        let mut top: Vec<f32> = z.iter().map(|(_, v)| *v).collect();
+        top.sort_by(|a, b| b.total_cmp(a));
+        top.truncate(SPIKE_KEPT);
+        Self { steps: n as u32, top_z: top, above }
     }
 
-    /// Fraction of steps with z > κ (a lower bound, above the cap, when truncated).
+    /// Fraction of steps with z > κ.
     pub fn fraction_above(&self, kappa: f64) -> f64 {
-        fraction_above(&self.top_z, self.steps, kappa)
+        count_above(&self.top_z, &self.above, self.steps, kappa) / f64::from(self.steps.max(1))
     }
 }
 
-/// Fraction of `steps` whose z-score exceeds κ, from the descending top z-scores.
-fn fraction_above(top_z: &[f32], steps: u32, kappa: f64) -> f64 {
-    if steps == 0 {
-        return 0.0;
-    }
+/// Steps with z > κ: exact while within the kept z-scores, else interpolated between the
+/// grid counts around κ.
+fn count_above(top_z: &[f32], above: &[u16; Z_GRID], steps: u32, kappa: f64) -> f64 {
     let k = kappa as f32;
-    top_z.partition_point(|z| *z > k) as f64 / f64::from(steps)
+    let kept = top_z.partition_point(|z| *z > k);
+    if kept < top_z.len() || top_z.len() == steps as usize {
+        return kept as f64;
+    }
+    let (lo, hi) = grid_bracket(above, steps, k);
+    let (g_lo, g_hi) = grid_levels(k);
+    let f = if g_hi > g_lo { f64::from((k - g_lo) / (g_hi - g_lo)) } else { 0.0 };
+    (lo + (hi - lo) * (1.0 - f)).max(kept as f64)
+}
+
+/// The grid levels around κ (below, above); below the first level the lower end is −∞.
+fn grid_levels(k: f32) -> (f32, f32) {
+    let idx = (0..Z_GRID).position(|g| z_grid(g) > k);
+    match idx {
+        Some(0) => (f32::NEG_INFINITY, z_grid(0)),
+        Some(g) => (z_grid(g - 1), z_grid(g)),
+        None => (z_grid(Z_GRID - 1), f32::INFINITY),
+    }
+}
+
+/// (fewest, most) steps that can have z > κ given the grid counts.
+fn grid_bracket(above: &[u16; Z_GRID], steps: u32, k: f32) -> (f64, f64) {
+    let idx = (0..Z_GRID).position(|g| z_grid(g) > k);
+    let at = |g: usize| f64::from(above[g]);
+    match idx {
+        Some(0) => (at(0), f64::from(steps)),
+        Some(g) => (at(g), at(g - 1)),
+        None => (0.0, at(Z_GRID - 1)),
+    }
 }
 
 /// Every statistic of one episode. NaN marks "not applicable" (e.g. no layout, no camera).
@@ -116,6 +184,13 @@ pub struct EpisodeStats {
     pub sync_offset_s: f64,
     pub face_conf_max: f64,
     pub task: u32,
+    pub task_cluster: u32,
+    /// Per hand: the step differences for the reliability summaries.
+    pub steps: [StepSketch; 2],
+    /// Per arm: convex hull of the EE positions on the camera x–z plane (at most
+    /// [`HULL_KEPT`] vertices) and a few of the points, for the coverage summary.
+    pub hull: [Vec<[f32; 2]>; 2],
+    pub sample: [Vec<[f32; 2]>; 2],
 }
 
 fn nan_max(a: f64, b: f64) -> f64 {
@@ -156,6 +231,10 @@ impl EpisodeStats {
             sync_offset_s: input.sync_offset_s.unwrap_or(f64::NAN),
             face_conf_max: input.face_conf_max.unwrap_or(f64::NAN),
             task: input.task,
+            task_cluster: input.task_cluster,
+            steps: Default::default(),
+            hull: Default::default(),
+            sample: Default::default(),
         };
         if let Some(actions) = input.actions {
             s.action_stats(actions, input);
@@ -197,24 +276,30 @@ impl EpisodeStats {
         if input.camera.is_some() && active_steps > 0 {
             self.projection_fraction = projected as f64 / active_steps as f64;
         }
-        // Speeds: steps whose previous step is active for that hand.
-        let speeds = |arm: Arm| -> Vec<Option<f64>> {
-            (0..actions.len())
-                .map(|t| {
-                    let p = actions[t].active_position(arm)?;
-                    let q = actions[t.checked_sub(1)?].active_position(arm)?;
-                    Some((p - q).norm())
-                })
-                .collect()
-        };
-        let per_hand = [speeds(Arm::Left), speeds(Arm::Right)];
-        for (h, sp) in per_hand.iter().enumerate() {
-            let v: Vec<f64> = sp.iter().flatten().copied().collect();
+        let mut per_hand: [Vec<Option<f64>>; 2] = Default::default();
+        for arm in Arm::BOTH {
+            let h = arm.index();
+            let z = speed_z_scores(actions, arm);
+            self.spike[h] = SpikeStat::of_z_scores(&z);
+            let diffs = StepDifferences::of_arm(actions, arm);
+            // Speeds are the jumps of steps whose previous step is active.
+            let v: Vec<f64> = diffs.jump_m.iter().flatten().copied().collect();
             if !v.is_empty() {
                 let energy = v.iter().map(|d| (f * d).powi(2)).sum::<f64>() / v.len() as f64;
                 self.motion_energy = nan_max(self.motion_energy, energy);
             }
-            self.spike[h] = SpikeStat::of_speeds(&v);
+            let valid: Vec<bool> = actions
+                .iter()
+                .map(|a| a.is_active(arm) && input.camera.is_none_or(|c| c.project(a.position(arm)).valid))
+                .collect();
+            self.steps[h] = StepSketch::of(&diffs.jump_m, &diffs.jerk_m, &valid);
+            let points: Vec<[f64; 2]> =
+                actions.iter().filter_map(|a| a.active_position(arm)).map(|p| [p.x, p.z]).collect();
+            self.hull[h] =
+                coverage::bounded_hull(&points, HULL_KEPT).iter().map(|p| p.map(|c| c as f32)).collect();
+            let stride = points.len().div_ceil(SAMPLE_POINTS).max(1);
+            self.sample[h] = points.iter().step_by(stride).map(|p| p.map(|c| c as f32)).collect();
+            per_hand[h] = diffs.jump_m;
         }
         self.bimanual_stats(actions, input.camera, &per_hand);
     }
@@ -286,8 +371,44 @@ fn timing(input: &EpisodeInput<'_>) -> (bool, f64) {
     (frame_index_ok, err)
 }
 
+/// Where a row's variable-length statistics sit in their arena.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Span {
+    pub start: u32,
+    pub len: u32,
+}
+
+impl Span {
+    fn of<T: Clone>(arena: &mut Vec<T>, items: &[T]) -> Self {
+        let start = arena.len() as u32;
+        arena.extend_from_slice(items);
+        Self { start, len: items.len() as u32 }
+    }
+
+    pub fn range(self) -> std::ops::Range<usize> {
+        self.start as usize..(self.start + self.len) as usize
+    }
+}
+
+/// Per row and hand, the spike statistic: the kept z-scores in `spike_z`, the step count,
+/// and the counts above the grid levels.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SpikeRow {
+    pub z: Span,
+    pub steps: u32,
+    pub above: [u16; Z_GRID],
+}
+
+/// Per row and hand, the step sketch: its cells in `sketch_cells` and its level.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SketchRow {
+    pub cells: Span,
+    pub level: u8,
+}
+
 /// Statistics of many episodes, column-wise (struct of arrays): one entry per episode in
-/// every vector, spike z-scores in one arena.
+/// every vector, variable-length parts in arenas. Every part is bounded independently of
+/// the episode's length, so the table grows with episodes, not frames.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StatsTable {
     /// Per source: control frequency.
@@ -308,8 +429,8 @@ pub struct StatsTable {
     pub nonfinite: Vec<u32>,
     pub rotation_error: Vec<f64>,
     pub motion_energy: Vec<f64>,
-    /// `[left, right]` (start, len, steps) into `spike_z`.
-    pub spike: Vec<[(u32, u32, u32); 2]>,
+    /// `[left, right]`.
+    pub spike: Vec<[SpikeRow; 2]>,
     pub spike_z: Vec<f32>,
     pub inter_hand_median_m: Vec<f64>,
     pub order_fraction: Vec<f64>,
@@ -319,6 +440,14 @@ pub struct StatsTable {
     pub sync_offset_s: Vec<f64>,
     pub face_conf_max: Vec<f64>,
     pub task: Vec<u32>,
+    pub task_cluster: Vec<u32>,
+    /// Per hand: step sketches, cells in `sketch_cells`.
+    pub sketch: Vec<[SketchRow; 2]>,
+    pub sketch_cells: Vec<Cell>,
+    /// Per arm: coverage hull and sample points, in `points`.
+    pub hull: Vec<[Span; 2]>,
+    pub sample: Vec<[Span; 2]>,
+    pub points: Vec<[f32; 2]>,
 }
 
 impl StatsTable {
@@ -353,10 +482,10 @@ impl StatsTable {
         self.nonfinite.push(s.nonfinite);
         self.rotation_error.push(s.rotation_error);
         self.motion_energy.push(s.motion_energy);
-        let spike = s.spike.each_ref().map(|h| {
-            let start = self.spike_z.len() as u32;
-            self.spike_z.extend_from_slice(&h.top_z);
-            (start, h.top_z.len() as u32, h.steps)
+        let spike = s.spike.each_ref().map(|h| SpikeRow {
+            z: Span::of(&mut self.spike_z, &h.top_z),
+            steps: h.steps,
+            above: h.above,
         });
         self.spike.push(spike);
         self.inter_hand_median_m.push(s.inter_hand_median_m);
@@ -367,6 +496,16 @@ impl StatsTable {
         self.sync_offset_s.push(s.sync_offset_s);
         self.face_conf_max.push(s.face_conf_max);
         self.task.push(s.task);
+        self.task_cluster.push(s.task_cluster);
+        let sketch = s
+            .steps
+            .each_ref()
+            .map(|k| SketchRow { cells: Span::of(&mut self.sketch_cells, &k.cells), level: k.level });
+        self.sketch.push(sketch);
+        let hull = s.hull.each_ref().map(|h| Span::of(&mut self.points, h));
+        self.hull.push(hull);
+        let sample = s.sample.each_ref().map(|h| Span::of(&mut self.points, h));
+        self.sample.push(sample);
     }
 
     /// An episode that could not be read: `reject` with rule `unreadable` and the error.
@@ -387,32 +526,63 @@ impl StatsTable {
         });
         s.timestamp_step_error_s = f64::NAN;
         self.push(source, episode_index, &s);
-        *self.unreadable.last_mut().expect("just pushed") = true;
+        if let Some(u) = self.unreadable.last_mut() {
+            *u = true;
+        }
         self.errors.insert((self.len() - 1) as u32, error);
     }
 
-    /// Whether more than a fraction ρ of row `i`'s steps (hand `h`) have z > κ, i.e.
-    /// count > ρ·n, in O(1): that holds exactly when the k-th largest z exceeds κ with
-    /// k = ⌊ρ·n⌋ + 1 (an integer count exceeds ρ·n iff it reaches ⌊ρ·n⌋ + 1). Exact for every
-    /// κ and every ρ ≤ [`SPIKE_FRACTION_CAP`] (then k ≤ the kept count).
-    #[inline]
-    pub fn spike_exceeds(&self, i: usize, h: usize, kappa: f64, rho: f64) -> bool {
-        let (start, len, steps) = self.spike[i][h];
-        // ⌊ρ·n⌋ + 1 (the saturating cast floors ρ·n ≥ 0 and maps NaN or negatives to 0).
-        let k = (rho * f64::from(steps)) as usize + 1;
-        if k > steps as usize {
-            return false;
-        }
-        let z = &self.spike_z[start as usize..(start + len) as usize];
-        // k beyond the kept z-scores only when ρ > cap: then "all kept exceed κ" is the bound.
-        z.get(k - 1).or(z.last()).is_some_and(|zk| *zk > kappa as f32)
+    fn top_z(&self, i: usize, h: usize) -> &[f32] {
+        &self.spike_z[self.spike[i][h].z.range()]
     }
 
-    /// Number of row `i`'s steps (hand `h`) with z > κ, and the step count.
-    pub fn spike_count(&self, i: usize, h: usize, kappa: f64) -> (usize, u32) {
-        let (start, len, steps) = self.spike[i][h];
-        let k = kappa as f32;
-        (self.spike_z[start as usize..(start + len) as usize].partition_point(|v| *v > k), steps)
+    /// Whether more than a fraction ρ of row `i`'s steps (hand `h`) have z > κ, i.e.
+    /// count > ρ·n: that holds exactly when the k-th largest z exceeds κ with k = ⌊ρ·n⌋ + 1
+    /// (an integer count exceeds ρ·n iff it reaches ⌊ρ·n⌋ + 1). Exact whenever k is within
+    /// the kept z-scores; otherwise decided from the grid counts (see [`SpikeStat`]).
+    #[inline]
+    pub fn spike_exceeds(&self, i: usize, h: usize, kappa: f64, rho: f64) -> bool {
+        let row = &self.spike[i][h];
+        let k = spike_k(rho, row.steps);
+        if k > row.steps as usize {
+            return false;
+        }
+        match self.top_z(i, h).get(k - 1) {
+            Some(zk) => *zk > kappa as f32,
+            None => self.spike_beyond_kept(i, h, kappa, rho),
+        }
+    }
+
+    /// The spike decision when k is past the kept z-scores: the grid bracket, else the
+    /// interpolated count.
+    pub fn spike_beyond_kept(&self, i: usize, h: usize, kappa: f64, rho: f64) -> bool {
+        let row = &self.spike[i][h];
+        count_above(self.top_z(i, h), &row.above, row.steps, kappa) > rho * f64::from(row.steps)
+    }
+
+    /// Whether row `i`'s spike verdict at (κ, ρ) is interpolated rather than exact.
+    pub fn spike_inexact(&self, i: usize, kappa: f64, rho: f64) -> bool {
+        (0..2).any(|h| {
+            let row = &self.spike[i][h];
+            let k = spike_k(rho, row.steps);
+            if k > row.steps as usize || k <= self.top_z(i, h).len() {
+                return false;
+            }
+            let (lo, hi) = grid_bracket(&row.above, row.steps, kappa as f32);
+            let limit = rho * f64::from(row.steps);
+            !(lo > limit || hi <= limit)
+        })
+    }
+
+    /// The k-th largest z of row `i`, hand `h`, for fraction ρ (k = ⌊ρ·n⌋ + 1): −∞ when
+    /// k > n (the rule cannot fire), NaN when k is past the kept z-scores.
+    pub fn spike_kth(&self, i: usize, h: usize, rho: f64) -> f32 {
+        let row = &self.spike[i][h];
+        let k = spike_k(rho, row.steps);
+        if k > row.steps as usize {
+            return f32::NEG_INFINITY;
+        }
+        self.top_z(i, h).get(k - 1).copied().unwrap_or(f32::NAN)
     }
 
     /// Why row `i` could not be read.
@@ -422,13 +592,36 @@ impl StatsTable {
 
     /// The spike statistic of row `i`, hand `h`.
     pub fn spike(&self, i: usize, h: usize) -> SpikeStat {
-        let (start, len, steps) = self.spike[i][h];
-        SpikeStat { steps, top_z: self.spike_z[start as usize..(start + len) as usize].to_vec() }
+        let row = &self.spike[i][h];
+        SpikeStat { steps: row.steps, top_z: self.top_z(i, h).to_vec(), above: row.above }
     }
 
-    /// Fraction of steps above κ for row `i`, hand `h`, without copying.
+    /// Fraction of steps above κ for row `i`, hand `h`.
     pub fn spike_fraction(&self, i: usize, h: usize, kappa: f64) -> f64 {
-        let (start, len, steps) = self.spike[i][h];
-        fraction_above(&self.spike_z[start as usize..(start + len) as usize], steps, kappa)
+        let row = &self.spike[i][h];
+        count_above(self.top_z(i, h), &row.above, row.steps, kappa) / f64::from(row.steps.max(1))
     }
+
+    /// Row `i`'s step-sketch cells of hand `h`, and their level.
+    pub fn sketch(&self, i: usize, h: usize) -> (&[Cell], u8) {
+        let row = &self.sketch[i][h];
+        (&self.sketch_cells[row.cells.range()], row.level)
+    }
+
+    /// Row `i`'s coverage hull of arm `h`.
+    pub fn hull(&self, i: usize, h: usize) -> &[[f32; 2]] {
+        &self.points[self.hull[i][h].range()]
+    }
+
+    /// Row `i`'s coverage sample points of arm `h`.
+    pub fn sample(&self, i: usize, h: usize) -> &[[f32; 2]] {
+        &self.points[self.sample[i][h].range()]
+    }
+}
+
+/// k = ⌊ρ·n⌋ + 1; the saturating cast is the floor for ρ·n ≥ 0 (and 0 for NaN or < 0),
+/// without a libm `floor` call in the live loop.
+#[inline]
+pub fn spike_k(rho: f64, steps: u32) -> usize {
+    (rho * f64::from(steps)) as usize + 1
 }

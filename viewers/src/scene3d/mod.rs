@@ -241,16 +241,16 @@ impl OrbitCamera {
 /// with the head-camera frustum and trajectories where a camera link is known; human
 /// sources in the camera frame with their hand skeletons.
 pub fn episode_scene(
-    inspector: &crate::inspector::Inspector,
-    data: &crate::episode::EpisodeData,
+    session: &acego_session::Session,
+    data: &acego_session::Episode,
     t: usize,
     primitives: &Primitives,
 ) -> (Scene, [f32; 3]) {
     let source = data.reference.source;
     let trail = (crate::episode_view::TRAIL_S * data.fps_hz).round() as usize;
     let intrinsics = data.loaded.camera.map(|c| c.intrinsics);
-    if let Some(Ok(robot)) = &inspector.robots[source] {
-        let values = joint_values(inspector, data, t, robot);
+    if let Some(Ok(robot)) = session.robot(source) {
+        let values = joint_values(session, data, t, robot);
         let (mut scene, poses) = robot_scene(robot, &values, primitives);
         let camera_link = robot.graph.links.iter().find(|l| l.contains("camera") && l.contains("optical"));
         if let Some(pose) = camera_link.and_then(|l| poses.get(l)) {
@@ -278,13 +278,13 @@ pub fn episode_scene(
 /// Joint values at step `t` from numeric columns whose per-dimension names are URDF joints
 /// (absent joints stay at zero when posed).
 pub fn joint_values(
-    inspector: &crate::inspector::Inspector,
-    data: &crate::episode::EpisodeData,
+    session: &acego_session::Session,
+    data: &acego_session::Episode,
     t: usize,
     robot: &LoadedRobot,
 ) -> HashMap<String, f64> {
     let mut values = HashMap::new();
-    let Ok(ds) = &inspector.mixture.sources[data.reference.source].dataset else { return values };
+    let Ok(ds) = &session.mixture().sources[data.reference.source].dataset else { return values };
     for (name, spec) in &ds.info.features {
         let Some(row) = data.loaded.columns.get(name).and_then(|c| c.row(t)) else { continue };
         for (dim, joint) in spec.names.iter().enumerate() {

@@ -4,9 +4,8 @@
 
 use egui_wgpu::wgpu;
 
-use crate::episode::EpisodeData;
-use crate::inspector::{EpisodeRef, Inspector};
 use crate::scene3d::{OrbitCamera, Primitives, SceneRenderer, episode_scene};
+use acego_session::{Episode, EpisodeRef, Session};
 
 /// The renderer, its egui texture and the orbit camera, kept between frames.
 pub struct ScenePanel {
@@ -34,11 +33,11 @@ impl ScenePanel {
         &mut self,
         ui: &mut egui::Ui,
         rs: &egui_wgpu::RenderState,
-        inspector: &Inspector,
-        ep: &EpisodeData,
+        session: &Session,
+        ep: &Episode,
         frame: usize,
     ) {
-        let (scene, up) = episode_scene(inspector, ep, frame, &self.primitives);
+        let (scene, up) = episode_scene(session, ep, frame, &self.primitives);
         if self.framed != Some(ep.reference) || self.camera.is_none() {
             self.camera = Some(OrbitCamera::framing(&scene, up));
             self.framed = Some(ep.reference);

@@ -1,0 +1,462 @@
+//! Per-source summaries of a statistics table under a verdict set: reliability (SPEC §7),
+//! time-aligned chunking (§6) and coverage (§10).
+//!
+//! They depend on which episodes are kept, so [`SummaryState`] keeps per-source sums of the
+//! per-episode structures (step sketches, frame counts, chunk-start counts, block hulls)
+//! and updates them by adding and removing only the episodes whose verdict changed. Every
+//! sum is of integers or a hull of a point set, so the result equals a fresh computation
+//! under the same verdicts exactly, whatever the order of edits.
+
+use std::collections::BTreeMap;
+
+use crate::action::{ARM_DIM, ChannelGroup};
+use crate::chunking::{
+    BatchKey, ChunkingParams, horizon_bucket, horizon_steps, padding_overhead_naive_vs_grouped,
+};
+use crate::coverage::{convex_hull, polygon_area};
+use crate::qc::episode::SourceReliability;
+use crate::qc::{Evaluation, SourceCounts, StatsTable, Verdict};
+use crate::reliability::sketch::{self, SketchSum};
+use crate::reliability::{ReliabilityParams, StepThresholds, dataset_ratio};
+
+/// λ_haux: weight of the human auxiliary loss relative to the robot loss.
+pub const LAMBDA_HAUX: f64 = 0.1;
+/// Chunk samples used for the padding estimate (strided over kept episodes).
+const PADDING_SAMPLES: usize = 200_000;
+/// Coverage points per source and arm for plots.
+pub const MAX_PLOT_POINTS: usize = 4000;
+/// Rows per coverage block: a verdict change recomputes the hull of its block only.
+const HULL_BLOCK: usize = 512;
+
+/// What the summaries need to know of a source besides its statistics rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceInfo {
+    pub name: String,
+    pub is_robot: bool,
+    /// The source has a layout (unified actions).
+    pub has_layout: bool,
+    /// Sampling weight in the mixture.
+    pub weight: f64,
+    /// A fixed w_data from the config, overriding the estimate.
+    pub w_data_override: Option<f64>,
+}
+
+/// Reliability of one source.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReliabilitySummary {
+    /// τ_jump, τ_jerk per hand (m per step, m per step²), from clean steps.
+    pub tau: [StepThresholds; 2],
+    /// w_data per hand (1 for robots).
+    pub w_data: [f64; 2],
+    /// Fraction of frames in episodes that survive QC.
+    pub survival: f64,
+    /// Jump/jerk ratio to the robot reference per hand (1 without one).
+    pub ratio: [f64; 2],
+    /// Σ M·W / Σ M per channel group (position, rotation, gripper, active).
+    pub effective: [f64; 4],
+    /// Share of the mixture's training signal (sampling weight × λ × mean M·W).
+    pub signal_share: f64,
+    /// τ is within this relative error of the exact percentile (the step sketches' bound).
+    pub tau_bound_rel: f64,
+}
+
+/// Coverage of one arm of one source.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ArmCoverage {
+    pub hull: Vec<[f64; 2]>,
+    pub area_m2: f64,
+    /// A subsample of the (x, z) points of kept episodes, for plots.
+    pub points: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceSummary {
+    pub name: String,
+    pub is_robot: bool,
+    pub fps_hz: f64,
+    pub horizon_steps: usize,
+    pub counts: SourceCounts,
+    pub reliability: Option<ReliabilitySummary>,
+    pub coverage: [ArmCoverage; 2],
+    /// Chunk starts of kept episodes per batch key.
+    pub batch_keys: BTreeMap<BatchKey, usize>,
+}
+
+impl SourceSummary {
+    /// What a human episode's weights need; `None` for robots (W = M).
+    pub fn episode_reliability(&self) -> Option<SourceReliability> {
+        if self.is_robot {
+            return None;
+        }
+        self.reliability.as_ref().map(|r| SourceReliability { tau: r.tau, w_data: r.w_data })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MixtureSummary {
+    pub sources: Vec<SourceSummary>,
+    /// Padding overhead Σ(H_max − H_i)/Σ H_i of naive vs key-grouped batches.
+    pub padding_naive: f64,
+    pub padding_grouped: f64,
+    /// Per arm: pooled human hull area / pooled robot hull area.
+    pub coverage_ratio: [Option<f64>; 2],
+}
+
+/// The kept rows' hull vertices of one block of rows, sorted once so a recomputation is a
+/// filter and one monotone-chain pass.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct HullBlock {
+    points: Vec<([f64; 2], u32)>,
+    hull: Vec<[f64; 2]>,
+    dirty: bool,
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+struct SourceState {
+    rows: Vec<u32>,
+    /// Some row has step differences (the source has unified actions).
+    has_steps: bool,
+    sketch: [SketchSum; 2],
+    frames_all: u64,
+    frames_kept: u64,
+    horizon_steps: usize,
+    /// Task cluster → chunk starts per phase bucket, of kept rows.
+    chunk_starts: BTreeMap<u32, Vec<u64>>,
+    /// Per arm: blocks of rows.
+    blocks: [Vec<HullBlock>; 2],
+}
+
+/// The per-source sums behind the summaries, for the verdicts last applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryState {
+    chunking: ChunkingParams,
+    kept: Vec<bool>,
+    /// Per sketch cell of the table: the index of its pair in its source's sum.
+    cell_index: Vec<u32>,
+    /// Per row: its block within its source.
+    block_of: Vec<u32>,
+    sources: Vec<SourceState>,
+}
+
+fn is_kept(evaluation: &Evaluation, row: usize) -> bool {
+    evaluation.rows.get(row).is_some_and(|v| v.verdict != Verdict::Reject)
+}
+
+impl SummaryState {
+    /// The sums over no kept episode; [`apply`](Self::apply) brings in a verdict set.
+    pub fn new(table: &StatsTable, sources: usize, chunking: ChunkingParams) -> Self {
+        let n_sources = sources.max(table.source_fps_hz.len());
+        let mut states: Vec<SourceState> = (0..n_sources)
+            .map(|s| SourceState {
+                horizon_steps: horizon_steps(
+                    table.source_fps_hz.get(s).copied().unwrap_or(1.0),
+                    chunking.target_s,
+                ),
+                ..Default::default()
+            })
+            .collect();
+        for i in 0..table.len() {
+            let st = &mut states[usize::from(table.source[i])];
+            st.rows.push(i as u32);
+            st.frames_all += u64::from(table.length[i]);
+            st.has_steps |= table.sketch[i].iter().any(|k| k.cells.len > 0);
+        }
+        let mut cell_index = vec![0u32; table.sketch_cells.len()];
+        let mut block_of = vec![0u32; table.len()];
+        for st in &mut states {
+            for h in 0..2 {
+                let cells = st.rows.iter().flat_map(|&r| table.sketch(r as usize, h).0);
+                st.sketch[h] = SketchSum::over(cells);
+                for &r in &st.rows {
+                    let span = table.sketch[r as usize][h].cells;
+                    for c in span.range() {
+                        cell_index[c] = st.sketch[h].index(&table.sketch_cells[c]);
+                    }
+                }
+                st.blocks[h] = st
+                    .rows
+                    .chunks(HULL_BLOCK)
+                    .map(|rows| {
+                        let mut points: Vec<([f64; 2], u32)> = rows
+                            .iter()
+                            .flat_map(|&r| {
+                                table.hull(r as usize, h).iter().map(move |p| (p.map(f64::from), r))
+                            })
+                            .collect();
+                        points.sort_by(|a, b| a.0[0].total_cmp(&b.0[0]).then(a.0[1].total_cmp(&b.0[1])));
+                        HullBlock { points, hull: Vec::new(), dirty: false }
+                    })
+                    .collect();
+            }
+            for (k, &r) in st.rows.iter().enumerate() {
+                block_of[r as usize] = (k / HULL_BLOCK) as u32;
+            }
+        }
+        Self { chunking, kept: vec![false; table.len()], cell_index, block_of, sources: states }
+    }
+
+    /// Bring the sums to `evaluation`'s verdicts, touching only rows whose kept status
+    /// changed; returns how many did.
+    pub fn apply(&mut self, table: &StatsTable, evaluation: &Evaluation) -> usize {
+        let mut changed = 0;
+        for i in 0..table.len() {
+            let kept = is_kept(evaluation, i);
+            if kept != self.kept[i] {
+                self.kept[i] = kept;
+                self.toggle(table, i, kept);
+                changed += 1;
+            }
+        }
+        changed
+    }
+
+    fn toggle(&mut self, table: &StatsTable, i: usize, add: bool) {
+        let st = &mut self.sources[usize::from(table.source[i])];
+        for h in 0..2 {
+            let row = table.sketch[i][h];
+            let range = row.cells.range();
+            st.sketch[h].apply(row.level, &table.sketch_cells[range.clone()], &self.cell_index[range], add);
+            if let Some(b) = st.blocks[h].get_mut(self.block_of[i] as usize) {
+                b.dirty = true;
+            }
+        }
+        let frames = u64::from(table.length[i]);
+        st.frames_kept = if add { st.frames_kept + frames } else { st.frames_kept.saturating_sub(frames) };
+        let counts = crate::chunking::phase_bucket_counts(
+            st.horizon_steps,
+            table.length[i] as usize,
+            self.chunking.phase_buckets,
+        );
+        let slot = st.chunk_starts.entry(table.task_cluster[i]).or_insert_with(|| vec![0; counts.len()]);
+        for (s, c) in slot.iter_mut().zip(&counts) {
+            *s = if add { *s + *c as u64 } else { s.saturating_sub(*c as u64) };
+        }
+    }
+
+    /// The summaries under the verdicts last applied.
+    pub fn summary(
+        &mut self,
+        table: &StatsTable,
+        sources: &[SourceInfo],
+        evaluation: &Evaluation,
+        params: &ReliabilityParams,
+        batch_size: usize,
+    ) -> MixtureSummary {
+        self.refresh_hulls();
+        let fps = |s: usize| table.source_fps_hz.get(s).copied().unwrap_or(1.0);
+        let taus: Vec<([StepThresholds; 2], f64)> = self
+            .sources
+            .iter()
+            .map(|st| {
+                let tau = [0, 1].map(|h| {
+                    let (jumps, jerks) = (st.sketch[h].marginal(false), st.sketch[h].marginal(true));
+                    StepThresholds {
+                        jump_m: sketch::percentile(&[(&jumps, 1.0)], params.tau_percentile),
+                        jerk_m: sketch::percentile(&[(&jerks, 1.0)], params.tau_percentile),
+                    }
+                });
+                let level = st.sketch.iter().map(SketchSum::max_level).max().unwrap_or(0);
+                (tau, sketch::relative_bound(level))
+            })
+            .collect();
+        let robot_reference = self.robot_reference(sources, &fps);
+        let mut out = Vec::with_capacity(self.sources.len());
+        let mut masses = Vec::new();
+        for (s, st) in self.sources.iter().enumerate() {
+            let info = sources.get(s);
+            let is_robot = info.is_some_and(|i| i.is_robot);
+            let counts = evaluation.sources.get(s).cloned().unwrap_or_default();
+            let has_actions = info.is_some_and(|i| i.has_layout) && st.has_steps;
+            let reliability = has_actions.then(|| {
+                let survival =
+                    if st.frames_all > 0 { st.frames_kept as f64 / st.frames_all as f64 } else { 0.0 };
+                let (tau, bound) = taus[s];
+                reliability_of(
+                    is_robot,
+                    info.and_then(|i| i.w_data_override),
+                    tau,
+                    bound,
+                    robot_reference,
+                    fps(s),
+                    survival,
+                    st,
+                    params,
+                )
+            });
+            let mass = reliability.as_ref().map_or(0.0, |r| {
+                let lambda = if is_robot { 1.0 } else { LAMBDA_HAUX };
+                let mean_w = (0..ARM_DIM * 2)
+                    .map(|j| r.effective[group_index(ChannelGroup::of_channel(j))])
+                    .sum::<f64>()
+                    / (2 * ARM_DIM) as f64;
+                info.map_or(1.0, |i| i.weight) * lambda * mean_w
+            });
+            masses.push(mass);
+            let coverage = [0, 1].map(|h| {
+                let points: Vec<[f64; 2]> =
+                    st.blocks[h].iter().flat_map(|b| b.hull.iter().copied()).collect();
+                let hull = convex_hull(&points);
+                let area_m2 = polygon_area(&hull);
+                let all: Vec<[f64; 2]> = st
+                    .rows
+                    .iter()
+                    .filter(|&&r| self.kept[r as usize])
+                    .flat_map(|&r| table.sample(r as usize, h).iter().map(|p| p.map(f64::from)))
+                    .collect();
+                let stride = all.len().div_ceil(MAX_PLOT_POINTS).max(1);
+                let points = all.into_iter().step_by(stride).collect();
+                ArmCoverage { hull, area_m2, points }
+            });
+            let hb = horizon_bucket(st.horizon_steps, self.chunking.horizon_bucket_steps);
+            let mut batch_keys = BTreeMap::new();
+            for (task, per_bucket) in &st.chunk_starts {
+                for (b, n) in per_bucket.iter().enumerate().filter(|(_, n)| **n > 0) {
+                    let key = BatchKey { task_cluster: *task as usize, phase_bucket: b, horizon_bucket: hb };
+                    batch_keys.insert(key, *n as usize);
+                }
+            }
+            out.push(SourceSummary {
+                name: info.map_or_else(String::new, |i| i.name.clone()),
+                is_robot,
+                fps_hz: fps(s),
+                horizon_steps: st.horizon_steps,
+                counts,
+                reliability,
+                coverage,
+                batch_keys,
+            });
+        }
+        let total_mass: f64 = masses.iter().sum();
+        for (s, m) in out.iter_mut().zip(&masses) {
+            if let Some(r) = s.reliability.as_mut() {
+                r.signal_share = if total_mass > 0.0 { m / total_mass } else { 0.0 };
+            }
+        }
+        let (padding_naive, padding_grouped) = padding(&out, batch_size);
+        let pooled = |robot: bool, h: usize| {
+            let points: Vec<[f64; 2]> = out
+                .iter()
+                .filter(|s| s.is_robot == robot)
+                .flat_map(|s| s.coverage[h].hull.iter().copied())
+                .collect();
+            polygon_area(&convex_hull(&points))
+        };
+        let coverage_ratio = [0, 1].map(|h| {
+            let (human, robot) = (pooled(false, h), pooled(true, h));
+            (robot > 0.0 && human > 0.0).then(|| human / robot)
+        });
+        MixtureSummary { sources: out, padding_naive, padding_grouped, coverage_ratio }
+    }
+
+    /// The pooled robot sources' q95 of Δp·f and Δ²p·f² over kept steps (m/s, m/s²).
+    fn robot_reference(&self, sources: &[SourceInfo], fps: &dyn Fn(usize) -> f64) -> Option<[f64; 2]> {
+        let robots: Vec<usize> =
+            (0..self.sources.len()).filter(|&s| sources.get(s).is_some_and(|i| i.is_robot)).collect();
+        let reference = |jerk: bool| {
+            let marginals: Vec<(Vec<(u16, u64)>, f64)> = robots
+                .iter()
+                .flat_map(|&s| {
+                    let f = fps(s);
+                    self.sources[s]
+                        .sketch
+                        .iter()
+                        .map(move |k| (k.marginal(jerk), if jerk { f * f } else { f }))
+                })
+                .collect();
+            let refs: Vec<(&[(u16, u64)], f64)> = marginals.iter().map(|(m, f)| (m.as_slice(), *f)).collect();
+            sketch::percentile(&refs, 95.0)
+        };
+        let (jump, jerk) = (reference(false), reference(true));
+        (jump.is_finite() && jerk.is_finite()).then_some([jump, jerk])
+    }
+
+    fn refresh_hulls(&mut self) {
+        for st in &mut self.sources {
+            for b in st.blocks.iter_mut().flatten().filter(|b| b.dirty) {
+                let kept: Vec<[f64; 2]> =
+                    b.points.iter().filter(|(_, r)| self.kept[*r as usize]).map(|(p, _)| *p).collect();
+                b.hull = convex_hull(&kept);
+                b.dirty = false;
+            }
+        }
+    }
+}
+
+fn group_index(g: ChannelGroup) -> usize {
+    ChannelGroup::ALL.iter().position(|x| *x == g).unwrap_or(0)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn reliability_of(
+    is_robot: bool,
+    w_data_override: Option<f64>,
+    tau: [StepThresholds; 2],
+    tau_bound_rel: f64,
+    robot_reference: Option<[f64; 2]>,
+    fps: f64,
+    survival: f64,
+    st: &SourceState,
+    params: &ReliabilityParams,
+) -> ReliabilitySummary {
+    if is_robot {
+        return ReliabilitySummary {
+            tau,
+            w_data: [1.0; 2],
+            survival,
+            ratio: [1.0; 2],
+            effective: [1.0; 4],
+            signal_share: 0.0,
+            tau_bound_rel,
+        };
+    }
+    let ratio = tau.map(|t| dataset_ratio([t.jump_m * fps, t.jerk_m * fps * fps], robot_reference));
+    let w_data = ratio.map(|r| w_data_override.unwrap_or_else(|| params.w_data(survival, r)));
+    // Σ M·W / Σ M: W = ρ_g · w_data(h) · w_step(t, h) over valid steps of kept episodes.
+    let (mut sum_w, mut sum_m) = (0.0, 0u64);
+    for h in 0..2 {
+        let t = tau[h];
+        let (w, n) = st.sketch[h].valid_sum(|jump, jerk| {
+            let ratio = |x: Option<f64>, tau: f64| match x {
+                None => 0.0,
+                Some(0.0) => 0.0,
+                Some(v) => v / tau,
+            };
+            let q = ratio(jump, t.jump_m).max(ratio(jerk, t.jerk_m));
+            params.w_step(if q.is_nan() { 0.0 } else { q })
+        });
+        sum_w += w_data[h] * w;
+        sum_m += n;
+    }
+    let base = if sum_m > 0 { sum_w / sum_m as f64 } else { 0.0 };
+    let effective = ChannelGroup::ALL.map(|g| {
+        let j = (0..2 * ARM_DIM).find(|j| ChannelGroup::of_channel(*j) == g).unwrap_or(0);
+        params.rho(j) * base
+    });
+    ReliabilitySummary { tau, w_data, survival, ratio, effective, signal_share: 0.0, tau_bound_rel }
+}
+
+/// Padding of naive vs key-grouped batches over strided chunk samples of kept episodes: the
+/// k-th chunk start (in key order) is sampled when k is a multiple of the stride, and a
+/// fixed pseudo-random order of the samples stands for a shuffled sampler.
+fn padding(sources: &[SourceSummary], batch_size: usize) -> (f64, f64) {
+    let total: usize = sources.iter().flat_map(|s| s.batch_keys.values()).sum();
+    let stride = total.div_ceil(PADDING_SAMPLES).max(1);
+    let mut samples: Vec<(u64, BatchKey, usize)> = Vec::new();
+    for (si, s) in sources.iter().enumerate() {
+        let mut k = 0usize;
+        for (key, n) in &s.batch_keys {
+            // The multiples of the stride in [k, k + n).
+            let mut m = k.div_ceil(stride) * stride;
+            while m < k + n {
+                let h = (si as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ (m as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                samples.push((h.rotate_left(17), *key, s.horizon_steps));
+                m += stride;
+            }
+            k += n;
+        }
+    }
+    samples.sort_by_key(|s| s.0);
+    let keyed: Vec<(BatchKey, usize)> = samples.into_iter().map(|(_, k, h)| (k, h)).collect();
+    padding_overhead_naive_vs_grouped(&keyed, batch_size)
+}

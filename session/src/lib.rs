@@ -1,0 +1,359 @@
+//! One mixture's live state, shared by the GUI, the web build and every command: the
+//! statistics table, the thresholds as the user wrote them (global and per-source
+//! overrides), the verdicts and summaries under them, the robots, and the episodes the
+//! views show under the same thresholds.
+//!
+//! The fields are private and every change goes through a method that re-derives all that
+//! depends on it at once, so no caller can update one copy and leave another stale: after
+//! any sequence of edits, everything equals what a fresh session of the edited config gives.
+
+mod document;
+mod episode;
+mod outputs;
+mod thresholds;
+
+use acego_core::qc::{
+    EpisodeActionsRef, Evaluation, LiveEvaluation, QcThresholds, Rule, StatsTable, ThresholdValue, Verdict,
+    derive_episode,
+};
+use acego_core::summary::{MixtureSummary, SourceInfo, SummaryState};
+use acego_loaders::LoadError;
+use acego_loaders::bytes_source::join;
+use acego_loaders::config::SourceKind;
+use acego_loaders::mixture::{LoadedEpisode, Mixture};
+use acego_loaders::robot::{LoadedRobot, load_robot};
+use acego_loaders::scan::{ScanOptions, scan};
+
+pub use document::SaveError;
+pub use episode::{Episode, EpisodeRef};
+pub use thresholds::{DiffRow, Scope, ThresholdState};
+
+/// The tool and version written into every output.
+pub const TOOL_VERSION: &str = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
+
+/// Undo steps kept.
+const HISTORY: usize = 256;
+
+/// One mixture's live state.
+#[derive(Debug)]
+pub struct Session {
+    mixture: Mixture,
+    table: StatsTable,
+    infos: Vec<SourceInfo>,
+    state: ThresholdState,
+    /// The thresholds as the config file has them (the diff and Save start from these).
+    saved: ThresholdState,
+    undo: Vec<ThresholdState>,
+    redo: Vec<ThresholdState>,
+    in_force: Vec<QcThresholds>,
+    live: LiveEvaluation,
+    evaluation: Evaluation,
+    summaries: SummaryState,
+    summary: MixtureSummary,
+    robots: Vec<Option<Result<LoadedRobot, String>>>,
+    episodes: Vec<EpisodeRef>,
+    generation: u64,
+}
+
+/// Load the robot a source names, through the mixture's registry.
+fn load_source_robot(mixture: &Mixture, source: usize) -> Option<Result<LoadedRobot, String>> {
+    let id = mixture.sources[source].config.robot.as_deref()?;
+    let (_, entry) = mixture.registry.lookup(id)?;
+    let base = mixture.config_path.as_deref().map_or("", acego_loaders::bytes_source::parent);
+    let path = match join(base, &entry.urdf) {
+        Ok(p) => p,
+        Err(e) => return Some(Err(e.to_string())),
+    };
+    let mut entry = entry.clone();
+    entry.package_roots = entry.package_roots.iter().filter_map(|r| join(base, r).ok()).collect();
+    Some(load_robot(mixture.files.as_ref(), &path, &entry).map_err(|e| e.to_string()))
+}
+
+/// The thresholds a mixture's config writes, per source index.
+fn written_state(mixture: &Mixture) -> ThresholdState {
+    let qc = &mixture.config.qc;
+    ThresholdState {
+        global: qc.global.clone(),
+        overrides: mixture
+            .sources
+            .iter()
+            .map(|s| qc.source.get(&s.config.name).cloned().unwrap_or_default())
+            .collect(),
+    }
+}
+
+impl Session {
+    /// Scan a mixture and open a session on it; `progress(done, total)` after each episode.
+    pub fn open(mixture: Mixture, options: &ScanOptions, progress: &mut dyn FnMut(usize, usize)) -> Self {
+        let table = scan(&mixture, options, progress);
+        Self::new(mixture, table)
+    }
+
+    /// A session over a mixture and its statistics table.
+    pub fn new(mixture: Mixture, table: StatsTable) -> Self {
+        let state = written_state(&mixture);
+        let in_force: Vec<QcThresholds> = (0..mixture.sources.len()).map(|s| state.in_force(s)).collect();
+        let infos: Vec<SourceInfo> = mixture
+            .sources
+            .iter()
+            .map(|s| SourceInfo {
+                name: s.config.name.clone(),
+                is_robot: s.kind() == SourceKind::Robot,
+                has_layout: s.layout.is_some(),
+                weight: s.config.weight,
+                w_data_override: s.config.w_data,
+            })
+            .collect();
+        let (live, evaluation) = LiveEvaluation::new(&table, &in_force);
+        let mut summaries = SummaryState::new(&table, infos.len(), mixture.config.chunking.params());
+        summaries.apply(&table, &evaluation);
+        let summary = summaries.summary(
+            &table,
+            &infos,
+            &evaluation,
+            &mixture.config.reliability,
+            mixture.config.chunking.batch_size,
+        );
+        let mut positions = vec![0usize; mixture.sources.len()];
+        let episodes = (0..table.len())
+            .map(|row| {
+                let source = usize::from(table.source[row]);
+                let position = positions[source];
+                positions[source] += 1;
+                EpisodeRef { source, position, row }
+            })
+            .collect();
+        let robots = (0..mixture.sources.len()).map(|s| load_source_robot(&mixture, s)).collect();
+        Self {
+            saved: state.clone(),
+            state,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            in_force,
+            live,
+            evaluation,
+            summaries,
+            summary,
+            robots,
+            episodes,
+            generation: 0,
+            infos,
+            mixture,
+            table,
+        }
+    }
+
+    pub fn mixture(&self) -> &Mixture {
+        &self.mixture
+    }
+
+    pub fn table(&self) -> &StatsTable {
+        &self.table
+    }
+
+    pub fn evaluation(&self) -> &Evaluation {
+        &self.evaluation
+    }
+
+    pub fn summary(&self) -> &MixtureSummary {
+        &self.summary
+    }
+
+    /// The thresholds in force for source `s`.
+    pub fn thresholds(&self, s: usize) -> &QcThresholds {
+        &self.in_force[s.min(self.in_force.len().saturating_sub(1))]
+    }
+
+    /// The thresholds as written (global and overrides), as edited.
+    pub fn threshold_state(&self) -> &ThresholdState {
+        &self.state
+    }
+
+    /// Per source: its robot, or why it did not load; `None` for sources without one.
+    pub fn robot(&self, s: usize) -> Option<&Result<LoadedRobot, String>> {
+        self.robots.get(s)?.as_ref()
+    }
+
+    pub fn episodes(&self) -> &[EpisodeRef] {
+        &self.episodes
+    }
+
+    /// Bumped whenever the thresholds in force change: anything derived at an older
+    /// generation is stale.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    pub fn source_name(&self, s: usize) -> &str {
+        self.mixture.sources.get(s).map_or("", |x| x.config.name.as_str())
+    }
+
+    pub fn verdict(&self, e: &EpisodeRef) -> Verdict {
+        self.evaluation.rows[e.row].verdict
+    }
+
+    pub fn fired(&self, e: &EpisodeRef) -> Vec<Rule> {
+        self.evaluation.rows[e.row].fired_rules().collect()
+    }
+
+    /// Set a threshold at `scope` (refused with the reason when invalid); everything that
+    /// depends on it is re-derived before this returns.
+    pub fn set_threshold(&mut self, scope: Scope, key: &str, value: ThresholdValue) -> Result<(), String> {
+        let mut next = self.state.clone();
+        next.set(scope, key, value)?;
+        self.commit(next);
+        Ok(())
+    }
+
+    /// Drop source `s`'s override of `key`; whether there was one.
+    pub fn clear_override(&mut self, s: usize, key: &str) -> Result<bool, String> {
+        let mut next = self.state.clone();
+        let had = next.clear_override(s, key)?;
+        if had {
+            self.commit(next);
+        }
+        Ok(had)
+    }
+
+    /// Go back to the thresholds on disk (an undoable edit itself).
+    pub fn revert(&mut self) {
+        if self.state != self.saved {
+            self.commit(self.saved.clone());
+        }
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    /// Undo the last edit; whether there was one.
+    pub fn undo(&mut self) -> bool {
+        let Some(previous) = self.undo.pop() else { return false };
+        let now = std::mem::replace(&mut self.state, previous);
+        self.redo.push(now);
+        self.rederive();
+        true
+    }
+
+    /// Redo the last undone edit; whether there was one.
+    pub fn redo(&mut self) -> bool {
+        let Some(next) = self.redo.pop() else { return false };
+        let now = std::mem::replace(&mut self.state, next);
+        self.undo.push(now);
+        self.rederive();
+        true
+    }
+
+    fn commit(&mut self, next: ThresholdState) {
+        let previous = std::mem::replace(&mut self.state, next);
+        self.undo.push(previous);
+        if self.undo.len() > HISTORY {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        self.rederive();
+    }
+
+    /// Everything that depends on the thresholds, from the statistics alone.
+    fn rederive(&mut self) {
+        self.in_force = (0..self.mixture.sources.len()).map(|s| self.state.in_force(s)).collect();
+        self.evaluation = self.live.update(&self.table, &self.in_force);
+        self.summaries.apply(&self.table, &self.evaluation);
+        let config = &self.mixture.config;
+        self.summary = self.summaries.summary(
+            &self.table,
+            &self.infos,
+            &self.evaluation,
+            &config.reliability,
+            config.chunking.batch_size,
+        );
+        self.generation += 1;
+    }
+
+    /// Thresholds that differ from the config on disk.
+    pub fn diff(&self) -> Vec<DiffRow> {
+        self.saved.diff(&self.state)
+    }
+
+    /// The config text with the edits applied in place (comments and unrelated lines kept).
+    /// `source_path` replaces every source's `path` for a bare folder saved beside itself.
+    pub fn save_text(&self, source_path: Option<&str>) -> Result<String, SaveError> {
+        let names: Vec<String> = self.mixture.sources.iter().map(|s| s.config.name.clone()).collect();
+        let base = match &self.mixture.config_text {
+            Some(text) => text.clone(),
+            None => {
+                let mut config = self.mixture.config.clone();
+                if let Some(p) = source_path {
+                    for s in &mut config.sources {
+                        s.path = p.to_owned();
+                    }
+                }
+                toml::to_string_pretty(&config).map_err(|e| SaveError::Parse(e.to_string()))?
+            }
+        };
+        document::apply_edits(&base, &self.saved, &self.state, &names)
+    }
+
+    /// The edits are on disk now (after a successful save).
+    pub fn mark_saved(&mut self) {
+        self.saved = self.state.clone();
+    }
+
+    /// Read an episode and derive it under the thresholds in force.
+    pub fn load_episode(&self, e: EpisodeRef) -> Result<Episode, LoadError> {
+        let source = &self.mixture.sources[e.source];
+        let loaded = source.load_episode(e.position)?;
+        let cameras: Vec<String> = source
+            .dataset
+            .as_ref()
+            .map(|d| d.info.cameras().map(|(k, _)| k.to_owned()).collect())
+            .unwrap_or_default();
+        let main_camera = source.camera.as_ref().map(|c| c.key.clone()).filter(|k| cameras.contains(k));
+        let summary = &self.summary.sources[e.source];
+        let derived = self.derive(&loaded, e.source);
+        Ok(Episode {
+            reference: e,
+            fps_hz: summary.fps_hz,
+            horizon_steps: summary.horizon_steps,
+            cameras,
+            main_camera,
+            derived,
+            generation: self.generation,
+            loaded,
+        })
+    }
+
+    /// Re-derive an episode if the thresholds changed since it was derived; whether it did.
+    pub fn refresh(&self, ep: &mut Episode) -> bool {
+        if ep.generation == self.generation {
+            return false;
+        }
+        ep.derived = self.derive(&ep.loaded, ep.reference.source);
+        ep.generation = self.generation;
+        true
+    }
+
+    fn derive(&self, loaded: &LoadedEpisode, s: usize) -> Option<acego_core::qc::EpisodeDerived> {
+        let a = loaded.actions.as_ref()?;
+        let neutral = self.mixture.sources[s].layout.as_ref().map_or(0.5, |l| l.hand.neutral_gripper);
+        let input = EpisodeActionsRef {
+            actions: &a.actions,
+            observed: Some(&a.observed),
+            camera: loaded.camera.as_ref(),
+            gripper_spread_m: a.gripper_spread_m,
+            neutral_gripper: neutral,
+        };
+        let reliability =
+            self.summary.sources.get(s).and_then(acego_core::summary::SourceSummary::episode_reliability);
+        Some(derive_episode(
+            &input,
+            self.thresholds(s),
+            reliability.as_ref(),
+            &self.mixture.config.reliability,
+        ))
+    }
+}

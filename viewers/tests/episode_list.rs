@@ -1,0 +1,45 @@
+//! The episode list over a session: filters, sort order and flagged-episode navigation.
+
+use std::sync::{Arc, OnceLock};
+
+use acego_core::qc::{StatsTable, Verdict};
+use acego_loaders::mixture::Mixture;
+use acego_loaders::scan::{ScanOptions, scan};
+use acego_session::Session;
+use acego_viewers::episode_list::{ListFilter, filtered, next_flagged};
+
+/// The demo is generated and scanned once for all tests; each gets a fresh session.
+fn demo() -> Session {
+    static SCANNED: OnceLock<(Mixture, StatsTable)> = OnceLock::new();
+    let (m, s) = SCANNED.get_or_init(|| {
+        let (_, files) = acego_loaders::demo::in_memory().unwrap();
+        let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
+        let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+        (m, s)
+    });
+    Session::new(m.clone(), s.clone())
+}
+
+#[test]
+fn list_filters_order_and_flagged_navigation() {
+    let i = demo();
+    let all = filtered(&i, &ListFilter::default());
+    assert_eq!(all.len(), 17);
+    let rejected = filtered(&i, &ListFilter { verdict: Some(Verdict::Reject), ..Default::default() });
+    assert_eq!(rejected.len(), 10);
+    let robot = filtered(&i, &ListFilter { source: Some(1), ..Default::default() });
+    assert_eq!(robot.len(), 4);
+    let by_duration = filtered(
+        &i,
+        &ListFilter {
+            sort: acego_viewers::episode_list::SortKey::Duration,
+            descending: true,
+            ..Default::default()
+        },
+    );
+    assert_eq!(i.table().duration_s[by_duration[0].row], 31.0);
+    let first = next_flagged(&i, &all, Some(all[0]), true).unwrap();
+    assert_eq!((first.source, first.position), (0, 3), "episodes 0–2 are clean");
+    let back = next_flagged(&i, &all, Some(first), false).unwrap();
+    assert_eq!((back.source, back.position), (1, 3), "wraps around to the last flagged one");
+}
