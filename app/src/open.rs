@@ -42,6 +42,9 @@ pub fn open(path: Option<&Path>, config: Option<&Path>) -> anyhow::Result<Mixtur
         let text =
             std::fs::read_to_string(file).with_context(|| format!("{}: cannot read", file.display()))?;
         let c = MixtureConfig::parse(&file.display().to_string(), &text)?;
+        if let Some(name) = c.qc.source.keys().find(|n| mixture.source(n).is_none()) {
+            anyhow::bail!("{}: `qc.source.{name}`: names no source of {}", file.display(), path.display());
+        }
         mixture.config.qc = c.qc;
         mixture.config.reliability = c.reliability;
         mixture.config.chunking = c.chunking;

@@ -91,3 +91,57 @@ fn lerobot_written_datasets_pass_the_layout_independent_rules() {
     assert_eq!(v["sources"][0]["kept"], 3);
     assert!(v["episodes"].as_array().unwrap().iter().all(|e| e["reasons"].as_array().unwrap().is_empty()));
 }
+
+#[test]
+fn summary_json_carries_the_live_numbers_and_config_equals_the_same_thresholds_written_in() {
+    let out = qc(&["--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let human = &v["sources"][0];
+    let r = &human["reliability"];
+    for key in ["tau_jump_m", "tau_jerk_m", "w_data", "ratio_to_robot"] {
+        let pair = r[key].as_array().unwrap_or_else(|| panic!("{key}: {r}"));
+        assert!(pair.len() == 2 && pair.iter().all(|x| x.as_f64().unwrap() > 0.0), "{key}: {r}");
+    }
+    assert!(r["tau_bound_rel"].as_f64().unwrap() > 0.0);
+    for g in ["pos", "rot6d", "gripper", "active"] {
+        assert!(r["effective_supervision"][g].as_f64().unwrap() > 0.0, "{g}");
+    }
+    let share = |s: &serde_json::Value| s["reliability"]["signal_share"].as_f64().unwrap();
+    assert!((share(human) + share(&v["sources"][1]) - 1.0).abs() < 1e-9, "shares add up");
+    assert!(human["coverage"]["left_area_m2"].as_f64().unwrap() > 0.0);
+    assert_eq!(human["chunking"]["horizon_steps"], 60);
+    assert!(v["padding"]["grouped"].as_f64().unwrap() <= v["padding"]["naive"].as_f64().unwrap());
+    assert!(v["coverage_ratio"]["left"].as_f64().unwrap() > 0.0);
+
+    // --config FILE with other thresholds gives what the same thresholds written into the
+    // mixture give, key for key.
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("qc-config");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let demo = std::fs::read_dir(concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let original = std::fs::read_to_string(demo.join("mixture.toml")).unwrap();
+    let qc_table =
+        "[qc]\nspike_sigma = 5.0\nduration_min_s = 2.5\n[qc.source.robot_demo]\nquat_tolerance = 0.1\n";
+    let config = dir.join("other.toml");
+    let sources = &original[..original.find("\n[qc]").unwrap()];
+    std::fs::write(&config, format!("{sources}\n{qc_table}")).unwrap();
+    let with_config = qc(&["--json", "--config", config.to_str().unwrap()]);
+    assert!(with_config.status.success(), "{}", String::from_utf8_lossy(&with_config.stderr));
+    let edited = demo.join("edited.toml");
+    std::fs::write(&edited, format!("{sources}\n{qc_table}")).unwrap();
+    let written = qc(&["--json", edited.to_str().unwrap()]);
+    assert!(written.status.success(), "{}", String::from_utf8_lossy(&written.stderr));
+    std::fs::remove_file(&edited).unwrap();
+    let (a, b): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_slice(&with_config.stdout).unwrap(),
+        serde_json::from_slice(&written.stdout).unwrap(),
+    );
+    assert_eq!(a, b);
+    assert_eq!(a["config"]["qc_by_source"]["robot_demo"]["quat_tolerance"], 0.1);
+    assert_ne!(a["sources"][0]["reliability"], v["sources"][0]["reliability"], "other thresholds, other τ");
+}

@@ -198,3 +198,74 @@ fn a_deep_link_opens_its_episode_frame_and_view_and_reads_back() {
     assert!(h.state().bench.messages.iter().any(|m| m.contains("no source `nope`")));
     assert_eq!(h.state().bench.link().frame, Some(31));
 }
+
+/// The pixels of the bottom panel (heatmap or coverage), where the views below the timeline
+/// are drawn.
+fn bottom_pixels(h: &mut Harness<'_, GuiApp>) -> Vec<[u8; 4]> {
+    let img = h.render().unwrap();
+    let (w, height) = img.dimensions();
+    (height * 3 / 4..height - 30)
+        .flat_map(|y| (w / 3..w * 2 / 3).map(move |x| (x, y)))
+        .map(|(x, y)| img.get_pixel(x, y).0)
+        .collect()
+}
+
+#[test]
+fn a_spike_sigma_edit_repaints_the_heatmap_and_moves_the_coverage() {
+    use acego_view::gui::BottomTab;
+    let mut h = harness(demo_app());
+    select(&mut h, 0, 0, 10);
+    let heat_before = bottom_pixels(&mut h);
+    h.state_mut().bench.bottom_tab = BottomTab::Coverage;
+    h.run();
+    // The coverage tab shows the session's hull area of the kept human episodes.
+    let area = |h: &Harness<'_, GuiApp>| {
+        let a = h.state().bench.session.as_ref().unwrap().summary().sources[0].coverage[0].area_m2;
+        let label = format!("ego_demo: hull area left {a:.5} m²");
+        assert!(h.query_by_label_contains(&label).is_some(), "{label} is shown");
+        a
+    };
+    let coverage_before = area(&h);
+    h.state_mut().bench.bottom_tab = BottomTab::Heatmap;
+    h.run();
+    // κ = 8 keeps the spike episode: its glitch steps raise τ, so every human W changes.
+    h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(8.0);
+    h.run();
+    let heat_after = bottom_pixels(&mut h);
+    let changed = heat_before.iter().zip(&heat_after).filter(|(a, b)| a != b).count();
+    assert!(changed > 1000, "the heatmap of a kept episode repaints under the new τ ({changed} pixels)");
+    h.state_mut().bench.bottom_tab = BottomTab::Coverage;
+    h.run();
+    let coverage_after = area(&h);
+    assert_ne!(coverage_before, coverage_after, "the spike episode's hull joins the kept coverage");
+}
+
+#[test]
+fn all_sources_edits_keep_a_per_source_override() {
+    let mut h = harness(demo_app());
+    h.run();
+    h.get_by_role_and_label(Role::ComboBox, "edit").click();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "override: robot_demo").click();
+    h.run();
+    h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(5.0);
+    h.run();
+    h.get_by_role_and_label(Role::ComboBox, "edit").click();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "[qc] all sources").click();
+    h.run();
+    h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(8.0);
+    h.run();
+    let s = h.state().bench.session.as_ref().unwrap();
+    assert_eq!((s.thresholds(0).spike_sigma, s.thresholds(1).spike_sigma), (8.0, 5.0));
+    assert!(
+        h.query_by_label_contains("1 override(s)").is_some(),
+        "the global row says one source overrides it"
+    );
+    assert_eq!(s.diff().len(), 2, "{:?}", s.diff());
+    // Undo with the keyboard takes back the global edit only.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    let s = h.state().bench.session.as_ref().unwrap();
+    assert_eq!((s.thresholds(0).spike_sigma, s.thresholds(1).spike_sigma), (3.0, 5.0));
+}

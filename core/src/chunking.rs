@@ -1,8 +1,6 @@
 //! Time-aligned action chunking (paper §3.1.3, SPEC §6): chunks span a physical duration T*,
 //! and batches group samples by (task cluster, phase bucket, horizon bucket).
 
-use std::collections::BTreeMap;
-
 /// Chunking choices; defaults are the paper's T* = 2 s and SPEC's [ours] bucket sizes.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -101,9 +99,10 @@ impl ChunkingParams {
 }
 
 /// Σ(H_max,batch − H_i) / Σ H_i over batches of chunk horizons; 0 for no samples.
-pub fn padding_overhead<'a>(batches: impl IntoIterator<Item = &'a [usize]>) -> f64 {
+pub fn padding_overhead<B: AsRef<[usize]>>(batches: impl IntoIterator<Item = B>) -> f64 {
     let (mut pad, mut total) = (0usize, 0usize);
     for batch in batches {
+        let batch = batch.as_ref();
         let max = batch.iter().copied().max().unwrap_or(0);
         pad += batch.iter().map(|h| max - h).sum::<usize>();
         total += batch.iter().sum::<usize>();
@@ -117,10 +116,14 @@ pub fn padding_overhead_naive_vs_grouped(samples: &[(BatchKey, usize)], batch_si
     let batch_size = batch_size.max(1);
     let horizons: Vec<usize> = samples.iter().map(|s| s.1).collect();
     let naive = padding_overhead(horizons.chunks(batch_size));
-    let mut groups: BTreeMap<BatchKey, Vec<usize>> = BTreeMap::new();
-    for (key, h) in samples {
-        groups.entry(*key).or_default().push(*h);
-    }
-    let grouped = padding_overhead(groups.values().flat_map(|g| g.chunks(batch_size)));
+    // Grouped by key, each group in sample order (a stable sort), batched within the group.
+    let mut by_key: Vec<(BatchKey, usize)> = samples.to_vec();
+    by_key.sort_by_key(|s| s.0);
+    let grouped = padding_overhead(
+        by_key.chunk_by(|a, b| a.0 == b.0).flat_map(|g| g.chunks(batch_size)).map(|batch| {
+            let horizons: Vec<usize> = batch.iter().map(|s| s.1).collect();
+            horizons
+        }),
+    );
     (naive, grouped)
 }

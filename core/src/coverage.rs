@@ -1,12 +1,22 @@
 //! Workspace coverage (SPEC §10): end-effector positions on the horizontal plane (camera
 //! x–z) and the area of their convex hull.
 
+/// The order the hull needs its points in: by x, then y.
+pub fn point_order(a: &[f64; 2], b: &[f64; 2]) -> std::cmp::Ordering {
+    a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]))
+}
+
 /// Convex hull (Andrew's monotone chain), counter-clockwise, without collinear points.
 /// Non-finite points are ignored.
 pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut p: Vec<[f64; 2]> =
         points.iter().copied().filter(|q| q[0].is_finite() && q[1].is_finite()).collect();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.sort_by(point_order);
+    hull_of_sorted(p)
+}
+
+/// [`convex_hull`] of finite points already sorted by [`point_order`].
+pub fn hull_of_sorted(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     p.dedup();
     if p.len() < 3 {
         return p;

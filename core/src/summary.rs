@@ -13,20 +13,20 @@ use crate::action::{ARM_DIM, ChannelGroup};
 use crate::chunking::{
     BatchKey, ChunkingParams, horizon_bucket, horizon_steps, padding_overhead_naive_vs_grouped,
 };
-use crate::coverage::{convex_hull, polygon_area};
+use crate::coverage::{convex_hull, hull_of_sorted, point_order, polygon_area};
 use crate::qc::episode::SourceReliability;
 use crate::qc::{Evaluation, SourceCounts, StatsTable, Verdict};
-use crate::reliability::sketch::{self, SketchSum};
+use crate::reliability::sketch::{self, CellSum, HistogramSum};
 use crate::reliability::{ReliabilityParams, StepThresholds, dataset_ratio};
 
 /// λ_haux: weight of the human auxiliary loss relative to the robot loss.
 pub const LAMBDA_HAUX: f64 = 0.1;
 /// Chunk samples used for the padding estimate (strided over kept episodes).
-const PADDING_SAMPLES: usize = 200_000;
+const PADDING_SAMPLES: usize = 50_000;
 /// Coverage points per source and arm for plots.
 pub const MAX_PLOT_POINTS: usize = 4000;
 /// Rows per coverage block: a verdict change recomputes the hull of its block only.
-const HULL_BLOCK: usize = 512;
+const HULL_BLOCK: usize = 64;
 
 /// What the summaries need to know of a source besides its statistics rows.
 #[derive(Debug, Clone, PartialEq)]
@@ -111,12 +111,20 @@ struct HullBlock {
     dirty: bool,
 }
 
+/// One hand's merged sketches.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct HandSums {
+    jump: HistogramSum,
+    jerk: HistogramSum,
+    cells: CellSum,
+}
+
 #[derive(Debug, Clone, Default, PartialEq)]
 struct SourceState {
     rows: Vec<u32>,
     /// Some row has step differences (the source has unified actions).
     has_steps: bool,
-    sketch: [SketchSum; 2],
+    hands: [HandSums; 2],
     frames_all: u64,
     frames_kept: u64,
     horizon_steps: usize,
@@ -131,7 +139,8 @@ struct SourceState {
 pub struct SummaryState {
     chunking: ChunkingParams,
     kept: Vec<bool>,
-    /// Per sketch cell of the table: the index of its pair in its source's sum.
+    /// Per sketch bin and cell of the table: the index of its key in its source's sum.
+    bin_index: Vec<u32>,
     cell_index: Vec<u32>,
     /// Per row: its block within its source.
     block_of: Vec<u32>,
@@ -161,18 +170,42 @@ impl SummaryState {
             st.frames_all += u64::from(table.length[i]);
             st.has_steps |= table.sketch[i].iter().any(|k| k.cells.len > 0);
         }
+        let mut bin_index = vec![0u32; table.sketch_bins.len()];
         let mut cell_index = vec![0u32; table.sketch_cells.len()];
         let mut block_of = vec![0u32; table.len()];
         for st in &mut states {
             for h in 0..2 {
-                let cells = st.rows.iter().flat_map(|&r| table.sketch(r as usize, h).0);
-                st.sketch[h] = SketchSum::over(cells);
-                for &r in &st.rows {
-                    let span = table.sketch[r as usize][h].cells;
-                    for c in span.range() {
-                        cell_index[c] = st.sketch[h].index(&table.sketch_cells[c]);
+                let rows = || st.rows.iter().map(|&r| table.sketch[r as usize][h]);
+                let bins = |span: fn(&crate::qc::stats::SketchRow) -> (crate::qc::stats::Span, u8)| {
+                    rows().flat_map(move |row| {
+                        let (sp, level) = span(&row);
+                        table.sketch_bins[sp.range()].iter().map(move |b| (level, b.code))
+                    })
+                };
+                let hand = HandSums {
+                    jump: HistogramSum::over(bins(|r| (r.jump, r.scales[0].level))),
+                    jerk: HistogramSum::over(bins(|r| (r.jerk, r.scales[1].level))),
+                    cells: CellSum::over(rows().flat_map(|row| {
+                        table.sketch_cells[row.cells.range()]
+                            .iter()
+                            .map(move |c| (row.scales[2].level, c.jump, c.jerk))
+                    })),
+                };
+                for row in rows() {
+                    for (sum, span, level) in [
+                        (&hand.jump, row.jump, row.scales[0].level),
+                        (&hand.jerk, row.jerk, row.scales[1].level),
+                    ] {
+                        for b in span.range() {
+                            bin_index[b] = sum.index(&(level, table.sketch_bins[b].code));
+                        }
+                    }
+                    for c in row.cells.range() {
+                        let cell = &table.sketch_cells[c];
+                        cell_index[c] = hand.cells.index(&(row.scales[2].level, cell.jump, cell.jerk));
                     }
                 }
+                st.hands[h] = hand;
                 st.blocks[h] = st
                     .rows
                     .chunks(HULL_BLOCK)
@@ -183,7 +216,8 @@ impl SummaryState {
                                 table.hull(r as usize, h).iter().map(move |p| (p.map(f64::from), r))
                             })
                             .collect();
-                        points.sort_by(|a, b| a.0[0].total_cmp(&b.0[0]).then(a.0[1].total_cmp(&b.0[1])));
+                        points.retain(|(p, _)| p[0].is_finite() && p[1].is_finite());
+                        points.sort_by(|a, b| point_order(&a.0, &b.0));
                         HullBlock { points, hull: Vec::new(), dirty: false }
                     })
                     .collect();
@@ -192,7 +226,7 @@ impl SummaryState {
                 block_of[r as usize] = (k / HULL_BLOCK) as u32;
             }
         }
-        Self { chunking, kept: vec![false; table.len()], cell_index, block_of, sources: states }
+        Self { chunking, kept: vec![false; table.len()], bin_index, cell_index, block_of, sources: states }
     }
 
     /// Bring the sums to `evaluation`'s verdicts, touching only rows whose kept status
@@ -214,8 +248,17 @@ impl SummaryState {
         let st = &mut self.sources[usize::from(table.source[i])];
         for h in 0..2 {
             let row = table.sketch[i][h];
-            let range = row.cells.range();
-            st.sketch[h].apply(row.level, &table.sketch_cells[range.clone()], &self.cell_index[range], add);
+            let hand = &mut st.hands[h];
+            let bins = |span: crate::qc::stats::Span| {
+                span.range().map(|b| (self.bin_index[b], table.sketch_bins[b].count, 0))
+            };
+            hand.jump.apply(row.scales[0], bins(row.jump), add);
+            hand.jerk.apply(row.scales[1], bins(row.jerk), add);
+            let cells = row.cells.range().map(|c| {
+                let cell = &table.sketch_cells[c];
+                (self.cell_index[c], cell.steps, cell.valid)
+            });
+            hand.cells.apply(row.scales[2], cells, add);
             if let Some(b) = st.blocks[h].get_mut(self.block_of[i] as usize) {
                 b.dirty = true;
             }
@@ -248,14 +291,16 @@ impl SummaryState {
             .sources
             .iter()
             .map(|st| {
-                let tau = [0, 1].map(|h| {
-                    let (jumps, jerks) = (st.sketch[h].marginal(false), st.sketch[h].marginal(true));
-                    StepThresholds {
-                        jump_m: sketch::percentile(&[(&jumps, 1.0)], params.tau_percentile),
-                        jerk_m: sketch::percentile(&[(&jerks, 1.0)], params.tau_percentile),
-                    }
+                let tau = st.hands.each_ref().map(|hand| StepThresholds {
+                    jump_m: sketch::percentile(&[(&hand.jump, 1.0)], params.tau_percentile),
+                    jerk_m: sketch::percentile(&[(&hand.jerk, 1.0)], params.tau_percentile),
                 });
-                let level = st.sketch.iter().map(SketchSum::max_level).max().unwrap_or(0);
+                let level = st
+                    .hands
+                    .iter()
+                    .flat_map(|hand| [hand.jump.max_level(), hand.jerk.max_level()])
+                    .max()
+                    .unwrap_or(0);
                 (tau, sketch::relative_bound(level))
             })
             .collect();
@@ -353,18 +398,17 @@ impl SummaryState {
         let robots: Vec<usize> =
             (0..self.sources.len()).filter(|&s| sources.get(s).is_some_and(|i| i.is_robot)).collect();
         let reference = |jerk: bool| {
-            let marginals: Vec<(Vec<(u16, u64)>, f64)> = robots
+            let histograms: Vec<(&HistogramSum, f64)> = robots
                 .iter()
                 .flat_map(|&s| {
                     let f = fps(s);
                     self.sources[s]
-                        .sketch
+                        .hands
                         .iter()
-                        .map(move |k| (k.marginal(jerk), if jerk { f * f } else { f }))
+                        .map(move |h| if jerk { (&h.jerk, f * f) } else { (&h.jump, f) })
                 })
                 .collect();
-            let refs: Vec<(&[(u16, u64)], f64)> = marginals.iter().map(|(m, f)| (m.as_slice(), *f)).collect();
-            sketch::percentile(&refs, 95.0)
+            sketch::percentile(&histograms, 95.0)
         };
         let (jump, jerk) = (reference(false), reference(true));
         (jump.is_finite() && jerk.is_finite()).then_some([jump, jerk])
@@ -375,7 +419,7 @@ impl SummaryState {
             for b in st.blocks.iter_mut().flatten().filter(|b| b.dirty) {
                 let kept: Vec<[f64; 2]> =
                     b.points.iter().filter(|(_, r)| self.kept[*r as usize]).map(|(p, _)| *p).collect();
-                b.hull = convex_hull(&kept);
+                b.hull = hull_of_sorted(kept);
                 b.dirty = false;
             }
         }
@@ -415,7 +459,7 @@ fn reliability_of(
     let (mut sum_w, mut sum_m) = (0.0, 0u64);
     for h in 0..2 {
         let t = tau[h];
-        let (w, n) = st.sketch[h].valid_sum(|jump, jerk| {
+        let (w, n) = sketch::valid_sum(&st.hands[h].cells, |jump, jerk| {
             let ratio = |x: Option<f64>, tau: f64| match x {
                 None => 0.0,
                 Some(0.0) => 0.0,
@@ -456,7 +500,7 @@ fn padding(sources: &[SourceSummary], batch_size: usize) -> (f64, f64) {
             k += n;
         }
     }
-    samples.sort_by_key(|s| s.0);
+    samples.sort_unstable_by_key(|s| s.0);
     let keyed: Vec<(BatchKey, usize)> = samples.into_iter().map(|(_, k, h)| (k, h)).collect();
     padding_overhead_naive_vs_grouped(&keyed, batch_size)
 }

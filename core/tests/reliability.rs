@@ -123,3 +123,61 @@ fn smoothing_window_three() {
     let r6 = s[1].rot6d(Arm::Right);
     assert!(acego_core::rotation::rot6d_orthonormality_error(&r6) < 1e-12);
 }
+
+#[test]
+fn merged_step_sketches_give_percentiles_within_their_bound() {
+    use acego_core::reliability::sketch::{HistogramSum, StepSketch, percentile as sketched, relative_bound};
+    // 400 episodes of log-normal step sizes with per-episode scales, some long.
+    let mut seed = 9u64;
+    let mut unit = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let mut all = Vec::new();
+    let mut sketches = Vec::new();
+    for e in 0..400 {
+        let scale = 1e-3 * (3.0 * unit()).exp();
+        let n = if e % 50 == 0 { 5000 } else { 150 + (unit() * 300.0) as usize };
+        let v: Vec<Option<f64>> = (0..n)
+            .map(|_| {
+                let g = (-2.0 * unit().ln()).sqrt() * (std::f64::consts::TAU * unit()).cos();
+                Some(scale * (0.8 * g).exp())
+            })
+            .collect();
+        all.extend(v.iter().flatten());
+        sketches.push(StepSketch::of(&v, &v, &vec![true; n]));
+    }
+    let mut sum = HistogramSum::over(
+        sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))),
+    );
+    for s in &sketches {
+        let idx: Vec<(u32, u8, u8)> =
+            s.jump.bins.iter().map(|b| (sum.index(&(s.jump.scale.level, b.code)), b.count, 0)).collect();
+        sum.apply(s.jump.scale, idx.into_iter(), true);
+        assert!(s.bytes() <= 6 + 3 * 64 + 6 * 32, "bounded size");
+    }
+    let bound = relative_bound(sum.max_level());
+    for p in [50.0, 90.0, 95.0, 99.0] {
+        let exact = percentile(&all, p);
+        let got = sketched(&[(&sum, 1.0)], p);
+        let rel = (got / exact - 1.0).abs();
+        assert!(rel <= bound, "p{p}: {got} vs {exact} (error {rel}, bound {bound})");
+        assert!(rel < 0.02, "p{p}: {got} vs {exact} (error {rel})");
+    }
+    // Removing episodes again leaves exactly the sum of the others.
+    let mut partial = sum.clone();
+    for s in &sketches[..200] {
+        let idx: Vec<(u32, u8, u8)> =
+            s.jump.bins.iter().map(|b| (partial.index(&(s.jump.scale.level, b.code)), b.count, 0)).collect();
+        partial.apply(s.jump.scale, idx.into_iter(), false);
+    }
+    let mut fresh = HistogramSum::over(
+        sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))),
+    );
+    for s in &sketches[200..] {
+        let idx: Vec<(u32, u8, u8)> =
+            s.jump.bins.iter().map(|b| (fresh.index(&(s.jump.scale.level, b.code)), b.count, 0)).collect();
+        fresh.apply(s.jump.scale, idx.into_iter(), true);
+    }
+    assert_eq!(sketched(&[(&partial, 1.0)], 95.0).to_bits(), sketched(&[(&fresh, 1.0)], 95.0).to_bits());
+}

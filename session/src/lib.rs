@@ -262,15 +262,21 @@ impl Session {
     fn rederive(&mut self) {
         self.in_force = (0..self.mixture.sources.len()).map(|s| self.state.in_force(s)).collect();
         self.evaluation = self.live.update(&self.table, &self.in_force);
-        self.summaries.apply(&self.table, &self.evaluation);
-        let config = &self.mixture.config;
-        self.summary = self.summaries.summary(
-            &self.table,
-            &self.infos,
-            &self.evaluation,
-            &config.reliability,
-            config.chunking.batch_size,
-        );
+        if self.summaries.apply(&self.table, &self.evaluation) > 0 {
+            let config = &self.mixture.config;
+            self.summary = self.summaries.summary(
+                &self.table,
+                &self.infos,
+                &self.evaluation,
+                &config.reliability,
+                config.chunking.batch_size,
+            );
+        } else {
+            // The kept set is the same: only the verdict counts (fix-ups) can have moved.
+            for (s, c) in self.summary.sources.iter_mut().zip(&self.evaluation.sources) {
+                s.counts = c.clone();
+            }
+        }
         self.generation += 1;
     }
 
@@ -337,7 +343,9 @@ impl Session {
         true
     }
 
-    fn derive(&self, loaded: &LoadedEpisode, s: usize) -> Option<acego_core::qc::EpisodeDerived> {
+    /// An already loaded episode of source `s` under the thresholds in force (`None` without
+    /// a layout).
+    pub fn derive(&self, loaded: &LoadedEpisode, s: usize) -> Option<acego_core::qc::EpisodeDerived> {
         let a = loaded.actions.as_ref()?;
         let neutral = self.mixture.sources[s].layout.as_ref().map_or(0.5, |l| l.hand.neutral_gripper);
         let input = EpisodeActionsRef {

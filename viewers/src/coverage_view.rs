@@ -12,6 +12,12 @@ pub fn show(ui: &mut egui::Ui, session: &Session) {
         [Some(l), Some(r)] => format!("human / robot hull area: left {l:.2}×, right {r:.2}×"),
         _ => "human / robot ratio needs both kinds of sources".to_owned(),
     });
+    for src in &s.sources {
+        ui.label(format!(
+            "{}: hull area left {:.5} m², right {:.5} m² (kept episodes)",
+            src.name, src.coverage[0].area_m2, src.coverage[1].area_m2
+        ));
+    }
     Plot::new("coverage")
         .legend(Legend::default())
         .data_aspect(1.0)

@@ -8,7 +8,7 @@ use crate::camera::CameraModel;
 use crate::coverage;
 use crate::reliability::StepDifferences;
 use crate::reliability::percentile_of_sorted;
-use crate::reliability::sketch::{Cell, StepSketch};
+use crate::reliability::sketch::{Bin, Cell, Scale, StepSketch};
 use crate::rotation;
 
 /// The largest spike fraction ρ the rule accepts (the threshold's valid range).
@@ -16,7 +16,7 @@ pub const SPIKE_FRACTION_CAP: f64 = 0.5;
 /// The spike statistic keeps at most this many of a hand's largest z-scores, so its size
 /// does not grow with the episode: the verdict is exact whenever ⌊ρ·n⌋ + 1 ≤ this (every ρ
 /// for episodes of up to this many speeds), and read from [`Z_GRID`] counts beyond.
-pub const SPIKE_KEPT: usize = 64;
+pub const SPIKE_KEPT: usize = 48;
 /// z-score levels at which every hand also keeps the count of steps above: 1.0, 1.5, … 8.5.
 pub const Z_GRID: usize = 16;
 /// The z-score of grid level `k`.
@@ -24,9 +24,9 @@ pub fn z_grid(k: usize) -> f32 {
     1.0 + 0.5 * k as f32
 }
 /// Most hull vertices kept per episode and arm (the smallest-area vertices are dropped).
-pub const HULL_KEPT: usize = 16;
+pub const HULL_KEPT: usize = 12;
 /// Coverage points kept per episode and arm for plots.
-pub const SAMPLE_POINTS: usize = 4;
+pub const SAMPLE_POINTS: usize = 2;
 
 /// What the statistics pass reads of one episode; plain slices so core stays I/O-free.
 #[derive(Debug, Clone, Copy, Default)]
@@ -399,11 +399,15 @@ pub struct SpikeRow {
     pub above: [u16; Z_GRID],
 }
 
-/// Per row and hand, the step sketch: its cells in `sketch_cells` and its level.
+/// Per row and hand, the step sketch: its Δp and Δ²p histograms in `sketch_bins`, its joint
+/// histogram in `sketch_cells`, and their levels.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SketchRow {
+    pub jump: Span,
+    pub jerk: Span,
     pub cells: Span,
-    pub level: u8,
+    /// Scales of the jump, jerk and joint histograms.
+    pub scales: [Scale; 3],
 }
 
 /// Statistics of many episodes, column-wise (struct of arrays): one entry per episode in
@@ -441,8 +445,9 @@ pub struct StatsTable {
     pub face_conf_max: Vec<f64>,
     pub task: Vec<u32>,
     pub task_cluster: Vec<u32>,
-    /// Per hand: step sketches, cells in `sketch_cells`.
+    /// Per hand: step sketches, in `sketch_bins` and `sketch_cells`.
     pub sketch: Vec<[SketchRow; 2]>,
+    pub sketch_bins: Vec<Bin>,
     pub sketch_cells: Vec<Cell>,
     /// Per arm: coverage hull and sample points, in `points`.
     pub hull: Vec<[Span; 2]>,
@@ -497,10 +502,12 @@ impl StatsTable {
         self.face_conf_max.push(s.face_conf_max);
         self.task.push(s.task);
         self.task_cluster.push(s.task_cluster);
-        let sketch = s
-            .steps
-            .each_ref()
-            .map(|k| SketchRow { cells: Span::of(&mut self.sketch_cells, &k.cells), level: k.level });
+        let sketch = s.steps.each_ref().map(|k| SketchRow {
+            jump: Span::of(&mut self.sketch_bins, &k.jump.bins),
+            jerk: Span::of(&mut self.sketch_bins, &k.jerk.bins),
+            cells: Span::of(&mut self.sketch_cells, &k.cells),
+            scales: [k.jump.scale, k.jerk.scale, k.scale],
+        });
         self.sketch.push(sketch);
         let hull = s.hull.each_ref().map(|h| Span::of(&mut self.points, h));
         self.hull.push(hull);
@@ -602,10 +609,33 @@ impl StatsTable {
         count_above(self.top_z(i, h), &row.above, row.steps, kappa) / f64::from(row.steps.max(1))
     }
 
-    /// Row `i`'s step-sketch cells of hand `h`, and their level.
-    pub fn sketch(&self, i: usize, h: usize) -> (&[Cell], u8) {
+    /// Row `i`'s step sketch of hand `h`: (jump bins, jerk bins, joint cells).
+    pub fn sketch(&self, i: usize, h: usize) -> (&[Bin], &[Bin], &[Cell]) {
         let row = &self.sketch[i][h];
-        (&self.sketch_cells[row.cells.range()], row.level)
+        (
+            &self.sketch_bins[row.jump.range()],
+            &self.sketch_bins[row.jerk.range()],
+            &self.sketch_cells[row.cells.range()],
+        )
+    }
+
+    /// Bytes of the statistics of row `i`: the fixed columns plus its arena entries.
+    pub fn row_bytes(&self, i: usize) -> usize {
+        // 11 f64 and 5 u32 columns, the u16 source, 3 flags, and the per-hand records.
+        let fixed = 8 * 11
+            + 4 * 5
+            + 2
+            + 3
+            + size_of::<SpikeRow>() * 2
+            + size_of::<SketchRow>() * 2
+            + size_of::<Span>() * 4;
+        let spans = self.spike[i].iter().map(|r| 4 * r.z.len as usize).sum::<usize>()
+            + self.sketch[i]
+                .iter()
+                .map(|r| 3 * (r.jump.len + r.jerk.len) as usize + 6 * r.cells.len as usize)
+                .sum::<usize>()
+            + self.hull[i].iter().chain(&self.sample[i]).map(|r| 8 * r.len as usize).sum::<usize>();
+        fixed + spans
     }
 
     /// Row `i`'s coverage hull of arm `h`.

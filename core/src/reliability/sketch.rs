@@ -1,16 +1,16 @@
-//! A bounded, mergeable summary of one hand's step differences over an episode, so that the
+//! Bounded, mergeable summaries of one hand's step differences over an episode, so that the
 //! source-level reliability numbers (τ_jump, τ_jerk, the robot reference, the effective
 //! supervision) can be re-derived for any set of kept episodes without reading frames.
 //!
-//! Each step's (Δp, Δ²p) pair is put on a fixed log grid of [`BINS_PER_OCTAVE`] bins per
-//! octave. An episode keeps at most [`CELL_CAP`] cells: when its pairs spread over more, the
-//! grid is coarsened by powers of two (`level`) and each value is recorded at the centre of
-//! its coarse bin. Sketches of different episodes merge by adding counts, and the merged
-//! counts are integers, so the result does not depend on the order episodes were added or
-//! removed in. A percentile read from the merged counts lies within [`relative_bound`] of the
-//! exact one for the coarsest level that contributed.
-
-use std::collections::BTreeMap;
+//! Differences are put on a fixed log grid of [`BINS_PER_OCTAVE`] bins per octave. Each
+//! episode keeps, per hand, the histograms of Δp and of Δ²p (for the τ percentiles) and a
+//! coarser joint histogram of (Δp, Δ²p, M) (for the effective supervision, which needs both
+//! at once). A histogram that would need more than its cap of entries is coarsened by
+//! powers of two (`level`), and counts are kept in a byte each, in units of 2^`shift` for
+//! long episodes (rounded; < 0.4% off per bin), so a sketch's size does not grow with the
+//! episode. Sketches merge by adding integer counts, so a merged result does not depend on
+//! the order episodes were added or removed in; a coarse bin's count is read as spread
+//! evenly over its log range.
 
 /// Resolution of the finest grid.
 pub const BINS_PER_OCTAVE: i32 = 16;
@@ -20,34 +20,63 @@ const MIN_EXP: i32 = -32;
 const MAX_EXP: i32 = 8;
 /// Number of bins of the finest grid.
 pub const FINE_BINS: u16 = ((MAX_EXP - MIN_EXP) * BINS_PER_OCTAVE) as u16;
-/// Most cells an episode keeps per hand (each 8 bytes).
-pub const CELL_CAP: usize = 48;
+/// Most bins a Δp or Δ²p histogram keeps per episode and hand (3 bytes each).
+pub const BIN_CAP: usize = 32;
+/// Most cells the joint histogram keeps per episode and hand (6 bytes each).
+pub const CELL_CAP: usize = 32;
 /// Code of a difference that needs an absent neighbour (or is not finite).
 pub const ABSENT: u16 = 0;
 /// Code of an exact zero.
 pub const ZERO: u16 = 1;
-/// Codes of positive values start here (`FIRST + fine bin`).
+/// Codes of positive values start here (`FIRST + first fine bin of the coarse bin`).
 const FIRST: u16 = 2;
-/// Coarsest level: two coarse bins span the whole grid, so any episode fits the cap.
-const MAX_LEVEL: u8 = 9;
+/// Coarsest level: two coarse bins span the whole grid, so any histogram fits its cap.
+pub const MAX_LEVEL: u8 = 9;
 
-/// Steps of one episode and hand sharing a (Δp code, Δ²p code) pair.
+/// Steps of one episode and hand in one bin of a Δp or Δ²p histogram (count in units of
+/// 2^shift).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Bin {
+    pub code: u16,
+    pub count: u8,
+}
+
+/// Steps of one episode and hand sharing a (Δp bin, Δ²p bin) pair (counts in units of
+/// 2^shift).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Cell {
     pub jump: u16,
     pub jerk: u16,
-    /// Steps with this pair.
-    pub steps: u16,
+    pub steps: u8,
     /// Of those, steps whose validity mask M is 1.
-    pub valid: u16,
+    pub valid: u8,
+}
+
+/// How a histogram of one episode is binned and counted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Scale {
+    /// Values were binned 2^level fine bins at a time.
+    pub level: u8,
+    /// Counts are in units of 2^shift.
+    pub shift: u8,
+}
+
+/// A histogram of one quantity (values never absent).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Histogram {
+    pub scale: Scale,
+    /// Sorted by code.
+    pub bins: Vec<Bin>,
 }
 
 /// One hand of one episode.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepSketch {
-    /// Coarsening level: values were binned 2^level fine bins at a time.
-    pub level: u8,
-    /// Sorted by (jump, jerk); a pair may repeat when its count exceeds u16.
+    pub jump: Histogram,
+    pub jerk: Histogram,
+    /// Scale of the joint histogram.
+    pub scale: Scale,
+    /// Sorted by (jump, jerk).
     pub cells: Vec<Cell>,
 }
 
@@ -56,111 +85,161 @@ fn fine_bin(x: f64) -> u16 {
     b.clamp(0.0, f64::from(FINE_BINS - 1)) as u16
 }
 
-/// The code of a difference at `level`: the centre fine bin of its coarse bin.
-fn code(x: Option<f64>, level: u8) -> u16 {
+/// The code of a difference on the finest grid.
+fn fine_code(x: Option<f64>) -> u16 {
     match x {
-        Some(v) if v.is_finite() && v > 0.0 => {
-            let b = fine_bin(v);
-            let coarse = (b >> level) << level;
-            FIRST + (coarse + ((1u16 << level) >> 1)).min(FINE_BINS - 1)
-        }
+        Some(v) if v.is_finite() && v > 0.0 => FIRST + fine_bin(v),
         Some(0.0) => ZERO,
         _ => ABSENT,
     }
 }
 
-/// log2 of the lower edge of a positive code's fine bin.
-fn log2_low(code: u16) -> f64 {
-    f64::from(i32::from(code - FIRST) + MIN_EXP * BINS_PER_OCTAVE) / f64::from(BINS_PER_OCTAVE)
+/// A fine code at `level`: the first fine bin of its coarse bin (the special codes stay).
+fn at_level(code: u16, level: u8) -> u16 {
+    if code < FIRST { code } else { FIRST + (((code - FIRST) >> level) << level) }
 }
 
-/// Geometric centre of a code's fine bin (0 for [`ZERO`]).
-pub fn centre(code: u16) -> f64 {
-    if code < FIRST { 0.0 } else { (log2_low(code) + 0.5 / f64::from(BINS_PER_OCTAVE)).exp2() }
+/// log2 of the lower edge of a positive code's bin, and the bin's width in log2 units.
+fn log2_range(code: u16, level: u8) -> (f64, f64) {
+    let lo = f64::from(i32::from(code - FIRST) + MIN_EXP * BINS_PER_OCTAVE) / f64::from(BINS_PER_OCTAVE);
+    (lo, f64::from(1u32 << level) / f64::from(BINS_PER_OCTAVE))
 }
 
-/// Largest relative error of a percentile read from sketches of at most `level`: two coarse
-/// bins (the estimate and the exact value may sit in neighbouring bins).
+/// Geometric centre of a code's bin at `level` (0 for [`ZERO`], `None` for [`ABSENT`]).
+pub fn centre(code: u16, level: u8) -> Option<f64> {
+    match code {
+        ABSENT => None,
+        ZERO => Some(0.0),
+        _ => {
+            let (lo, w) = log2_range(code, level);
+            Some((lo + 0.5 * w).exp2())
+        }
+    }
+}
+
+/// Largest relative error of a percentile read from histograms of at most `level`: the
+/// estimate and the exact value may sit at opposite ends of neighbouring bins.
 pub fn relative_bound(level: u8) -> f64 {
     (2.0 * f64::from(1u32 << level) / f64::from(BINS_PER_OCTAVE)).exp2() - 1.0
+}
+
+/// Counts of `keys` into sorted entries of one byte each: the shift is the smallest that
+/// fits the largest count, and counts round to the nearest unit (at least 1 when present).
+fn counted<K: Ord + Copy>(keys: impl Iterator<Item = (K, bool)>) -> (u8, Vec<(K, u8, u8)>) {
+    let mut map: std::collections::BTreeMap<K, (u32, u32)> = std::collections::BTreeMap::new();
+    for (k, valid) in keys {
+        let e = map.entry(k).or_default();
+        e.0 += 1;
+        e.1 += u32::from(valid);
+    }
+    let largest = map.values().map(|c| c.0).max().unwrap_or(0);
+    let shift = (0..32u8).find(|s| (largest >> s) <= 255).unwrap_or(31);
+    let unit =
+        |n: u32| -> u8 { if n == 0 { 0 } else { ((n + ((1 << shift) >> 1)) >> shift).clamp(1, 255) as u8 } };
+    (shift, map.into_iter().map(|(k, (n, v))| (k, unit(n), unit(v).min(unit(n)))).collect())
+}
+
+/// The finest level at which `keys_at(level)` has at most `cap` distinct entries.
+fn level_for<K: Ord + Copy>(cap: usize, keys_at: impl Fn(u8) -> Vec<K>) -> u8 {
+    (0..MAX_LEVEL)
+        .find(|&l| {
+            let mut k = keys_at(l);
+            k.sort_unstable();
+            k.dedup();
+            k.len() <= cap
+        })
+        .unwrap_or(MAX_LEVEL)
+}
+
+impl Histogram {
+    pub fn of(values: &[Option<f64>]) -> Self {
+        let mut codes: Vec<u16> = values.iter().map(|v| fine_code(*v)).filter(|c| *c != ABSENT).collect();
+        codes.sort_unstable();
+        // Shifting keeps the order, so distinct codes at a level are runs of the sorted list.
+        let distinct = |l: u8| {
+            let mut n = 0;
+            let mut last = None;
+            for c in &codes {
+                let k = at_level(*c, l);
+                if last != Some(k) {
+                    n += 1;
+                    last = Some(k);
+                }
+            }
+            n
+        };
+        let level = (0..MAX_LEVEL).find(|&l| distinct(l) <= BIN_CAP).unwrap_or(MAX_LEVEL);
+        let (shift, counts) = counted(codes.iter().map(|c| (at_level(*c, level), false)));
+        let bins = counts.into_iter().map(|(code, count, _)| Bin { code, count }).collect();
+        Self { scale: Scale { level, shift }, bins }
+    }
 }
 
 impl StepSketch {
     /// Sketch of one hand: Δp and Δ²p per step (`None` where a neighbour is absent) and M.
     pub fn of(jump_m: &[Option<f64>], jerk_m: &[Option<f64>], valid: &[bool]) -> Self {
         let steps = jump_m.len().min(jerk_m.len()).min(valid.len());
-        for level in 0..=MAX_LEVEL {
-            let mut map: BTreeMap<(u16, u16), (u32, u32)> = BTreeMap::new();
-            for t in 0..steps {
-                if jump_m[t].is_none() && jerk_m[t].is_none() {
-                    continue;
-                }
-                let e = map.entry((code(jump_m[t], level), code(jerk_m[t], level))).or_default();
-                e.0 += 1;
-                e.1 += u32::from(valid[t]);
-            }
-            if map.len() <= CELL_CAP || level == MAX_LEVEL {
-                let mut cells = Vec::with_capacity(map.len());
-                for ((jump, jerk), (mut n, mut v)) in map {
-                    // Counts past u16 continue in another cell with the same pair.
-                    while n > 0 {
-                        let (a, b) = (n.min(u32::from(u16::MAX)), v.min(u32::from(u16::MAX)));
-                        cells.push(Cell { jump, jerk, steps: a as u16, valid: b as u16 });
-                        (n, v) = (n - a, v - b);
-                    }
-                }
-                return Self { level, cells };
-            }
+        let pairs: Vec<(u16, u16, bool)> = (0..steps)
+            .filter(|&t| jump_m[t].is_some() || jerk_m[t].is_some())
+            .map(|t| (fine_code(jump_m[t]), fine_code(jerk_m[t]), valid[t]))
+            .collect();
+        let level = level_for(CELL_CAP, |l| {
+            pairs.iter().map(|(a, b, _)| (at_level(*a, l), at_level(*b, l))).collect()
+        });
+        let (shift, counts) =
+            counted(pairs.iter().map(|(a, b, v)| ((at_level(*a, level), at_level(*b, level)), *v)));
+        let cells = counts
+            .into_iter()
+            .map(|((jump, jerk), steps, valid)| Cell { jump, jerk, steps, valid })
+            .collect();
+        Self {
+            jump: Histogram::of(jump_m),
+            jerk: Histogram::of(jerk_m),
+            scale: Scale { level, shift },
+            cells,
         }
-        Self::default()
     }
 
     /// Bytes this sketch occupies in a statistics table.
     pub fn bytes(&self) -> usize {
-        1 + 8 * self.cells.len()
+        6 + 3 * (self.jump.bins.len() + self.jerk.bins.len()) + 6 * self.cells.len()
     }
 }
 
-/// Sketches of many episodes merged (and un-merged) by counts, over a fixed set of
-/// (jump code, jerk code) pairs known up front, so adding or removing an episode is array
-/// arithmetic: cells are mapped to pair indices once ([`SketchSum::index`]).
+/// Counts of many episodes merged (and un-merged) over a fixed, sorted set of keys known up
+/// front, so adding or removing an episode is array arithmetic on indices computed once.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct SketchSum {
-    /// The pairs, sorted.
-    keys: Vec<(u16, u16)>,
-    /// Per pair: (steps, valid steps).
+pub struct Sum<K> {
+    keys: Vec<K>,
     counts: Vec<(u64, u64)>,
     /// Episodes contributing at each level.
     levels: [u64; MAX_LEVEL as usize + 1],
 }
 
-impl SketchSum {
-    /// An empty sum over every pair the given cells use.
-    pub fn over<'a>(cells: impl IntoIterator<Item = &'a Cell>) -> Self {
-        let mut keys: Vec<(u16, u16)> = cells.into_iter().map(|c| (c.jump, c.jerk)).collect();
+impl<K: Ord + Copy> Sum<K> {
+    /// An empty sum over these keys.
+    pub fn over(keys: impl IntoIterator<Item = K>) -> Self {
+        let mut keys: Vec<K> = keys.into_iter().collect();
         keys.sort_unstable();
         keys.dedup();
         Self { counts: vec![(0, 0); keys.len()], keys, levels: Default::default() }
     }
 
-    /// The index of a cell's pair (the cell must be among those given to [`over`](Self::over)).
-    pub fn index(&self, c: &Cell) -> u32 {
-        self.keys.binary_search(&(c.jump, c.jerk)).unwrap_or(0) as u32
+    /// The index of a key given to [`over`](Self::over).
+    pub fn index(&self, key: &K) -> u32 {
+        self.keys.binary_search(key).unwrap_or(0) as u32
     }
 
-    /// Add (`sign` = true) or remove an episode's cells, given their pair indices.
-    pub fn apply(&mut self, level: u8, cells: &[Cell], index: &[u32], add: bool) {
-        for (c, &k) in cells.iter().zip(index) {
+    /// Add or remove one episode's counts (`(index, count, second count)` in units of
+    /// 2^shift), binned at `scale`.
+    pub fn apply(&mut self, scale: Scale, entries: impl Iterator<Item = (u32, u8, u8)>, add: bool) {
+        let shift = u32::from(scale.shift.min(40));
+        for (k, a, b) in entries {
             let Some(e) = self.counts.get_mut(k as usize) else { continue };
-            if add {
-                e.0 += u64::from(c.steps);
-                e.1 += u64::from(c.valid);
-            } else {
-                e.0 = e.0.saturating_sub(u64::from(c.steps));
-                e.1 = e.1.saturating_sub(u64::from(c.valid));
-            }
+            let (a, b) = (u64::from(a) << shift, u64::from(b) << shift);
+            *e = if add { (e.0 + a, e.1 + b) } else { (e.0.saturating_sub(a), e.1.saturating_sub(b)) };
         }
-        let l = &mut self.levels[usize::from(level.min(MAX_LEVEL))];
+        let l = &mut self.levels[usize::from(scale.level.min(MAX_LEVEL))];
         *l = if add { *l + 1 } else { l.saturating_sub(1) };
     }
 
@@ -169,65 +248,59 @@ impl SketchSum {
         self.levels.iter().rposition(|n| *n > 0).map_or(0, |l| l as u8)
     }
 
-    /// Steps per code of Δp (`jerk = false`) or Δ²p, absent ones left out, ascending.
-    pub fn marginal(&self, jerk: bool) -> Vec<(u16, u64)> {
-        let mut m: BTreeMap<u16, u64> = BTreeMap::new();
-        for ((a, b), (n, _)) in self.keys.iter().zip(&self.counts) {
-            let c = if jerk { *b } else { *a };
-            if c != ABSENT && *n > 0 {
-                *m.entry(c).or_default() += n;
-            }
-        }
-        m.into_iter().collect()
-    }
-
-    /// Σ over valid steps of f(Δp, Δ²p) at the cell centres (`None` for absent), and the
-    /// number of valid steps; summed in pair order, so the result is reproducible.
-    pub fn valid_sum(&self, f: impl Fn(Option<f64>, Option<f64>) -> f64) -> (f64, u64) {
-        let value = |c: u16| (c != ABSENT).then(|| centre(c));
-        let mut sum = 0.0;
-        let mut n = 0;
-        for ((a, b), (_, v)) in self.keys.iter().zip(&self.counts) {
-            if *v > 0 {
-                sum += *v as f64 * f(value(*a), value(*b));
-                n += v;
-            }
-        }
-        (sum, n)
+    /// The keys with their (first, second) counts, in key order.
+    pub fn entries(&self) -> impl Iterator<Item = (&K, (u64, u64))> {
+        self.keys.iter().zip(self.counts.iter().copied()).filter(|(_, c)| c.0 > 0)
     }
 }
 
-/// The p-th percentile (0–100) of values given as counts per code, each fine bin's count
-/// spread evenly over its log range (zeros at 0); several marginals may be pooled, each
+/// A histogram merged over episodes: keys are (level, code).
+pub type HistogramSum = Sum<(u8, u16)>;
+/// A joint histogram merged over episodes: keys are (level, jump code, jerk code).
+pub type CellSum = Sum<(u8, u16, u16)>;
+
+/// Σ over valid steps of f(Δp, Δ²p) at the cell centres (`None` for absent), and the
+/// number of valid steps; summed in key order, so the result is reproducible.
+pub fn valid_sum(cells: &CellSum, f: impl Fn(Option<f64>, Option<f64>) -> f64) -> (f64, u64) {
+    let mut sum = 0.0;
+    let mut n = 0;
+    for ((level, a, b), (_, v)) in cells.entries() {
+        if v > 0 {
+            sum += v as f64 * f(centre(*a, *level), centre(*b, *level));
+            n += v;
+        }
+    }
+    (sum, n)
+}
+
+/// The p-th percentile (0–100) of the values counted in merged histograms, each bin's count
+/// spread evenly over its log range (zeros at 0); several histograms may be pooled, each
 /// scaled by a factor (e.g. fps to turn m per step into m/s). NaN without values.
-pub fn percentile(marginals: &[(&[(u16, u64)], f64)], p: f64) -> f64 {
-    let total: u64 = marginals.iter().flat_map(|(m, _)| m.iter()).map(|(_, n)| n).sum();
+pub fn percentile(histograms: &[(&HistogramSum, f64)], p: f64) -> f64 {
+    let entries =
+        || histograms.iter().flat_map(|(h, scale)| h.entries().map(move |(k, (n, _))| (*k, n, *scale)));
+    let total: u64 = entries().map(|(_, n, _)| n).sum();
     if total == 0 {
         return f64::NAN;
     }
     let target = total as f64 * (p / 100.0).clamp(0.0, 1.0);
-    let zeros: u64 =
-        marginals.iter().flat_map(|(m, _)| m.iter()).filter(|(c, _)| *c == ZERO).map(|(_, n)| n).sum();
+    let zeros: u64 = entries().filter(|((_, c), _, _)| *c == ZERO).map(|(_, n, _)| n).sum();
     if zeros as f64 >= target {
         return 0.0;
     }
-    let width = 1.0 / f64::from(BINS_PER_OCTAVE);
     // Values ≤ 2^x, in log2 space.
     let below = |x: f64| -> f64 {
         let mut n = zeros as f64;
-        for (m, scale) in marginals {
-            let shift = scale.log2();
-            for (c, count) in m.iter().filter(|(c, _)| *c >= FIRST) {
-                let lo = log2_low(*c) + shift;
-                n += *count as f64 * ((x - lo) / width).clamp(0.0, 1.0);
-            }
+        for ((level, c), count, scale) in entries().filter(|((_, c), _, _)| *c >= FIRST) {
+            let (lo, w) = log2_range(c, level);
+            n += count as f64 * ((x - lo - scale.log2()) / w).clamp(0.0, 1.0);
         }
         n
     };
-    let shifts = marginals.iter().map(|(_, s)| s.log2());
+    let shifts = histograms.iter().map(|(_, s)| s.log2());
     let (mut lo, mut hi) = (
         f64::from(MIN_EXP) + shifts.clone().fold(f64::INFINITY, f64::min),
-        f64::from(MAX_EXP) + shifts.fold(f64::NEG_INFINITY, f64::max) + width,
+        f64::from(MAX_EXP) + shifts.fold(f64::NEG_INFINITY, f64::max),
     );
     for _ in 0..80 {
         let mid = 0.5 * (lo + hi);
