@@ -520,22 +520,31 @@ impl LiveEvaluation {
     fn spike_pass(&mut self, table: &StatsTable, thresholds: &[QcThresholds]) {
         let bit = Rule::Spike.bit();
         let last = thresholds.len() - 1;
+        // Per source: (ρ before, ρ now, κ as the rule compares it).
+        let per_source: Vec<(f64, f64, f32)> = self
+            .thresholds
+            .iter()
+            .zip(thresholds)
+            .map(|(a, b)| (a.spike_fraction, b.spike_fraction, b.spike_sigma as f32))
+            .collect();
         for i in 0..table.len() {
             let s = usize::from(table.source[i]).min(last);
-            let (old, new) = (self.thresholds[s].spike_fraction, thresholds[s].spike_fraction);
+            let (old, new, kappa) = per_source[s];
             let kth = &mut self.spike_kth[i];
-            for (h, z) in kth.iter_mut().enumerate() {
-                let steps = table.spike[i][h].steps;
-                if old != new && spike_k(old, steps) != spike_k(new, steps) {
-                    *z = table.spike_kth(i, h, new);
+            if old != new {
+                for (h, z) in kth.iter_mut().enumerate() {
+                    let steps = table.spike[i][h].steps;
+                    if spike_k(old, steps) != spike_k(new, steps) {
+                        *z = table.spike_kth(i, h, new);
+                    }
                 }
             }
-            let kappa = thresholds[s].spike_sigma;
-            // NaN: k is past the kept z-scores, decided from the grid counts.
-            let fires = |h: usize, z: f32| {
-                if z.is_nan() { table.spike_beyond_kept(i, h, kappa, new) } else { z > kappa as f32 }
-            };
-            let fire = fires(0, kth[0]) | fires(1, kth[1]);
+            // NaN (k past the kept z-scores) compares false here and is decided below.
+            let mut fire = (kth[0] > kappa) | (kth[1] > kappa);
+            if !fire && (kth[0].is_nan() || kth[1].is_nan()) {
+                let kappa = thresholds[s].spike_sigma;
+                fire = (0..2).any(|h| kth[h].is_nan() && table.spike_beyond_kept(i, h, kappa, new));
+            }
             let na = self.bits.not_applicable[i] & bit != 0;
             self.bits.fired[i] = (self.bits.fired[i] & !bit) | if fire && !na { bit } else { 0 };
         }

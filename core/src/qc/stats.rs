@@ -390,13 +390,12 @@ impl Span {
     }
 }
 
-/// Per row and hand, the spike statistic: the kept z-scores in `spike_z`, the step count,
-/// and the counts above the grid levels.
+/// Per row and hand, the spike statistic: the kept z-scores in `spike_z` and the step count
+/// (the counts above the grid levels are in `spike_above`, off the live re-verdict's path).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SpikeRow {
     pub z: Span,
     pub steps: u32,
-    pub above: [u16; Z_GRID],
 }
 
 /// Per row and hand, the step sketch: its Δp and Δ²p histograms in `sketch_bins`, its joint
@@ -436,6 +435,8 @@ pub struct StatsTable {
     /// `[left, right]`.
     pub spike: Vec<[SpikeRow; 2]>,
     pub spike_z: Vec<f32>,
+    /// Per row and hand: steps with z above each grid level.
+    pub spike_above: Vec<[[u16; Z_GRID]; 2]>,
     pub inter_hand_median_m: Vec<f64>,
     pub order_fraction: Vec<f64>,
     pub speed_correlation: Vec<f64>,
@@ -487,12 +488,10 @@ impl StatsTable {
         self.nonfinite.push(s.nonfinite);
         self.rotation_error.push(s.rotation_error);
         self.motion_energy.push(s.motion_energy);
-        let spike = s.spike.each_ref().map(|h| SpikeRow {
-            z: Span::of(&mut self.spike_z, &h.top_z),
-            steps: h.steps,
-            above: h.above,
-        });
+        let spike =
+            s.spike.each_ref().map(|h| SpikeRow { z: Span::of(&mut self.spike_z, &h.top_z), steps: h.steps });
         self.spike.push(spike);
+        self.spike_above.push(s.spike.each_ref().map(|h| h.above));
         self.inter_hand_median_m.push(s.inter_hand_median_m);
         self.order_fraction.push(s.order_fraction);
         self.speed_correlation.push(s.speed_correlation);
@@ -564,7 +563,7 @@ impl StatsTable {
     /// interpolated count.
     pub fn spike_beyond_kept(&self, i: usize, h: usize, kappa: f64, rho: f64) -> bool {
         let row = &self.spike[i][h];
-        count_above(self.top_z(i, h), &row.above, row.steps, kappa) > rho * f64::from(row.steps)
+        count_above(self.top_z(i, h), &self.spike_above[i][h], row.steps, kappa) > rho * f64::from(row.steps)
     }
 
     /// Whether row `i`'s spike verdict at (κ, ρ) is interpolated rather than exact.
@@ -575,7 +574,7 @@ impl StatsTable {
             if k > row.steps as usize || k <= self.top_z(i, h).len() {
                 return false;
             }
-            let (lo, hi) = grid_bracket(&row.above, row.steps, kappa as f32);
+            let (lo, hi) = grid_bracket(&self.spike_above[i][h], row.steps, kappa as f32);
             let limit = rho * f64::from(row.steps);
             !(lo > limit || hi <= limit)
         })
@@ -600,13 +599,13 @@ impl StatsTable {
     /// The spike statistic of row `i`, hand `h`.
     pub fn spike(&self, i: usize, h: usize) -> SpikeStat {
         let row = &self.spike[i][h];
-        SpikeStat { steps: row.steps, top_z: self.top_z(i, h).to_vec(), above: row.above }
+        SpikeStat { steps: row.steps, top_z: self.top_z(i, h).to_vec(), above: self.spike_above[i][h] }
     }
 
     /// Fraction of steps above κ for row `i`, hand `h`.
     pub fn spike_fraction(&self, i: usize, h: usize, kappa: f64) -> f64 {
         let row = &self.spike[i][h];
-        count_above(self.top_z(i, h), &row.above, row.steps, kappa) / f64::from(row.steps.max(1))
+        count_above(self.top_z(i, h), &self.spike_above[i][h], row.steps, kappa) / f64::from(row.steps.max(1))
     }
 
     /// Row `i`'s step sketch of hand `h`: (jump bins, jerk bins, joint cells).
@@ -627,6 +626,7 @@ impl StatsTable {
             + 2
             + 3
             + size_of::<SpikeRow>() * 2
+            + size_of::<[[u16; Z_GRID]; 2]>()
             + size_of::<SketchRow>() * 2
             + size_of::<Span>() * 4;
         let spans = self.spike[i].iter().map(|r| 4 * r.z.len as usize).sum::<usize>()
