@@ -135,7 +135,9 @@ fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
             );
         }
         push_f32(&mut rows, "action.hand_pose.camera", steps.iter().flat_map(|_| human::camera_row()));
-        rows.images.insert(HUMAN_CAMERA.into(), raster::encode_frames(&steps, human::render));
+        let (frames, stats) = raster::encode_frames(&steps, human::render);
+        rows.images.insert(HUMAN_CAMERA.into(), frames);
+        rows.camera_stats.insert(HUMAN_CAMERA.into(), stats);
         let degenerate = defect == HumanDefect::ClosedFist;
         demo.push(DemoEpisode {
             source: HUMAN_SOURCE,
@@ -220,7 +222,9 @@ fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
             let ts = (0..len).map(|k| k as f64 / robot::FPS + if k >= 60 { 0.25 } else { 0.0 });
             rows.timestamps = Some(ts.map(|t| t as f32).collect());
         }
-        rows.images.insert(ROBOT_CAMERA.into(), raster::encode_frames(&all_poses, robot::render));
+        let (frames, stats) = raster::encode_frames(&all_poses, robot::render);
+        rows.images.insert(ROBOT_CAMERA.into(), frames);
+        rows.camera_stats.insert(ROBOT_CAMERA.into(), stats);
         demo.push(DemoEpisode {
             source: ROBOT_SOURCE,
             episode_index: i,

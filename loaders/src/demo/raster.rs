@@ -141,22 +141,37 @@ impl Canvas {
     }
 }
 
-/// Encode one frame per item, on every core natively (the demo renders ~3,000 frames).
-pub fn encode_frames<T: Sync>(items: &[T], frame: impl Fn(&T) -> Canvas + Sync) -> Vec<Vec<u8>> {
+/// Encode one frame per item, on every core natively (the demo renders ~3,000 frames), and
+/// the camera statistics of the frames LeRobot would sample for them.
+pub fn encode_frames<T: Sync>(
+    items: &[T],
+    frame: impl Fn(&T) -> Canvas + Sync,
+) -> (Vec<Vec<u8>>, crate::lerobot::stats::FeatureStats) {
+    let sampled = crate::lerobot::stats::sample_indices(items.len());
+    let encode = |(k, item): (usize, &T)| {
+        let c = frame(item);
+        let rgb = sampled.binary_search(&k).is_ok().then(|| c.pixels.clone());
+        (c.png(), rgb)
+    };
     #[cfg(feature = "native")]
-    {
+    let frames: Vec<(Vec<u8>, Option<Vec<u8>>)> = {
         let threads = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
         let chunk = items.len().div_ceil(threads).max(1);
         std::thread::scope(|s| {
             let handles: Vec<_> = items
                 .chunks(chunk)
-                .map(|part| s.spawn(|| part.iter().map(|i| frame(i).png()).collect::<Vec<_>>()))
+                .enumerate()
+                .map(|(c, part)| {
+                    s.spawn(move || {
+                        part.iter().enumerate().map(|(k, i)| encode((c * chunk + k, i))).collect::<Vec<_>>()
+                    })
+                })
                 .collect();
             handles.into_iter().flat_map(|h| h.join().expect("frame rendering does not panic")).collect()
         })
-    }
+    };
     #[cfg(not(feature = "native"))]
-    {
-        items.iter().map(|i| frame(i).png()).collect()
-    }
+    let frames: Vec<(Vec<u8>, Option<Vec<u8>>)> = items.iter().enumerate().map(encode).collect();
+    let stats = crate::lerobot::stats::FeatureStats::of_frames(frames.iter().filter_map(|f| f.1.as_deref()));
+    (frames.into_iter().map(|f| f.0).collect(), stats)
 }

@@ -3,6 +3,8 @@
 //! an episode's rows are read on demand (SPEC §3.1).
 
 mod info;
+pub mod stats;
+pub mod write;
 pub mod writer;
 
 use std::collections::BTreeMap;
