@@ -245,7 +245,7 @@ pub struct InfoTotals {
 }
 
 /// `meta/info.json` of a v3.0 dataset.
-pub fn info_json(totals: &InfoTotals, features: serde_json::Map<String, Value>) -> Value {
+pub fn info_json(totals: &InfoTotals, features: &serde_json::Map<String, Value>) -> Value {
     json!({
         "codebase_version": "v3.0",
         "robot_type": totals.robot_type,

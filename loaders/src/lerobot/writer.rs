@@ -227,7 +227,7 @@ impl DatasetSpec {
             total_tasks,
             has_video: false,
         };
-        write::info_json(&totals, features)
+        write::info_json(&totals, &features)
     }
 }
 
