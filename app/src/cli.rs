@@ -94,6 +94,10 @@ pub struct QcArgs {
     /// Exit 1 when any of these rules fired (e.g. spike, complete.finite).
     #[arg(long, value_name = "RULE", num_args = 1..)]
     pub fail_on: Vec<String>,
+    /// Print how each rule agrees with the review labels and the thresholds that would agree
+    /// best (and rules that reject too much of a source).
+    #[arg(long)]
+    pub calibrate: bool,
 }
 
 #[derive(Debug, Args)]

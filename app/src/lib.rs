@@ -4,3 +4,4 @@ pub mod cli;
 pub mod commands;
 pub mod gui;
 pub mod open;
+pub mod reviews;

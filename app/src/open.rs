@@ -30,13 +30,18 @@ pub fn demo_mixture() -> anyhow::Result<PathBuf> {
     Ok(toml)
 }
 
+/// What a command opens: PATH, or the demo's mixture file.
+pub fn resolve(path: Option<&Path>) -> anyhow::Result<PathBuf> {
+    Ok(match path {
+        Some(p) => p.to_path_buf(),
+        None => demo_mixture()?,
+    })
+}
+
 /// Open PATH (or the demo), then let `--config FILE` supply the QC, reliability and
 /// chunking settings.
 pub fn open(path: Option<&Path>, config: Option<&Path>) -> anyhow::Result<Mixture> {
-    let path = match path {
-        Some(p) => p.to_path_buf(),
-        None => demo_mixture()?,
-    };
+    let path = resolve(path)?;
     let mut mixture = open_path(&path)?;
     if let Some(file) = config {
         let text =
@@ -48,6 +53,7 @@ pub fn open(path: Option<&Path>, config: Option<&Path>) -> anyhow::Result<Mixtur
         mixture.config.qc = c.qc;
         mixture.config.reliability = c.reliability;
         mixture.config.chunking = c.chunking;
+        mixture.config.review = c.review;
     }
     Ok(mixture)
 }

@@ -269,3 +269,87 @@ fn all_sources_edits_keep_a_per_source_override() {
     let s = h.state().bench.session.as_ref().unwrap();
     assert_eq!((s.thresholds(0).spike_sigma, s.thresholds(1).spike_sigma), (3.0, 5.0));
 }
+
+#[test]
+fn review_keys_write_the_review_file_and_reopening_restores_the_labels() {
+    let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gui-review");
+    let _ = std::fs::remove_dir_all(&base);
+    let (_, files) = acego_loaders::demo::in_memory().unwrap();
+    for (path, bytes) in files.files() {
+        let to = base.join(path);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        std::fs::write(to, bytes).unwrap();
+    }
+    let toml = base.join("mixture.toml");
+    let m = acego_loaders::mixture::open_path(&toml).unwrap();
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    let mut app = GuiApp::with_session(Session::new(m.clone(), s.clone()));
+    app.desktop.opened = Some(toml.clone());
+    app.bench.review.reviewer = "alice".into();
+    let mut h = harness(app);
+    select(&mut h, 0, 0, 10);
+    h.key_press(egui::Key::K);
+    h.run();
+    // A bookmark from step 10 to step 20, with a label.
+    h.state_mut().bench.review.range_label = "grasp".into();
+    h.key_press(egui::Key::OpenBracket);
+    h.run();
+    h.state_mut().bench.playback.frame = 20;
+    h.run();
+    h.key_press(egui::Key::CloseBracket);
+    h.run();
+    // U: the next episode nobody labelled; X rejects it, F flags the next, C clears that.
+    h.key_press(egui::Key::U);
+    h.run();
+    let app = h.state_mut();
+    app.bench.load_selected(&mut app.desktop);
+    h.run();
+    assert_eq!(h.state().bench.selected.map(|e| (e.source, e.position)), Some((0, 1)));
+    h.key_press(egui::Key::X);
+    h.run();
+    h.key_press(egui::Key::U);
+    h.run();
+    h.key_press(egui::Key::F);
+    h.run();
+    h.key_press(egui::Key::C);
+    h.run();
+    h.key_press(egui::Key::H);
+    h.run();
+    assert!(
+        h.query_by_label("start a bookmark at the playhead").is_some(),
+        "the help overlay lists the keys"
+    );
+    let text =
+        std::fs::read_to_string(base.join("mixture.review.jsonl")).expect("the review file beside the TOML");
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let summary: Vec<(u64, &str, usize)> = lines
+        .iter()
+        .map(|l| {
+            (
+                l["episode_index"].as_u64().unwrap(),
+                l["label"].as_str().unwrap(),
+                l["ranges"].as_array().map_or(0, Vec::len),
+            )
+        })
+        .collect();
+    assert_eq!(summary, [(0, "keep", 0), (0, "keep", 1), (1, "reject", 0), (2, "fixup", 0), (2, "clear", 0)]);
+    assert!(lines.iter().all(|l| l["reviewer"] == "alice" && l["source"] == "ego_demo"));
+    assert_eq!(lines[1]["ranges"][0], serde_json::json!({"start": 10, "end": 21, "label": "grasp"}));
+    assert!(lines[0]["fingerprint"].as_str().unwrap().len() == 16);
+    // Nothing was written inside the datasets.
+    assert!(
+        std::fs::read_dir(base.join("ego_demo")).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains("review"))
+    );
+    // Reopening: the labels are back, and decide the verdicts.
+    let mut again = Session::new(m, s);
+    let problems = acego_view::reviews::load(&mut again, &toml);
+    assert!(problems.is_empty(), "{problems:?}");
+    let e = |p: usize| *again.episodes().iter().find(|e| e.source == 0 && e.position == p).unwrap();
+    assert_eq!(again.verdict(&e(1)), Verdict::Reject);
+    assert_eq!(again.review_of(e(0).row).unwrap().ranges.len(), 1);
+    assert!(again.review_of(e(2).row).unwrap().label.is_none(), "cleared");
+}

@@ -37,6 +37,7 @@ fn main() {
             face_conf_max: next(),
             task: (i % 3) as u32,
             task_cluster: (i % 3) as u32,
+            fingerprint: i as u64,
             steps: Default::default(),
             hull: Default::default(),
             sample: Default::default(),

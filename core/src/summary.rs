@@ -15,7 +15,7 @@ use crate::chunking::{
 };
 use crate::coverage::{convex_hull, hull_of_sorted, point_order, polygon_area};
 use crate::qc::episode::SourceReliability;
-use crate::qc::{Evaluation, SourceCounts, StatsTable, Verdict};
+use crate::qc::{SourceCounts, StatsTable};
 use crate::reliability::sketch::{self, CellSum, HistogramSum};
 use crate::reliability::{ReliabilityParams, StepThresholds, dataset_ratio};
 
@@ -147,10 +147,6 @@ pub struct SummaryState {
     sources: Vec<SourceState>,
 }
 
-fn is_kept(evaluation: &Evaluation, row: usize) -> bool {
-    evaluation.rows.get(row).is_some_and(|v| v.verdict != Verdict::Reject)
-}
-
 impl SummaryState {
     /// The sums over no kept episode; [`apply`](Self::apply) brings in a verdict set.
     pub fn new(table: &StatsTable, sources: usize, chunking: ChunkingParams) -> Self {
@@ -229,12 +225,12 @@ impl SummaryState {
         Self { chunking, kept: vec![false; table.len()], bin_index, cell_index, block_of, sources: states }
     }
 
-    /// Bring the sums to `evaluation`'s verdicts, touching only rows whose kept status
-    /// changed; returns how many did.
-    pub fn apply(&mut self, table: &StatsTable, evaluation: &Evaluation) -> usize {
+    /// Bring the sums to the rows kept now (`kept[row]`), touching only rows whose kept
+    /// status changed; returns how many did.
+    pub fn apply(&mut self, table: &StatsTable, kept: &[bool]) -> usize {
         let mut changed = 0;
         for i in 0..table.len() {
-            let kept = is_kept(evaluation, i);
+            let kept = kept.get(i).copied().unwrap_or(false);
             if kept != self.kept[i] {
                 self.kept[i] = kept;
                 self.toggle(table, i, kept);
@@ -276,12 +272,13 @@ impl SummaryState {
         }
     }
 
-    /// The summaries under the verdicts last applied.
+    /// The summaries under the verdicts last applied; `counts` per source are the verdict
+    /// counts to report with them.
     pub fn summary(
         &mut self,
         table: &StatsTable,
         sources: &[SourceInfo],
-        evaluation: &Evaluation,
+        counts: &[SourceCounts],
         params: &ReliabilityParams,
         batch_size: usize,
     ) -> MixtureSummary {
@@ -310,7 +307,7 @@ impl SummaryState {
         for (s, st) in self.sources.iter().enumerate() {
             let info = sources.get(s);
             let is_robot = info.is_some_and(|i| i.is_robot);
-            let counts = evaluation.sources.get(s).cloned().unwrap_or_default();
+            let counts = counts.get(s).cloned().unwrap_or_default();
             let has_actions = info.is_some_and(|i| i.has_layout) && st.has_steps;
             let reliability = has_actions.then(|| {
                 let survival =

@@ -66,6 +66,32 @@ pub struct EpisodeColumns {
 }
 
 impl EpisodeColumns {
+    /// A digest of the episode's content: every numeric value (by its bits), every text and
+    /// the size of every image, in column order. Labels made on other content do not match.
+    pub fn fingerprint(&self) -> u64 {
+        let mut h: u64 = 0xCBF2_9CE4_8422_2325 ^ self.len as u64;
+        let mut mix = |w: u64| h = (h ^ w).wrapping_mul(0x0000_0100_0000_01B3).rotate_left(29) ^ (w >> 17);
+        for (name, c) in &self.columns {
+            name.bytes().for_each(|b| mix(u64::from(b)));
+            match c {
+                Column::Numeric { values, width } => {
+                    mix(*width as u64);
+                    values.iter().for_each(|v| mix(v.to_bits()));
+                }
+                Column::Image { bytes } => {
+                    bytes.iter().for_each(|b| mix(b.as_ref().map_or(u64::MAX, |b| b.len() as u64)));
+                }
+                Column::Text { values } => {
+                    values.iter().flatten().flat_map(|t| t.bytes()).for_each(|b| mix(u64::from(b)));
+                }
+                Column::TextList { values } => {
+                    values.iter().flatten().flat_map(|t| t.bytes()).for_each(|b| mix(u64::from(b)));
+                }
+            }
+        }
+        h
+    }
+
     pub fn get(&self, name: &str) -> Option<&Column> {
         self.columns.get(name)
     }

@@ -26,6 +26,22 @@ pub struct MixtureConfig {
     pub reliability: ReliabilityParams,
     #[serde(default)]
     pub chunking: ChunkingConfig,
+    #[serde(default)]
+    pub review: ReviewConfig,
+}
+
+/// `[review]`: review and calibration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReviewConfig {
+    /// Warn when one rule rejects more than this share of a source's episodes ([ours] 0.5).
+    pub over_flag_share: f64,
+}
+
+impl Default for ReviewConfig {
+    fn default() -> Self {
+        Self { over_flag_share: 0.5 }
+    }
 }
 
 impl MixtureConfig {
@@ -93,6 +109,8 @@ impl MixtureConfig {
         self.chunking
             .validate()
             .map_err(|(key, m)| (vec![KeyPart::Key("chunking".into()), KeyPart::Key(key.into())], m))?;
+        in_range(self.review.over_flag_share, 0.0, 1.0)
+            .map_err(|m| (vec![KeyPart::Key("review".into()), KeyPart::Key("over_flag_share".into())], m))?;
         Ok(())
     }
 

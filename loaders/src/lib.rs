@@ -19,6 +19,7 @@ pub mod mixture;
 #[cfg(feature = "native")]
 pub mod output;
 mod parquet_io;
+pub mod review;
 pub mod robot;
 pub mod scan;
 #[cfg(feature = "native")]

@@ -20,14 +20,30 @@ pub struct ReasonRow {
     pub detail: String,
 }
 
+/// What the reviewers said of an episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReviewRow {
+    /// The merged label (`None`: every reviewer cleared theirs).
+    pub label: Option<&'static str>,
+    pub conflict: bool,
+    /// Each reviewer with their label and note.
+    pub reviewers: Vec<(String, &'static str, String)>,
+    pub tags: Vec<String>,
+}
+
 /// One episode of the manifest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ManifestRow {
     pub source: String,
     pub episode_index: u32,
+    /// The verdict in force (SPEC §11's `verdict`).
     pub verdict: &'static str,
+    /// The rules' verdict, and whether `verdict` came from the rules or a review.
+    pub rule_verdict: &'static str,
+    pub verdict_source: &'static str,
     pub hours: f64,
     pub reasons: Vec<ReasonRow>,
+    pub review: Option<ReviewRow>,
 }
 
 fn num(v: f64) -> Value {
@@ -49,13 +65,24 @@ pub fn reason_json(r: &ReasonRow) -> Value {
 
 /// One episode as summary.json and the manifest write it.
 pub fn episode_json(r: &ManifestRow) -> Value {
-    json!({
+    let mut v = json!({
         "source": r.source,
         "episode_index": r.episode_index,
         "verdict": r.verdict,
+        "verdict_source": r.verdict_source,
+        "rule_verdict": r.rule_verdict,
         "hours": num(r.hours),
         "reasons": r.reasons.iter().map(reason_json).collect::<Vec<_>>(),
-    })
+    });
+    if let Some(review) = &r.review {
+        v["review"] = json!({
+            "label": review.label,
+            "conflict": review.conflict,
+            "reviewers": review.reviewers.iter().map(|(who, label, note)| json!({"reviewer": who, "label": label, "note": note})).collect::<Vec<_>>(),
+            "tags": review.tags,
+        });
+    }
+    v
 }
 
 /// The manifest as JSON lines: a header line (`"type": "header"`, tool version, thresholds),
@@ -108,6 +135,24 @@ pub fn manifest_parquet(config: &Value, rows: &[ManifestRow], tool_version: &str
             Arc::new(Int64Array::from_iter_values(rows.iter().map(|r| i64::from(r.episode_index)))),
         ),
         ("verdict", Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.verdict)))),
+        ("verdict_source", Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.verdict_source)))),
+        ("rule_verdict", Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.rule_verdict)))),
+        (
+            "review_label",
+            Arc::new(StringArray::from_iter(rows.iter().map(|r| r.review.as_ref().and_then(|v| v.label)))),
+        ),
+        (
+            "review_conflict",
+            Arc::new(arrow_array::BooleanArray::from(
+                rows.iter().map(|r| r.review.as_ref().map(|v| v.conflict)).collect::<Vec<_>>(),
+            )),
+        ),
+        (
+            "review_tags",
+            Arc::new(StringArray::from_iter(
+                rows.iter().map(|r| r.review.as_ref().map(|v| v.tags.join(","))),
+            )),
+        ),
         ("hours", Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.hours)))),
         ("reasons", Arc::new(reasons.finish())),
     ];

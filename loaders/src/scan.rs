@@ -137,6 +137,7 @@ pub fn episode_stats(
         face_conf_max: numeric("face_conf").map(|v| v.iter().copied().fold(f64::NAN, f64::max)),
         task,
         task_cluster,
+        fingerprint: ep.columns.fingerprint(),
     };
     EpisodeStats::compute(&input)
 }

@@ -7,29 +7,49 @@
 //! depends on it at once, so no caller can update one copy and leave another stale: after
 //! any sequence of edits, everything equals what a fresh session of the edited config gives.
 
+mod calibration;
 mod document;
 mod episode;
 mod outputs;
+mod review;
 mod thresholds;
 
 use acego_core::qc::{
-    EpisodeActionsRef, Evaluation, LiveEvaluation, QcThresholds, Rule, StatsTable, ThresholdValue, Verdict,
-    derive_episode,
+    EpisodeActionsRef, Evaluation, LiveEvaluation, QcThresholds, Rule, SourceCounts, StatsTable,
+    ThresholdValue, Verdict, counts_of, derive_episode,
 };
 use acego_core::summary::{MixtureSummary, SourceInfo, SummaryState};
 use acego_loaders::LoadError;
 use acego_loaders::bytes_source::join;
 use acego_loaders::config::SourceKind;
 use acego_loaders::mixture::{LoadedEpisode, Mixture};
+use acego_loaders::review::{Bookmark, Label, ReviewLine};
 use acego_loaders::robot::{LoadedRobot, load_robot};
 use acego_loaders::scan::{ScanOptions, scan};
 
+pub use calibration::{OverFlagging, RuleCalibration};
 pub use document::SaveError;
 pub use episode::{Episode, EpisodeRef};
+pub use review::{EpisodeReview, Reviews, fingerprint_hex};
 pub use thresholds::{DiffRow, Scope, ThresholdState};
 
 /// The tool and version written into every output.
 pub const TOOL_VERSION: &str = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
+
+/// A reviewer's review of one episode, as an edit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReviewEdit {
+    pub label: Label,
+    pub tags: Vec<String>,
+    pub note: String,
+    pub ranges: Vec<Bookmark>,
+}
+
+impl Default for ReviewEdit {
+    fn default() -> Self {
+        Self { label: Label::Clear, tags: Vec::new(), note: String::new(), ranges: Vec::new() }
+    }
+}
 
 /// Undo steps kept.
 const HISTORY: usize = 256;
@@ -48,6 +68,11 @@ pub struct Session {
     in_force: Vec<QcThresholds>,
     live: LiveEvaluation,
     evaluation: Evaluation,
+    reviews: Reviews,
+    /// Per row: the reviewers' verdict where they decided, else the rules'.
+    verdicts: Vec<Verdict>,
+    /// Per source: counts of `verdicts`.
+    counts: Vec<SourceCounts>,
     summaries: SummaryState,
     summary: MixtureSummary,
     robots: Vec<Option<Result<LoadedRobot, String>>>,
@@ -105,12 +130,17 @@ impl Session {
             })
             .collect();
         let (live, evaluation) = LiveEvaluation::new(&table, &in_force);
+        let names: Vec<String> = mixture.sources.iter().map(|s| s.config.name.clone()).collect();
+        let reviews = Reviews::new(Vec::new(), &table, &names);
+        let verdicts: Vec<Verdict> = evaluation.rows.iter().map(|r| r.verdict).collect();
+        let counts = counts_of(&table, &evaluation, &verdicts);
         let mut summaries = SummaryState::new(&table, infos.len(), mixture.config.chunking.params());
-        summaries.apply(&table, &evaluation);
+        let kept: Vec<bool> = verdicts.iter().map(|v| *v != Verdict::Reject).collect();
+        summaries.apply(&table, &kept);
         let summary = summaries.summary(
             &table,
             &infos,
-            &evaluation,
+            &counts,
             &mixture.config.reliability,
             mixture.config.chunking.batch_size,
         );
@@ -132,6 +162,9 @@ impl Session {
             in_force,
             live,
             evaluation,
+            reviews,
+            verdicts,
+            counts,
             summaries,
             summary,
             robots,
@@ -151,8 +184,15 @@ impl Session {
         &self.table
     }
 
+    /// The rules' verdicts (before any reviewer's label).
     pub fn evaluation(&self) -> &Evaluation {
         &self.evaluation
+    }
+
+    /// Per source: kept / rejected / fix-up counts and hours of the verdicts in force, with
+    /// the rules' per-rule counts.
+    pub fn counts(&self) -> &[SourceCounts] {
+        &self.counts
     }
 
     pub fn summary(&self) -> &MixtureSummary {
@@ -188,8 +228,62 @@ impl Session {
         self.mixture.sources.get(s).map_or("", |x| x.config.name.as_str())
     }
 
+    /// The verdict in force: a reviewer's where one decided, else the rules'.
     pub fn verdict(&self, e: &EpisodeRef) -> Verdict {
+        self.verdicts[e.row]
+    }
+
+    /// The rules' verdict, whatever the reviewers said.
+    pub fn rule_verdict(&self, e: &EpisodeRef) -> Verdict {
         self.evaluation.rows[e.row].verdict
+    }
+
+    /// The merged reviews of row `row`.
+    pub fn review_of(&self, row: usize) -> Option<&EpisodeReview> {
+        self.reviews.of(row)
+    }
+
+    pub fn reviews(&self) -> &Reviews {
+        &self.reviews
+    }
+
+    /// Replace the review lines (files opened or merged); verdicts and summaries follow.
+    pub fn set_reviews(&mut self, lines: Vec<ReviewLine>) {
+        let names: Vec<String> = self.mixture.sources.iter().map(|s| s.config.name.clone()).collect();
+        self.reviews = Reviews::new(lines, &self.table, &names);
+        self.rederive_verdicts();
+    }
+
+    /// A reviewer's review of one episode: their whole current state of it (label, tags,
+    /// note, bookmarks) at `unix_s`. Returns the line for the caller to persist (append to
+    /// the review file, the browser's storage).
+    pub fn review(&mut self, e: &EpisodeRef, reviewer: &str, unix_s: f64, edit: ReviewEdit) -> ReviewLine {
+        let line = ReviewLine {
+            reviewer: reviewer.to_owned(),
+            time: acego_loaders::review::rfc3339(unix_s),
+            source: self.source_name(e.source).to_owned(),
+            episode_index: self.table.episode_index[e.row],
+            fingerprint: fingerprint_hex(&self.table, e.row),
+            label: edit.label,
+            tags: edit.tags,
+            note: edit.note,
+            ranges: edit.ranges,
+        };
+        self.reviews.push(line.clone(), &self.table);
+        self.rederive_verdicts();
+        line
+    }
+
+    /// A reviewer's own current review of an episode (what their next edit starts from).
+    pub fn own_review(&self, e: &EpisodeRef, reviewer: &str) -> ReviewEdit {
+        self.reviews.of(e.row).and_then(|r| r.by.get(reviewer)).map_or_else(ReviewEdit::default, |l| {
+            ReviewEdit {
+                label: l.label,
+                tags: l.tags.clone(),
+                note: l.note.clone(),
+                ranges: l.ranges.clone(),
+            }
+        })
     }
 
     pub fn fired(&self, e: &EpisodeRef) -> Vec<Rule> {
@@ -262,18 +356,30 @@ impl Session {
     fn rederive(&mut self) {
         self.in_force = (0..self.mixture.sources.len()).map(|s| self.state.in_force(s)).collect();
         self.evaluation = self.live.update(&self.table, &self.in_force);
-        if self.summaries.apply(&self.table, &self.evaluation) > 0 {
+        self.rederive_verdicts();
+    }
+
+    /// The verdicts in force (rules, then reviews), their counts and the summaries.
+    fn rederive_verdicts(&mut self) {
+        self.verdicts = (0..self.table.len())
+            .map(|i| {
+                self.reviews.of(i).and_then(EpisodeReview::verdict).unwrap_or(self.evaluation.rows[i].verdict)
+            })
+            .collect();
+        self.counts = counts_of(&self.table, &self.evaluation, &self.verdicts);
+        let kept: Vec<bool> = self.verdicts.iter().map(|v| *v != Verdict::Reject).collect();
+        if self.summaries.apply(&self.table, &kept) > 0 {
             let config = &self.mixture.config;
             self.summary = self.summaries.summary(
                 &self.table,
                 &self.infos,
-                &self.evaluation,
+                &self.counts,
                 &config.reliability,
                 config.chunking.batch_size,
             );
         } else {
             // The kept set is the same: only the verdict counts (fix-ups) can have moved.
-            for (s, c) in self.summary.sources.iter_mut().zip(&self.evaluation.sources) {
+            for (s, c) in self.summary.sources.iter_mut().zip(&self.counts) {
                 s.counts = c.clone();
             }
         }

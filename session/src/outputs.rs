@@ -5,7 +5,7 @@
 use acego_core::action::ChannelGroup;
 use acego_core::qc::{Rule, caption_ok, rules};
 use acego_core::summary::SourceSummary;
-use acego_loaders::manifest::{ManifestRow, ReasonRow, episode_json};
+use acego_loaders::manifest::{ManifestRow, ReasonRow, ReviewRow, episode_json};
 use serde_json::{Value, json};
 
 use crate::Session;
@@ -30,12 +30,27 @@ impl Session {
                 detail: table.error(i).map_or_else(|| r.detail.to_owned(), str::to_owned),
             })
             .collect();
+        let e = self.episodes()[i];
+        let review = self.review_of(i).map(|r| ReviewRow {
+            label: r.label.map(acego_loaders::review::Label::as_str),
+            conflict: r.conflict,
+            reviewers: r
+                .by
+                .values()
+                .map(|l| (l.reviewer.clone(), l.label.as_str(), l.note.clone()))
+                .collect(),
+            tags: r.tags.clone(),
+        });
+        let decided = self.review_of(i).and_then(crate::EpisodeReview::verdict).is_some();
         ManifestRow {
             source: self.mixture().sources.get(s).map_or_else(String::new, |x| x.config.name.clone()),
             episode_index: table.episode_index[i],
-            verdict: self.evaluation().rows[i].verdict.as_str(),
+            verdict: self.verdict(&e).as_str(),
+            rule_verdict: self.rule_verdict(&e).as_str(),
+            verdict_source: if decided { "review" } else { "rules" },
             hours: table.duration_s[i] / 3600.0,
             reasons,
+            review,
         }
     }
 
@@ -70,13 +85,15 @@ impl Session {
     /// and the mixture's padding and coverage ratio.
     pub fn summary_json(&self) -> Value {
         let summary = self.summary();
+        let over = self.over_flagging();
         let sources: Vec<Value> = self
             .mixture()
             .sources
             .iter()
-            .zip(&self.evaluation().sources)
+            .zip(self.counts())
             .zip(&summary.sources)
-            .map(|((s, c), sum)| {
+            .enumerate()
+            .map(|(i, ((s, c), sum))| {
                 let per_rule: serde_json::Map<String, Value> = Rule::ALL
                     .iter()
                     .filter(|r| c.per_rule[**r as usize] > 0)
@@ -94,6 +111,7 @@ impl Session {
                     "rejected_hours": num(c.rejected_hours),
                     "per_rule": per_rule,
                     "reliability": reliability_json(sum),
+                    "over_flagging": over.iter().filter(|o| o.source == i).map(|o| json!({"rule": o.rule.id(), "share": num(o.share)})).collect::<Vec<_>>(),
                     "coverage": {
                         "left_area_m2": num(sum.coverage[0].area_m2),
                         "right_area_m2": num(sum.coverage[1].area_m2),
@@ -108,8 +126,15 @@ impl Session {
             })
             .collect();
         let episodes: Vec<Value> = self.manifest_rows().iter().map(episode_json).collect();
+        let reviews = self.reviews();
         json!({
             "tool_version": crate::TOOL_VERSION,
+            "reviews": {
+                "labelled": reviews.labelled(),
+                "conflicts": reviews.conflicts(),
+                "stale": reviews.stale.len(),
+                "unknown": reviews.unknown.len(),
+            },
             "config": self.config_json(),
             "sources": sources,
             "episodes": episodes,

@@ -163,6 +163,14 @@ pub fn list(
                             .monospace()
                             .color(verdict_color(v)),
                     );
+                    // The review mark: a label decided it (*), or the reviewers disagree (!).
+                    let mark = match session.review_of(e.row) {
+                        Some(r) if r.conflict => "!",
+                        Some(r) if r.label.is_some() => "*",
+                        _ => " ",
+                    };
+                    ui.label(RichText::new(mark).monospace())
+                        .on_hover_text("* reviewed · ! reviewers disagree");
                     if ui.selectable_label(selected == Some(*e), RichText::new(text).monospace()).clicked() {
                         clicked = Some(*e);
                     }

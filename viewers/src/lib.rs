@@ -11,6 +11,7 @@ pub mod heatmap;
 pub mod morphology_view;
 pub mod plots;
 pub mod qc_panel;
+pub mod review_panel;
 pub mod scene3d;
 pub mod sources_panel;
 pub mod style;

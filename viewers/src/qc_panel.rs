@@ -164,6 +164,7 @@ pub fn show(ui: &mut egui::Ui, session: &mut Session, scope: &mut QcScope) -> Op
     }
     ui.separator();
     verdict_counts(ui, session);
+    calibration(ui, session, scope);
     let diff = session.diff();
     ui.separator();
     ui.label(format!("changes vs. disk: {}", diff.len()));
@@ -205,6 +206,68 @@ pub fn show(ui: &mut egui::Ui, session: &mut Session, scope: &mut QcScope) -> Op
     action
 }
 
+fn percent(v: Option<f64>) -> String {
+    v.map_or("—".to_owned(), |x| format!("{:.0}%", 100.0 * x))
+}
+
+/// Rules against the reviewers' labels, with one-click suggestions (written as the source's
+/// override), and the rules that reject too much of a source.
+fn calibration(ui: &mut egui::Ui, session: &mut Session, scope: &mut QcScope) {
+    let over = session.over_flagging();
+    for o in &over {
+        ui.colored_label(
+            Color32::from_rgb(240, 150, 60),
+            format!(
+                "`{}` rejects {:.0}% of {} (more than {:.0}%): calibrate it",
+                o.rule.id(),
+                100.0 * o.share,
+                session.source_name(o.source),
+                100.0 * session.mixture().config.review.over_flag_share
+            ),
+        );
+    }
+    let rows = session.calibration();
+    if rows.is_empty() {
+        return;
+    }
+    let mut apply = None;
+    egui::CollapsingHeader::new("Calibration against the labels").default_open(true).show(ui, |ui| {
+        for r in &rows {
+            let c = r.confusion;
+            ui.label(format!(
+                "{} {}: TP {} FP {} FN {} TN {} · precision {} recall {}",
+                session.source_name(r.source),
+                r.rule.id(),
+                c.true_positive,
+                c.false_positive,
+                c.false_negative,
+                c.true_negative,
+                percent(c.precision()),
+                percent(c.recall())
+            ));
+            for sug in &r.suggestions {
+                ui.horizontal(|ui| {
+                    ui.monospace(format!(
+                        "  {}: {:.4} → {:.4} ({} flip, {} disagree)",
+                        sug.key,
+                        sug.current,
+                        sug.suggested,
+                        sug.flips.len(),
+                        sug.confusion.disagreements()
+                    ));
+                    if ui.small_button("apply").on_hover_text("write it as this source's override").clicked()
+                    {
+                        apply = Some((r.source, sug.key, sug.suggested));
+                    }
+                });
+            }
+        }
+    });
+    if let Some((s, key, v)) = apply {
+        scope.error = session.set_threshold(Scope::Source(s), key, ThresholdValue::Number(v)).err();
+    }
+}
+
 /// Kept / rejected / fix-up and hours per source, and episodes per rule.
 pub fn verdict_counts(ui: &mut egui::Ui, session: &Session) {
     let evaluation = session.evaluation();
@@ -213,7 +276,7 @@ pub fn verdict_counts(ui: &mut egui::Ui, session: &Session) {
             ui.strong(h);
         }
         ui.end_row();
-        for (s, c) in evaluation.sources.iter().enumerate() {
+        for (s, c) in session.counts().iter().enumerate() {
             ui.label(session.source_name(s));
             ui.label(c.episodes.to_string());
             ui.label(c.kept.to_string());

@@ -9,7 +9,7 @@ use acego_session::Session;
 pub fn show(ui: &mut egui::Ui, session: &Session) {
     for (s, source) in session.mixture().sources.iter().enumerate() {
         let summary = &session.summary().sources[s];
-        let c = &session.evaluation().sources[s];
+        let c = &session.counts()[s];
         ui.horizontal(|ui| {
             let (badge, color) = match source.kind() {
                 SourceKind::Robot => ("robot", Color32::from_rgb(90, 140, 220)),

@@ -39,7 +39,17 @@ impl Playback {
         }
     }
 
-    /// Space plays/pauses, ←/→ step, Home/End jump.
+    /// The playback speeds the controls and keys step through.
+    pub const SPEEDS: [f32; 6] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
+
+    /// One speed step slower (`faster = false`) or faster.
+    pub fn step_speed(&mut self, faster: bool) {
+        let i = Self::SPEEDS.iter().position(|s| *s >= self.speed).unwrap_or(2);
+        let j = if faster { (i + 1).min(Self::SPEEDS.len() - 1) } else { i.saturating_sub(1) };
+        self.speed = Self::SPEEDS[j];
+    }
+
+    /// Space plays/pauses, ←/→ step, Home/End jump, − / = slower / faster.
     pub fn keys(&mut self, ctx: &egui::Context, len: usize) {
         if ctx.egui_wants_keyboard_input() || len == 0 {
             return;
@@ -59,6 +69,12 @@ impl Playback {
             }
             if i.key_pressed(egui::Key::End) {
                 self.frame = len - 1;
+            }
+            if i.key_pressed(egui::Key::Minus) {
+                self.step_speed(false);
+            }
+            if i.key_pressed(egui::Key::Equals) || i.key_pressed(egui::Key::Plus) {
+                self.step_speed(true);
             }
         });
     }
@@ -80,7 +96,7 @@ pub fn show(ui: &mut egui::Ui, data: &Episode, playback: &mut Playback) {
         egui::ComboBox::new("speed", "speed").selected_text(format!("{}×", playback.speed)).show_ui(
             ui,
             |ui| {
-                for s in [0.25f32, 0.5, 1.0, 2.0, 4.0] {
+                for s in Playback::SPEEDS {
                     ui.selectable_value(&mut playback.speed, s, format!("{s}×"));
                 }
             },

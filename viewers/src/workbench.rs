@@ -7,6 +7,7 @@ use std::collections::HashMap;
 
 use acego_loaders::frames::RgbImage;
 use acego_loaders::mixture::{LoadedEpisode, Source};
+use egui::RichText;
 
 use acego_session::{Episode, EpisodeRef, Session};
 
@@ -15,6 +16,7 @@ use crate::episode_list::{self, ListFilter};
 use crate::episode_view::{self, ImageView};
 use crate::plots::PlotSelection;
 use crate::qc_panel::{self, QcAction, QcScope};
+use crate::review_panel::{self, ReviewAction, ReviewUi};
 use crate::scene3d::panel::ScenePanel;
 use crate::timeline::{self, Playback};
 use crate::{coverage_view, heatmap, morphology_view, plots, sources_panel};
@@ -45,6 +47,14 @@ pub trait Platform {
     fn export_manifest(&mut self, session: &Session) -> Result<String, String>;
     /// Where the mixture came from, for the status bar.
     fn location(&self) -> String;
+    /// Seconds since the Unix epoch (review lines are stamped with it).
+    fn now_unix_s(&self) -> f64;
+    /// Keep a new review line (append it to the review file, the browser's storage).
+    fn save_review(
+        &mut self,
+        session: &Session,
+        line: &acego_loaders::review::ReviewLine,
+    ) -> Result<(), String>;
 }
 
 /// The inspector's UI state.
@@ -69,6 +79,8 @@ pub struct Workbench {
     frame_textures: HashMap<String, (EpisodeRef, usize, egui::TextureHandle)>,
     heatmap_texture: Option<egui::TextureHandle>,
     qc_scope: QcScope,
+    /// Review mode: the reviewer, the bookmark being made, the help overlay.
+    pub review: ReviewUi,
     pub bottom_tab: BottomTab,
     pub plot_selection: PlotSelection,
     /// Show every camera stream side by side (in sync) instead of the overlay camera only.
@@ -106,6 +118,7 @@ impl Default for Workbench {
             frame_textures: HashMap::new(),
             heatmap_texture: None,
             qc_scope: QcScope::default(),
+            review: ReviewUi::new("reviewer".to_owned()),
             bottom_tab: BottomTab::Heatmap,
             plot_selection: PlotSelection::default(),
             all_cameras: false,
@@ -277,6 +290,19 @@ impl Workbench {
         let ctx = &root.ctx().clone();
         self.load_selected(platform);
         self.shortcuts(ctx);
+        if let Some(session) = &self.session
+            && let Some(a) = review_panel::keys(
+                ctx,
+                &mut self.review,
+                session,
+                self.selected,
+                self.playback.frame,
+                &self.rows,
+            )
+        {
+            self.apply_review(a, platform);
+        }
+        review_panel::help(ctx, &mut self.review.show_help);
         // Thresholds changed since the episode was derived: re-derive it before drawing, so
         // no view shows weights or markers of other thresholds than those on screen.
         if let (Some(session), Some(ep)) = (&self.session, &mut self.episode)
@@ -348,6 +374,20 @@ impl Workbench {
         });
     }
 
+    /// A review edit of the selected episode (kept by the platform), or a selection.
+    fn apply_review(&mut self, action: ReviewAction, platform: &mut dyn Platform) {
+        match action {
+            ReviewAction::Select(e) => self.select(e),
+            ReviewAction::Edit(edit) => {
+                let (Some(session), Some(e)) = (&mut self.session, self.selected) else { return };
+                let line = session.review(&e, &self.review.reviewer, platform.now_unix_s(), edit);
+                if let Err(m) = platform.save_review(session, &line) {
+                    self.error(format!("review not saved: {m}"));
+                }
+            }
+        }
+    }
+
     /// Ctrl+Z / Ctrl+Shift+Z: undo and redo threshold edits (not while typing).
     fn shortcuts(&mut self, ctx: &egui::Context) {
         if ctx.egui_wants_keyboard_input() {
@@ -379,8 +419,8 @@ impl Workbench {
                     ui.add(egui::ProgressBar::new(fraction).desired_width(200.0));
                     ui.label(format!("scanning {done}/{total}"));
                 } else if let Some(s) = &self.session {
-                    let kept: usize = s.evaluation().sources.iter().map(|c| c.kept).sum();
-                    let rejected: usize = s.evaluation().sources.iter().map(|c| c.rejected).sum();
+                    let kept: usize = s.counts().iter().map(|c| c.kept).sum();
+                    let rejected: usize = s.counts().iter().map(|c| c.rejected).sum();
                     ui.label(format!("{} episodes · kept {kept} · rejected {rejected}", s.episodes().len()));
                 }
                 ui.label(platform.location());
@@ -418,10 +458,20 @@ impl Workbench {
 
     fn right_panel(&mut self, root: &mut egui::Ui, platform: &mut dyn Platform) {
         let mut action = None;
+        let mut review = None;
         egui::Panel::right("qc").default_size(330.0).show(root, |ui| {
-            ui.heading("QC thresholds");
             egui::ScrollArea::vertical().show(ui, |ui| {
                 let Some(session) = &mut self.session else { return };
+                if let Some(e) = self.selected {
+                    egui::CollapsingHeader::new(RichText::new("Review").heading()).default_open(true).show(
+                        ui,
+                        |ui| {
+                            review = review_panel::panel(ui, &mut self.review, session, e);
+                        },
+                    );
+                    ui.separator();
+                }
+                ui.heading("QC thresholds");
                 action = qc_panel::show(ui, session, &mut self.qc_scope);
                 if let Some(e) = self.selected {
                     ui.separator();
@@ -435,6 +485,9 @@ impl Workbench {
         {
             self.rows_generation = session.generation();
             self.rows = episode_list::filtered(session, &self.filter);
+        }
+        if let Some(edit) = review {
+            self.apply_review(ReviewAction::Edit(edit), platform);
         }
         let Some(session) = &mut self.session else { return };
         let result = match action {

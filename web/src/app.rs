@@ -122,7 +122,7 @@ impl WebApp {
         self.opening = None;
         match result {
             Ok(session) => {
-                self.bench.install(session);
+                self.install(session);
                 self.bench.follow(&self.initial_link);
             }
             Err(e) => {
@@ -132,8 +132,38 @@ impl WebApp {
         }
     }
 
+    /// Show a session, with the review lines this browser keeps for its location.
+    fn install(&mut self, mut session: Session) {
+        let text = self.browser.stored_reviews();
+        if !text.is_empty() {
+            let (lines, problems) = acego_loaders::review::parse("stored reviews", &text);
+            session.set_reviews(lines);
+            self.bench.messages.extend(problems);
+        }
+        self.bench.install(session);
+    }
+
+    /// Merge a dropped review file: its lines join the session's and this browser's.
+    fn merge_reviews(&mut self, name: &str, text: &str) {
+        let Some(session) = &mut self.bench.session else { return };
+        let (lines, problems) = acego_loaders::review::parse(name, text);
+        let mut all = session.reviews().lines().to_vec();
+        all.extend(lines);
+        let stored: String = all.iter().map(|l| format!("{}\n", l.to_json())).collect();
+        session.set_reviews(all);
+        self.bench.messages.extend(problems);
+        if let Err(e) = page::store(&self.browser.review_key(), &stored) {
+            self.bench.error(e);
+        }
+    }
+
     /// Open a dropped zip or folder in place of what is shown.
     fn open_dropped(&mut self, dropped: Dropped) {
+        let dropped = match dropped {
+            Ok(crate::drop::Drop::Reviews(name, text)) => return self.merge_reviews(&name, &text),
+            Ok(crate::drop::Drop::Tree(name, files)) => Ok((name, files)),
+            Err(e) => Err(e),
+        };
         let opened = dropped.and_then(|(name, files)| {
             let entry = find_entry_point(files.files().map(|(p, _)| p), &name).ok_or_else(|| {
                 format!("{name}: no mixture TOML and no LeRobot folder (meta/info.json) in it")
@@ -146,7 +176,7 @@ impl WebApp {
                 self.browser.http = None;
                 self.browser.location = format!("{name} (dropped, in memory)");
                 self.bench.clear();
-                self.bench.install(session);
+                self.install(session);
             }
             Err(e) => self.bench.error(e),
         }

@@ -43,6 +43,16 @@ pub struct Browser {
 }
 
 impl Browser {
+    /// Where this location's review lines are kept in the browser.
+    pub fn review_key(&self) -> String {
+        format!("acego-review:{}", self.location)
+    }
+
+    /// The review lines kept for this location.
+    pub fn stored_reviews(&self) -> String {
+        page::stored(&self.review_key()).unwrap_or_default()
+    }
+
     pub fn new(ctx: egui::Context) -> Self {
         Self {
             ctx,
@@ -97,6 +107,24 @@ impl Platform for Browser {
             }
             if ui.button("Built-in demo").clicked() {
                 page::open_url("");
+            }
+        });
+        ui.menu_button("Reviews", |ui| {
+            ui.label("labels are kept in this browser; drop a .review.jsonl on the page to merge one");
+            if ui.button("Download review file").clicked() {
+                let name = bench
+                    .session
+                    .as_ref()
+                    .and_then(|s| s.mixture().sources.first())
+                    .map_or("mixture", |s| s.config.name.as_str());
+                let text: String = bench.session.as_ref().map_or_else(String::new, |s| {
+                    s.reviews().lines().iter().map(|l| format!("{}\n", l.to_json())).collect()
+                });
+                if let Err(e) =
+                    page::download(&format!("{name}.review.jsonl"), "application/x-ndjson", text.as_bytes())
+                {
+                    web_sys_log(&e);
+                }
             }
         });
         if ui.button("Copy link").on_hover_text("a link to this episode, frame and view").clicked() {
@@ -164,10 +192,32 @@ impl Platform for Browser {
         Ok("downloaded manifest.jsonl".into())
     }
 
+    fn now_unix_s(&self) -> f64 {
+        page::now_unix_s()
+    }
+
+    /// Review lines stay in the browser (per opened location) until downloaded.
+    fn save_review(
+        &mut self,
+        _session: &Session,
+        line: &acego_loaders::review::ReviewLine,
+    ) -> Result<(), String> {
+        let key = self.review_key();
+        let mut text = page::stored(&key).unwrap_or_default();
+        text.push_str(&line.to_json());
+        text.push('\n');
+        page::store(&key, &text)
+    }
+
     fn location(&self) -> String {
         match &self.http {
             Some(h) => format!("{} · {:.1} MB fetched", self.location, h.fetched_bytes() as f64 / 1e6),
             None => self.location.clone(),
         }
     }
+}
+
+/// A message for the browser console (downloads that fail have no other place to go).
+fn web_sys_log(message: &str) {
+    web_sys::console::warn_1(&message.into());
 }

@@ -32,8 +32,14 @@ pub fn open_files(paths: &js_sys::Array, contents: &js_sys::Array) {
     CTX.with(|c| c.borrow().as_ref().map(egui::Context::request_repaint));
 }
 
-/// A tree to open, with the name to show it by.
-pub type Dropped = Result<(String, MemorySource), String>;
+/// What was dropped: a tree to open (with the name to show it by), or a review file.
+#[derive(Debug)]
+pub enum Drop {
+    Tree(String, MemorySource),
+    Reviews(String, String),
+}
+
+pub type Dropped = Result<Drop, String>;
 
 /// Zips dropped on the canvas, read asynchronously.
 #[derive(Debug)]
@@ -53,14 +59,19 @@ impl Drops {
             let (zips, ctx) = (self.zips.clone(), ctx.clone());
             wasm_bindgen_futures::spawn_local(async move {
                 let name = file.path().display().to_string();
+                let bytes = file.bytes_async().await.map_err(|e| format!("{name}: {e}"));
                 let tree = if name.ends_with(".zip") {
-                    file.bytes_async()
-                        .await
-                        .map_err(|e| format!("{name}: {e}"))
+                    bytes
                         .and_then(|b| read_zip(&name, &b).map_err(|e| e.to_string()))
-                        .map(|files| (name.trim_end_matches(".zip").to_owned(), files))
+                        .map(|files| Drop::Tree(name.trim_end_matches(".zip").to_owned(), files))
+                } else if name.ends_with(".jsonl") {
+                    bytes
+                        .and_then(|b| String::from_utf8(b).map_err(|_| format!("{name}: not UTF-8 text")))
+                        .map(|text| Drop::Reviews(name.clone(), text))
                 } else {
-                    Err(format!("{name}: drop a .zip of a LeRobot folder or mixture, or the folder itself"))
+                    Err(format!(
+                        "{name}: drop a .zip of a LeRobot folder or mixture, the folder itself, or a .review.jsonl"
+                    ))
                 };
                 zips.borrow_mut().push(tree);
                 ctx.request_repaint();
@@ -72,7 +83,9 @@ impl Drops {
     pub fn take(&self) -> Option<Dropped> {
         let zip = self.zips.borrow_mut().pop();
         zip.or_else(|| {
-            FOLDERS.with(|f| f.borrow_mut().pop()).map(|t| t.map(|f| ("dropped folder".to_owned(), f)))
+            FOLDERS
+                .with(|f| f.borrow_mut().pop())
+                .map(|t| t.map(|f| Drop::Tree("dropped folder".to_owned(), f)))
         })
     }
 }

@@ -86,6 +86,22 @@ pub fn object_url(bytes: &[u8], mime: &str) -> Result<String, String> {
     blob_url(bytes, mime).map_err(|e| format!("object URL: {e:?}"))
 }
 
+/// The page's `localStorage` value under `key`.
+pub fn stored(key: &str) -> Option<String> {
+    window().local_storage().ok()??.get_item(key).ok()?
+}
+
+/// Keep `value` in the page's `localStorage` under `key`.
+pub fn store(key: &str, value: &str) -> Result<(), String> {
+    let storage = window().local_storage().ok().flatten().ok_or("the browser offers no local storage")?;
+    storage.set_item(key, value).map_err(|e| format!("local storage: {e:?}"))
+}
+
+/// Seconds since the Unix epoch.
+pub fn now_unix_s() -> f64 {
+    js_sys::Date::now() / 1000.0
+}
+
 /// Publish the app's state (JSON) as `window.acegoState`.
 pub fn publish(json: &str) {
     let _ = js_sys::Reflect::set(&window(), &"acegoState".into(), &json.into());

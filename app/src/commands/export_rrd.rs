@@ -23,8 +23,9 @@ pub fn episode_path(source: &str, index: u32) -> String {
 }
 
 pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
-    let mixture = crate::open::open(args.path.as_deref(), None)?;
-    let session = check(mixture, &ScanOptions::default());
+    let path = crate::open::resolve(args.path.as_deref())?;
+    let mixture = crate::open::open(Some(&path), None)?;
+    let session = check(mixture, &ScanOptions::default(), &path);
     let tmp = args.out.with_extension("rrd.partial");
     let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
         .save(&tmp)

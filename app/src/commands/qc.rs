@@ -5,7 +5,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use acego_core::qc::{Evaluation, Rule};
+use acego_core::qc::{Rule, Verdict};
 use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
 use acego_loaders::output::write_file_atomic;
@@ -26,11 +26,12 @@ pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
         .collect()
 }
 
-/// Scan into a session, with a progress bar on a terminal.
-pub fn check(mixture: Mixture, options: &ScanOptions) -> Session {
+/// Scan into a session, with a progress bar on a terminal, and merge the review files of
+/// `opened` (what the user pointed at).
+pub fn check(mixture: Mixture, options: &ScanOptions, opened: &Path) -> Session {
     let tty = std::io::stderr().is_terminal();
     let mut last = std::time::Instant::now();
-    Session::open(mixture, options, &mut |done, total| {
+    let mut session = Session::open(mixture, options, &mut |done, total| {
         if tty && (done == total || last.elapsed().as_millis() > 100) {
             last = std::time::Instant::now();
             let width = 30;
@@ -41,12 +42,26 @@ pub fn check(mixture: Mixture, options: &ScanOptions) -> Session {
             }
             let _ = std::io::stderr().flush();
         }
-    })
+    });
+    for problem in crate::reviews::load(&mut session, opened) {
+        eprintln!("warning: {problem}");
+    }
+    session
 }
 
-/// 1 when any `fail_on` rule fired, else 0.
-pub fn gate(evaluation: &Evaluation, fail_on: &[Rule]) -> ExitCode {
-    if fail_on.iter().any(|r| evaluation.fired(*r) > 0) { ExitCode::from(1) } else { ExitCode::SUCCESS }
+/// 1 when any `fail_on` rule fired on an episode no reviewer has decided to keep, else 0.
+pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
+    let overruled = |e: &acego_session::EpisodeRef| {
+        session
+            .review_of(e.row)
+            .and_then(acego_session::EpisodeReview::verdict)
+            .is_some_and(|v| v != Verdict::Reject)
+    };
+    let hit = session
+        .episodes()
+        .iter()
+        .any(|e| fail_on.iter().any(|r| session.evaluation().rows[e.row].fired(*r)) && !overruled(e));
+    if hit { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }
 
 /// Refuse to write outputs inside a source dataset (the user's data is never modified).
@@ -93,7 +108,7 @@ fn print_table(session: &Session) {
         print!(" {:>w$}", r.id(), w = r.id().len().max(4));
     }
     println!();
-    for (s, counts) in session.mixture().sources.iter().zip(&evaluation.sources) {
+    for (s, counts) in session.mixture().sources.iter().zip(session.counts()) {
         print!(
             "{:<16} {:<12} {:>8} {:>8.3} {:>6} {:>8} {:>6}",
             s.config.name,
@@ -138,10 +153,52 @@ fn print_table(session: &Session) {
     }
 }
 
+fn print_calibration(session: &Session) {
+    let percent = |v: Option<f64>| v.map_or("—".to_owned(), |x| format!("{:.0}%", 100.0 * x));
+    println!();
+    let labelled: usize = (0..session.mixture().sources.len()).map(|s| session.labelled_rows(s).len()).sum();
+    println!("calibration against {labelled} labelled episodes");
+    for r in session.calibration() {
+        let c = r.confusion;
+        println!(
+            "{:<16} {:<20} TP {:>3} FP {:>3} FN {:>3} TN {:>3}  precision {:>4}  recall {:>4}",
+            session.source_name(r.source),
+            r.rule.id(),
+            c.true_positive,
+            c.false_positive,
+            c.false_negative,
+            c.true_negative,
+            percent(c.precision()),
+            percent(c.recall())
+        );
+        for s in &r.suggestions {
+            println!(
+                "    suggest [qc.source.{}] {} = {} (now {}; flips {} episode(s), {} disagreement(s) left)",
+                session.source_name(r.source),
+                s.key,
+                s.suggested,
+                s.current,
+                s.flips.len(),
+                s.confusion.disagreements()
+            );
+        }
+    }
+    for o in session.over_flagging() {
+        println!(
+            "warning: `{}` rejects {:.0}% of {} (more than {:.0}%)",
+            o.rule.id(),
+            100.0 * o.share,
+            session.source_name(o.source),
+            100.0 * session.mixture().config.review.over_flag_share
+        );
+    }
+}
+
 pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
     let fail_on = parse_fail_on(&args.fail_on)?;
-    let mixture = crate::open::open(args.path.as_deref(), args.config.as_deref())?;
-    let session = check(mixture, &ScanOptions::default());
+    let path = crate::open::resolve(args.path.as_deref())?;
+    let mixture = crate::open::open(Some(&path), args.config.as_deref())?;
+    let session = check(mixture, &ScanOptions::default(), &path);
     if let Some(out) = &args.manifest {
         let (jsonl, parquet) = write_manifest(&session, out)?;
         eprintln!("manifest: {} and {}", jsonl.display(), parquet.display());
@@ -151,5 +208,8 @@ pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
     } else {
         print_table(&session);
     }
-    Ok(gate(session.evaluation(), &fail_on))
+    if args.calibrate {
+        print_calibration(&session);
+    }
+    Ok(gate(&session, &fail_on))
 }

@@ -47,6 +47,9 @@ impl<'a> Offscreen<'a> {
             },
             None,
         );
+        // Names come from the user's files: a character no bundled font has is drawn as a
+        // box, never a panic (the test harness panics by default).
+        harness.ctx.set_missing_glyph_policy(egui::epaint::text::MissingGlyphPolicy::Tofu);
         Self { harness }
     }
 
@@ -224,10 +227,11 @@ fn sarif(rows: &[manifest::ManifestRow]) -> serde_json::Value {
 
 pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let fail_on = parse_fail_on(&args.fail_on)?;
-    let mixture = crate::open::open(args.path.as_deref(), args.config.as_deref())?;
+    let path = crate::open::resolve(args.path.as_deref())?;
+    let mixture = crate::open::open(Some(&path), args.config.as_deref())?;
     ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
-    let session = check(mixture, &options);
+    let session = check(mixture, &options, &path);
     let (config, rows) = (session.config_json(), session.manifest_rows());
     let summary_json = session.summary_json();
     let jsonl = manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
@@ -286,7 +290,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     }
     files.finish()?;
     eprintln!("report: {}", args.out.join("index.html").display());
-    Ok(gate(session.evaluation(), &fail_on))
+    Ok(gate(&session, &fail_on))
 }
 
 /// The PNGs and the HTML section of one episode (an error is shown in its place).
@@ -373,7 +377,7 @@ fn robot_imgs(session: &Session) -> String {
 
 fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str) -> String {
     let mut cards = String::new();
-    for (s, c) in session.evaluation().sources.iter().enumerate() {
+    for (s, c) in session.counts().iter().enumerate() {
         let summary = &session.summary().sources[s];
         let share = summary
             .reliability

@@ -16,19 +16,25 @@ use acego_viewers::workbench::{Platform, Workbench};
 
 pub use acego_viewers::deep_link::BottomTab;
 
-type Loaded = Result<Session, String>;
+/// A scanned session with what was opened and the review-file problems.
+type Loaded = Result<(Session, PathBuf, Vec<String>), String>;
 
-/// Open (or generate the demo) and scan on a worker thread, reporting progress.
+/// Open (or generate the demo) and scan on a worker thread, reporting progress; merge the
+/// review files beside what was opened.
 fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loaded> {
     let (tx, rx) = channel();
     std::thread::spawn(move || {
-        let result = crate::open::open(path.as_deref(), None).map_err(|e| format!("{e:#}")).map(|mixture| {
-            Session::open(mixture, &ScanOptions::default(), &mut |done, total| {
+        let open = || -> anyhow::Result<(Session, PathBuf, Vec<String>)> {
+            let path = crate::open::resolve(path.as_deref())?;
+            let mixture = crate::open::open(Some(&path), None)?;
+            let mut session = Session::open(mixture, &ScanOptions::default(), &mut |done, total| {
                 progress[0].store(done, Ordering::Relaxed);
                 progress[1].store(total, Ordering::Relaxed);
-            })
-        });
-        let _ = tx.send(result);
+            });
+            let problems = crate::reviews::load(&mut session, &path);
+            Ok((session, path, problems))
+        };
+        let _ = tx.send(open().map_err(|e| format!("{e:#}")));
     });
     rx
 }
@@ -38,6 +44,9 @@ fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Rece
 pub struct Desktop {
     /// Where the shown mixture came from (what Save writes next to).
     pub path: Option<PathBuf>,
+    /// What was opened (the demo's mixture file when `path` is `None`): review files sit
+    /// beside it.
+    pub opened: Option<PathBuf>,
     frames: FrameReader,
     /// A folder or TOML picked in the File menu, opened after this frame.
     open_request: Option<PathBuf>,
@@ -97,6 +106,21 @@ impl Platform for Desktop {
     fn location(&self) -> String {
         self.path.as_ref().map_or_else(|| "built-in demo".into(), |p| p.display().to_string())
     }
+
+    fn now_unix_s(&self) -> f64 {
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+    }
+
+    fn save_review(
+        &mut self,
+        session: &Session,
+        line: &acego_loaders::review::ReviewLine,
+    ) -> Result<(), String> {
+        let opened = self.opened.as_ref().ok_or("nothing is open")?;
+        let (file, _) = crate::reviews::review_file(opened);
+        crate::commands::qc::ensure_outside_sources(session.mixture(), &file).map_err(|e| e.to_string())?;
+        crate::reviews::append(&file, line)
+    }
 }
 
 /// The application: the workbench, the desktop platform and the background loading.
@@ -122,8 +146,10 @@ impl GuiApp {
     }
 
     fn new_empty() -> Self {
+        let mut bench = Workbench::default();
+        bench.review.reviewer = crate::reviews::reviewer();
         Self {
-            bench: Workbench::default(),
+            bench,
             desktop: Desktop::default(),
             loading: None,
             progress: Arc::new([AtomicUsize::new(0), AtomicUsize::new(0)]),
@@ -141,9 +167,11 @@ impl GuiApp {
     fn poll_loading(&mut self, ctx: &egui::Context) {
         let Some(rx) = &self.loading else { return };
         match rx.try_recv() {
-            Ok(Ok(session)) => {
+            Ok(Ok((session, opened, problems))) => {
                 self.loading = None;
+                self.desktop.opened = Some(opened);
                 self.bench.install(session);
+                self.bench.messages.extend(problems);
             }
             Ok(Err(e)) => {
                 self.loading = None;

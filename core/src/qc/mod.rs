@@ -5,6 +5,7 @@
 //! never sees frames, so changing a threshold re-derives every verdict from the statistics
 //! alone, and that equals a full recomputation exactly.
 
+pub mod calibrate;
 pub mod episode;
 pub mod rules;
 pub mod stats;
@@ -12,7 +13,8 @@ mod thresholds;
 
 pub use episode::{EpisodeActionsRef, EpisodeDerived, Marker, SourceReliability, derive_episode};
 pub use rules::{
-    Check, Evaluation, LiveEvaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok, evaluate,
+    Check, Evaluation, LiveEvaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok,
+    counts_of, evaluate,
 };
 pub use stats::{EpisodeInput, EpisodeStats, SPIKE_FRACTION_CAP, SPIKE_KEPT, SpikeStat, StatsTable};
 pub use thresholds::{

@@ -567,3 +567,34 @@ impl LiveEvaluation {
         tally(table, thresholds.len(), &self.bits)
     }
 }
+
+/// Per-source counts of the verdicts in force (`verdicts[row]`: the rules', or a reviewer's
+/// where one decided), with the rules' per-rule counts kept as they are.
+pub fn counts_of(table: &StatsTable, evaluation: &Evaluation, verdicts: &[Verdict]) -> Vec<SourceCounts> {
+    let mut out: Vec<SourceCounts> = evaluation
+        .sources
+        .iter()
+        .map(|c| SourceCounts {
+            per_rule: c.per_rule,
+            per_rule_hours: c.per_rule_hours,
+            ..Default::default()
+        })
+        .collect();
+    for (i, v) in verdicts.iter().enumerate().take(table.len()) {
+        let Some(c) = out.get_mut(usize::from(table.source[i])) else { continue };
+        let hours = table.duration_s[i] / 3600.0;
+        c.episodes += 1;
+        c.hours += hours;
+        match v {
+            Verdict::Keep => c.kept += 1,
+            Verdict::Reject => c.rejected += 1,
+            Verdict::Fixup => c.fixup += 1,
+        }
+        if *v == Verdict::Reject {
+            c.rejected_hours += hours;
+        } else {
+            c.kept_hours += hours;
+        }
+    }
+    out
+}

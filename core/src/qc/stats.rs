@@ -57,6 +57,8 @@ pub struct EpisodeInput<'a> {
     pub task: u32,
     /// c_task, the task cluster of its batch key (the task index unless a column says).
     pub task_cluster: u32,
+    /// A digest of the episode's content (review labels are tied to it).
+    pub fingerprint: u64,
 }
 
 /// Spike statistic of one hand.
@@ -185,6 +187,7 @@ pub struct EpisodeStats {
     pub face_conf_max: f64,
     pub task: u32,
     pub task_cluster: u32,
+    pub fingerprint: u64,
     /// Per hand: the step differences for the reliability summaries.
     pub steps: [StepSketch; 2],
     /// Per arm: convex hull of the EE positions on the camera x–z plane (at most
@@ -232,6 +235,7 @@ impl EpisodeStats {
             face_conf_max: input.face_conf_max.unwrap_or(f64::NAN),
             task: input.task,
             task_cluster: input.task_cluster,
+            fingerprint: input.fingerprint,
             steps: Default::default(),
             hull: Default::default(),
             sample: Default::default(),
@@ -446,6 +450,7 @@ pub struct StatsTable {
     pub face_conf_max: Vec<f64>,
     pub task: Vec<u32>,
     pub task_cluster: Vec<u32>,
+    pub fingerprint: Vec<u64>,
     /// Per hand: step sketches, in `sketch_bins` and `sketch_cells`.
     pub sketch: Vec<[SketchRow; 2]>,
     pub sketch_bins: Vec<Bin>,
@@ -501,6 +506,7 @@ impl StatsTable {
         self.face_conf_max.push(s.face_conf_max);
         self.task.push(s.task);
         self.task_cluster.push(s.task_cluster);
+        self.fingerprint.push(s.fingerprint);
         let sketch = s.steps.each_ref().map(|k| SketchRow {
             jump: Span::of(&mut self.sketch_bins, &k.jump.bins),
             jerk: Span::of(&mut self.sketch_bins, &k.jerk.bins),
@@ -620,8 +626,8 @@ impl StatsTable {
 
     /// Bytes of the statistics of row `i`: the fixed columns plus its arena entries.
     pub fn row_bytes(&self, i: usize) -> usize {
-        // 11 f64 and 5 u32 columns, the u16 source, 3 flags, and the per-hand records.
-        let fixed = 8 * 11
+        // 11 f64, 1 u64 and 5 u32 columns, the u16 source, 3 flags, and the per-hand records.
+        let fixed = 8 * 12
             + 4 * 5
             + 2
             + 3

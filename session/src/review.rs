@@ -1,0 +1,156 @@
+//! Reviewers' labels merged per episode.
+//!
+//! Policy (documented in the README): each reviewer's latest line for an episode is their
+//! review (lines ordered by time, then by the order they were read). A line whose fingerprint
+//! is not the episode's current one is stale: reported, never applied. When the reviewers'
+//! labels agree, that is the episode's label; when they disagree it is a conflict, shown as
+//! such, and the most cautious label wins (reject over fix-up over keep). Tags are the union,
+//! notes are kept per reviewer, bookmarks are the union.
+
+use std::collections::{BTreeMap, HashMap};
+
+use acego_core::qc::{StatsTable, Verdict};
+use acego_loaders::review::{Bookmark, Label, ReviewLine};
+
+/// An episode's reviews, merged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeReview {
+    /// The label that decides the verdict (`None`: every reviewer cleared theirs).
+    pub label: Option<Label>,
+    /// The reviewers disagree.
+    pub conflict: bool,
+    /// Each reviewer's current line, by reviewer.
+    pub by: BTreeMap<String, ReviewLine>,
+    pub tags: Vec<String>,
+    pub ranges: Vec<Bookmark>,
+}
+
+impl EpisodeReview {
+    pub fn verdict(&self) -> Option<Verdict> {
+        match self.label? {
+            Label::Keep => Some(Verdict::Keep),
+            Label::Fixup => Some(Verdict::Fixup),
+            Label::Reject => Some(Verdict::Reject),
+            Label::Clear => None,
+        }
+    }
+}
+
+/// How severe a label is, for the conflict policy.
+fn severity(l: Label) -> u8 {
+    match l {
+        Label::Clear => 0,
+        Label::Keep => 1,
+        Label::Fixup => 2,
+        Label::Reject => 3,
+    }
+}
+
+/// The 16 hex digits a review line stores for a row's fingerprint.
+pub fn fingerprint_hex(table: &StatsTable, row: usize) -> String {
+    format!("{:016x}", table.fingerprint.get(row).copied().unwrap_or(0))
+}
+
+/// All review lines of a mixture, merged per statistics row.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Reviews {
+    lines: Vec<ReviewLine>,
+    /// (source name, episode index) → row.
+    rows: HashMap<(String, u32), usize>,
+    merged: Vec<Option<EpisodeReview>>,
+    /// Lines made on other content than the episode has now.
+    pub stale: Vec<ReviewLine>,
+    /// Lines naming an episode the mixture does not have.
+    pub unknown: Vec<ReviewLine>,
+}
+
+impl Reviews {
+    pub fn new(lines: Vec<ReviewLine>, table: &StatsTable, source_names: &[String]) -> Self {
+        let rows = (0..table.len())
+            .map(|i| {
+                let name = source_names.get(usize::from(table.source[i])).cloned().unwrap_or_default();
+                ((name, table.episode_index[i]), i)
+            })
+            .collect();
+        let mut r = Self { lines, rows, merged: vec![None; table.len()], ..Default::default() };
+        r.remerge(table, None);
+        r
+    }
+
+    /// Merge again: every row, or the one row a new line is for.
+    fn remerge(&mut self, table: &StatsTable, only: Option<usize>) {
+        let mut per_row: BTreeMap<usize, Vec<(usize, &ReviewLine)>> = BTreeMap::new();
+        if only.is_none() {
+            self.stale.clear();
+            self.unknown.clear();
+        }
+        for (order, line) in self.lines.iter().enumerate() {
+            let Some(&row) = self.rows.get(&(line.source.clone(), line.episode_index)) else {
+                if only.is_none() {
+                    self.unknown.push(line.clone());
+                }
+                continue;
+            };
+            if only.is_some_and(|o| o != row) {
+                continue;
+            }
+            if line.fingerprint != fingerprint_hex(table, row) {
+                if only.is_none() {
+                    self.stale.push(line.clone());
+                }
+                continue;
+            }
+            per_row.entry(row).or_default().push((order, line));
+        }
+        if let Some(o) = only {
+            self.merged[o] = None;
+        } else {
+            self.merged.iter_mut().for_each(|m| *m = None);
+        }
+        for (row, mut lines) in per_row {
+            lines.sort_by(|a, b| a.1.time.cmp(&b.1.time).then(a.0.cmp(&b.0)));
+            let mut by: BTreeMap<String, ReviewLine> = BTreeMap::new();
+            for (_, l) in lines {
+                by.insert(l.reviewer.clone(), l.clone());
+            }
+            let labels: Vec<Label> = by.values().map(|l| l.label).filter(|l| *l != Label::Clear).collect();
+            let label = labels.iter().copied().max_by_key(|l| severity(*l));
+            let conflict = labels.windows(2).any(|w| w[0] != w[1]);
+            let mut tags: Vec<String> = by.values().flat_map(|l| l.tags.iter().cloned()).collect();
+            tags.sort();
+            tags.dedup();
+            let mut ranges: Vec<Bookmark> = by.values().flat_map(|l| l.ranges.iter().cloned()).collect();
+            ranges.sort_by_key(|b| (b.start, b.end));
+            ranges.dedup();
+            self.merged[row] = Some(EpisodeReview { label, conflict, by, tags, ranges });
+        }
+    }
+
+    /// Add a line (a new edit) and merge its episode again.
+    pub fn push(&mut self, line: ReviewLine, table: &StatsTable) {
+        let row = self.rows.get(&(line.source.clone(), line.episode_index)).copied();
+        self.lines.push(line);
+        match row {
+            Some(r) => self.remerge(table, Some(r)),
+            None => self.remerge(table, None),
+        }
+    }
+
+    pub fn of(&self, row: usize) -> Option<&EpisodeReview> {
+        self.merged.get(row)?.as_ref()
+    }
+
+    pub fn lines(&self) -> &[ReviewLine] {
+        &self.lines
+    }
+
+    /// Rows whose reviewers disagree.
+    pub fn conflicts(&self) -> usize {
+        self.merged.iter().flatten().filter(|m| m.conflict).count()
+    }
+
+    /// Rows with a label.
+    pub fn labelled(&self) -> usize {
+        self.merged.iter().flatten().filter(|m| m.label.is_some()).count()
+    }
+}
