@@ -34,6 +34,34 @@ pub enum Command {
     Report(ReportArgs),
     /// Export episodes with their QC and reliability annotations to a Rerun .rrd file.
     ExportRrd(ExportRrdArgs),
+    /// Write the selected episodes as new LeRobot datasets (no video re-encode), optionally
+    /// with the unified action, its mask and its weights as columns.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// Output folder: one LeRobot dataset per source and a mixture.toml.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Verdicts in force (rules, or a reviewer's) to export.
+    #[arg(long, value_name = "V,...", value_delimiter = ',', default_value = "keep,fixup")]
+    pub verdicts: Vec<String>,
+    /// Add action.unified, action.unified_mask (M) and action.unified_weight (W), float32[22].
+    #[arg(long)]
+    pub unified: bool,
+    /// Export the reviewers' bookmarked ranges of an episode (each as an episode) instead of
+    /// the whole episode, where it has any.
+    #[arg(long)]
+    pub trim: bool,
+    /// The LeRobot version to write.
+    #[arg(long, value_name = "v3.0|v2.1", default_value = "v3.0")]
+    pub format: String,
+    /// Only these sources.
+    #[arg(long, value_name = "NAME")]
+    pub source: Vec<String>,
 }
 
 #[derive(Debug, Args)]

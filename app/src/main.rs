@@ -27,5 +27,6 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         Some(cli::Command::Qc(args)) => commands::qc::run(&args),
         Some(cli::Command::Report(args)) => commands::report::run(&args),
         Some(cli::Command::ExportRrd(args)) => commands::export_rrd::run(&args),
+        Some(cli::Command::Export(args)) => commands::export::run(&args),
     }
 }

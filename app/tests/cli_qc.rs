@@ -145,3 +145,49 @@ fn summary_json_carries_the_live_numbers_and_config_equals_the_same_thresholds_w
     assert_eq!(a["config"]["qc_by_source"]["robot_demo"]["quat_tolerance"], 0.1);
     assert_ne!(a["sources"][0]["reliability"], v["sources"][0]["reliability"], "other thresholds, other τ");
 }
+
+#[test]
+fn calibrate_prints_agreement_and_the_threshold_the_labels_ask_for() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("qc-calibrate");
+    let _ = std::fs::remove_dir_all(&dir);
+    let demo = dir.join("demo");
+    assert!(qc_demo(&demo));
+    let toml = demo.join("mixture.toml");
+    let m = acego_loaders::mixture::open_path(&toml).unwrap();
+    let s = acego_session::Session::open(m, &acego_loaders::scan::ScanOptions::default(), &mut |_, _| {});
+    // The static episode labelled keep, the others as the rules judge them.
+    let lines: String = s
+        .episodes()
+        .iter()
+        .filter(|e| e.source == 0)
+        .map(|e| {
+            let label = if e.position == 6 { "keep" } else { s.rule_verdict(e).as_str() };
+            format!(
+                "{}\n",
+                serde_json::json!({"reviewer": "alice", "time": "2026-12-15T10:00:00Z", "source": "ego_demo",
+                    "episode_index": e.position, "fingerprint": acego_session::fingerprint_hex(s.table(), e.row), "label": label})
+            )
+        })
+        .collect();
+    std::fs::write(demo.join("mixture.review.jsonl"), lines).unwrap();
+    let out = qc(&[toml.to_str().unwrap(), "--calibrate"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("calibration against 13 labelled episodes"), "{text}");
+    let static_line = text
+        .lines()
+        .find(|l| l.starts_with("ego_demo") && l.contains(" static "))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(static_line.contains("FP   1"), "{static_line}");
+    assert!(text.contains("suggest [qc.source.ego_demo] static_energy = "), "{text}");
+    assert!(text.contains("flips 1 episode(s), 0 disagreement(s) left"), "{text}");
+}
+
+/// Write the demo to `dir`.
+fn qc_demo(dir: &std::path::Path) -> bool {
+    Command::new(env!("CARGO_BIN_EXE_acego-view"))
+        .args(["demo", "--out", dir.to_str().unwrap()])
+        .status()
+        .unwrap()
+        .success()
+}

@@ -101,3 +101,72 @@ fn report_bad_input_and_lerobot_datasets() {
     let sheet = out.join("episodes/synthetic_bimanual_v30_000000_sheet.png");
     assert!(variance(&sheet) > 50.0, "AV1 frames in the kept sample's contact sheet");
 }
+
+#[test]
+fn reviews_carry_into_the_report_summary_and_gate() {
+    let dir = out_dir("report-review");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(acego(&["demo", "--out", dir.join("demo").to_str().unwrap()]).status.success());
+    let toml = dir.join("demo/mixture.toml");
+    // Fingerprints from the session the commands open.
+    let m = acego_loaders::mixture::open_path(&toml).unwrap();
+    let s = acego_session::Session::open(m, &acego_loaders::scan::ScanOptions::default(), &mut |_, _| {});
+    let fp = |position: usize| {
+        let e = s.episodes().iter().find(|e| e.source == 0 && e.position == position).unwrap();
+        acego_session::fingerprint_hex(s.table(), e.row)
+    };
+    let line = |e: usize, label: &str, note: &str| {
+        serde_json::json!({"reviewer": "alice", "time": "2026-12-15T10:00:00Z", "source": "ego_demo",
+            "episode_index": e, "fingerprint": fp(e), "label": label, "note": note, "tags": ["checked"]})
+        .to_string()
+    };
+    // The spike episode kept on review; a clean one rejected.
+    let text = format!("{}\n{}\n", line(7, "keep", "one-frame glitch"), line(1, "reject", "camera bumped"));
+    std::fs::write(dir.join("demo/mixture.review.jsonl"), text).unwrap();
+    let out = dir.join("report");
+    let run = acego(&[
+        "--headless",
+        "report",
+        toml.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--fail-on",
+        "spike",
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "the reviewer kept the only spike episode: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let ep = |i: u64| {
+        summary["episodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["source"] == "ego_demo" && e["episode_index"] == i)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(
+        (ep(7)["verdict"].as_str(), ep(7)["rule_verdict"].as_str(), ep(7)["verdict_source"].as_str()),
+        (Some("keep"), Some("reject"), Some("review"))
+    );
+    assert_eq!(ep(7)["reasons"][0]["rule"], "spike", "the rule reasons stay");
+    assert_eq!(ep(1)["verdict"], "reject");
+    assert_eq!(summary["sources"][0]["kept"], 4, "4 kept by the rules, +1 on review, −1 on review");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        html.contains("camera bumped") && html.contains("one-frame glitch"),
+        "the reviewers' notes are in the report"
+    );
+    assert!(html.contains("(the verdict comes from the review; the rules said reject)"));
+    let manifest = std::fs::read_to_string(out.join("manifest.jsonl")).unwrap();
+    assert!(manifest.lines().any(|l| l.contains("\"verdict_source\":\"review\"")));
+    // Without the reviews the gate fails on the spike.
+    std::fs::remove_file(dir.join("demo/mixture.review.jsonl")).unwrap();
+    let run = acego(&["qc", toml.to_str().unwrap(), "--fail-on", "spike"]);
+    assert_eq!(run.status.code(), Some(1));
+}

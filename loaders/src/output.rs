@@ -73,6 +73,22 @@ impl TreeWriter {
 
     /// Write one file (a relative `/`-separated path inside the output).
     pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), LoadError> {
+        let path = self.path_of(rel)?;
+        std::fs::write(&path, bytes).map_err(|e| io(&path, &e))
+    }
+
+    /// Put a copy of a file (a hard link where the filesystem allows, else a copy) at `rel`;
+    /// the original is never written to.
+    pub fn add_copy(&mut self, rel: &str, from: &Path) -> Result<(), LoadError> {
+        let path = self.path_of(rel)?;
+        if std::fs::hard_link(from, &path).is_ok() {
+            return Ok(());
+        }
+        std::fs::copy(from, &path).map(|_| ()).map_err(|e| io(from, &e))
+    }
+
+    /// The temporary location of `rel`, with its folder created.
+    fn path_of(&self, rel: &str) -> Result<PathBuf, LoadError> {
         if rel.split('/').any(|p| p == ".." || p.is_empty()) {
             return Err(LoadError::file(rel.to_owned(), "not a relative path inside the output"));
         }
@@ -80,7 +96,7 @@ impl TreeWriter {
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(|e| io(parent, &e))?;
         }
-        std::fs::write(&path, bytes).map_err(|e| io(&path, &e))
+        Ok(path)
     }
 
     /// Mark the folder as acego-view's and swap it in place of `dir`.

@@ -10,6 +10,7 @@
 mod calibration;
 mod document;
 mod episode;
+mod export;
 mod outputs;
 mod review;
 mod thresholds;
@@ -30,6 +31,7 @@ use acego_loaders::scan::{ScanOptions, scan};
 pub use calibration::{OverFlagging, RuleCalibration};
 pub use document::SaveError;
 pub use episode::{Episode, EpisodeRef};
+pub use export::{ExportRequest, Selected, UNIFIED_FEATURES};
 pub use review::{EpisodeReview, Reviews, fingerprint_hex};
 pub use thresholds::{DiffRow, Scope, ThresholdState};
 

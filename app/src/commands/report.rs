@@ -273,8 +273,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             continue;
         }
         let verdict = session.verdict(&e);
-        // Flagged episodes always; a few kept ones per source so reviewers see good data.
-        if verdict == Verdict::Keep {
+        // Flagged and reviewed episodes always; a few kept ones per source so reviewers see
+        // good data.
+        if verdict == Verdict::Keep && session.review_of(e.row).is_none() {
             let n = kept_samples.entry(e.source).or_default();
             if *n >= args.kept_samples {
                 continue;
@@ -314,6 +315,7 @@ fn episode_section(
     let table = session.table();
     let task = table.tasks.get(table.task[e.row] as usize).cloned().unwrap_or_default();
     let _ = write!(html, "<p>“{}” · {:.1} s</p>", esc(&task), table.duration_s[e.row]);
+    html += &review_html(row);
     if !row.reasons.is_empty() {
         html += "<table><tr><th>rule</th><th>value</th><th>threshold</th><th>why</th></tr>";
         for r in &row.reasons {
@@ -351,6 +353,32 @@ fn episode_section(
         }
     }
     Ok(html + "</section>\n")
+}
+
+/// What the reviewers said of an episode: the label in force, a conflict, each reviewer's
+/// label and note, the tags.
+fn review_html(row: &manifest::ManifestRow) -> String {
+    let Some(r) = &row.review else { return String::new() };
+    let mut html = format!(
+        "<p>review: <b class=\"{0}\">{0}</b>{1} (the verdict comes from the {2}; the rules said {3})</p><ul>",
+        r.label.unwrap_or("cleared"),
+        if r.conflict { " — <b class=\"reject\">reviewers disagree</b>" } else { "" },
+        row.verdict_source,
+        row.rule_verdict
+    );
+    for (who, label, note) in &r.reviewers {
+        let _ = write!(
+            html,
+            "<li>{}: {}{}</li>",
+            esc(who),
+            label,
+            if note.is_empty() { String::new() } else { format!(" — {}", esc(note)) }
+        );
+    }
+    if !r.tags.is_empty() {
+        let _ = write!(html, "<li>tags: {}</li>", esc(&r.tags.join(", ")));
+    }
+    html + "</ul>"
 }
 
 fn robot_imgs(session: &Session) -> String {
@@ -405,21 +433,28 @@ fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str)
         );
     }
     let mut table = String::from(
-        "<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>hours</th><th>reasons</th></tr></thead><tbody>",
+        "<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>from</th><th>rules</th><th>hours</th><th>reasons</th><th>review</th></tr></thead><tbody>",
     );
     for r in rows {
         let reasons: Vec<&str> = r.reasons.iter().map(|x| x.rule).collect();
         let link = format!("episodes/{}_{:06}", r.source, r.episode_index);
         let _ = write!(
             table,
-            "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td class=\"{}\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>",
             esc(&r.source),
             esc(&link),
             r.episode_index,
             r.verdict,
             r.verdict,
+            r.verdict_source,
+            r.rule_verdict,
+            r.rule_verdict,
             r.hours,
-            reasons.join(", ")
+            reasons.join(", "),
+            esc(&r.review.as_ref().map_or_else(String::new, |v| {
+                let conflict = if v.conflict { " (conflict)" } else { "" };
+                format!("{}{conflict} {}", v.label.unwrap_or("cleared"), v.tags.join(", "))
+            }))
         );
     }
     table += "</tbody></table>";

@@ -28,3 +28,43 @@ pub fn file_count(dir: &Path) -> usize {
         .map(|p| if p.is_dir() { file_count(&p) } else { 1 })
         .sum()
 }
+
+/// Whether a test that needs something absent here may skip: yes with a message, unless
+/// `ACEGO_STRICT=1` (CI), where every skip is a failure.
+pub fn skip(what: &str) -> bool {
+    if std::env::var("ACEGO_STRICT").is_ok_and(|v| v == "1") {
+        panic!("ACEGO_STRICT=1 and {what}");
+    }
+    eprintln!("skipping: {what}");
+    true
+}
+
+/// A dataset of `../shared/data/lerobot`, or `None` when absent (a failure under ACEGO_STRICT).
+pub fn shared(name: &str) -> Option<std::path::PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
+    if p.exists() {
+        return Some(p);
+    }
+    skip(&format!("../shared/data/lerobot/{name} is absent"));
+    None
+}
+
+/// The Python of a virtual environment with the LeRobot library: `$ACEGO_LEROBOT_PYTHON`,
+/// else `~/.cache/acego-view-lerobot/bin/python` (what tests/lerobot/install.sh makes).
+pub fn lerobot_python() -> Option<std::path::PathBuf> {
+    let candidates = [
+        std::env::var_os("ACEGO_LEROBOT_PYTHON").map(std::path::PathBuf::from),
+        std::env::var_os("HOME")
+            .map(|h| std::path::PathBuf::from(h).join(".cache/acego-view-lerobot/bin/python")),
+    ];
+    let found = candidates.into_iter().flatten().find(|p| {
+        std::process::Command::new(p)
+            .args(["-c", "import lerobot"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    });
+    if found.is_none() {
+        skip("the LeRobot library is not installed (tests/lerobot/install.sh)");
+    }
+    found
+}

@@ -2,6 +2,8 @@
 //! files shared by many episodes). Opening reads metadata only and yields the episode index;
 //! an episode's rows are read on demand (SPEC §3.1).
 
+#[cfg(feature = "native")]
+pub mod export;
 mod info;
 pub mod stats;
 pub mod write;
@@ -114,6 +116,19 @@ impl Dataset {
     /// Position in [`Self::episodes`] of an `episode_index`.
     pub fn position(&self, episode_index: usize) -> Option<usize> {
         self.episodes.binary_search_by_key(&episode_index, |e| e.episode_index).ok()
+    }
+
+    /// The episode's rows as stored (every column, its own arrow types), for writers that
+    /// must keep the columns intact.
+    pub fn read_episode_batches(&self, position: usize) -> Result<Vec<arrow_array::RecordBatch>, LoadError> {
+        let ep = self.episodes.get(position).ok_or_else(|| {
+            LoadError::file(self.source.describe(&self.root), format!("no episode at position {position}"))
+        })?;
+        let rows = match self.info.codebase_version {
+            CodebaseVersion::V3_0 => Some(ep.file_rows.clone()),
+            _ => None,
+        };
+        parquet_io::read_rows(&self.source, &ep.data_path, None, rows)
     }
 
     /// Read the rows of the episode at `position` (all columns, or the named ones), decoding

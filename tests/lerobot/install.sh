@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Install the LeRobot library (the judge of what acego-view writes) in a Python 3.12 venv.
+# Measured here: about 95 s from PyPI and 5.4 GB (torch with CUDA wheels; it runs on CPU).
+# Usage: tests/lerobot/install.sh [VENV]   (default: ~/.cache/acego-view-lerobot)
+# Then: ACEGO_LEROBOT_PYTHON=VENV/bin/python cargo test -p acego-view --test cli_export
+set -euo pipefail
+venv="${1:-$HOME/.cache/acego-view-lerobot}"
+py="$(command -v python3.12 || true)"
+[ -n "$py" ] || py="$(ls -d "$HOME"/.pyenv/versions/3.12*/bin/python3.12 2>/dev/null | head -1)"
+[ -n "$py" ] || { echo "no Python 3.12 found (LeRobot 0.6.1 needs it)"; exit 1; }
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import lerobot" 2>/dev/null; then
+  "$py" -m venv "$venv"
+  "$venv/bin/pip" install -q --disable-pip-version-check 'lerobot[dataset]==0.6.1'
+fi
+"$venv/bin/python" -c "import lerobot, sys; print('lerobot', lerobot.__version__, 'in', sys.prefix)"
