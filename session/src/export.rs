@@ -62,7 +62,7 @@ impl Session {
                         .map(|b| (b.start as usize).min(length)..(b.end as usize).min(length))
                         .filter(|r| !r.is_empty())
                         .collect(),
-                    _ => vec![0..length],
+                    _ => std::iter::once(0..length).collect(),
                 };
                 let columns = if unified { Some(self.unified_columns(e)?) } else { None };
                 for rows in ranges {
