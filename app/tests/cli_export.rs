@@ -93,7 +93,13 @@ fn same_rows(
             (Column::Image { bytes }, Column::Image { bytes: b2 }) => {
                 assert_eq!(&bytes[rows.clone()], &b2[..], "{what}: {name} (frames byte for byte)");
             }
-            (a, b) => assert_eq!(format!("{a:?}").len() > 0, format!("{b:?}").len() > 0, "{what}: {name}"),
+            (Column::Text { values }, Column::Text { values: v2 }) => {
+                assert_eq!(&values[rows.clone()], &v2[..], "{what}: {name}")
+            }
+            (Column::TextList { values }, Column::TextList { values: v2 }) => {
+                assert_eq!(&values[rows.clone()], &v2[..], "{what}: {name}");
+            }
+            (a, b) => panic!("{what}: {name} changed kind: {a:?} vs {b:?}"),
         }
     }
 }
