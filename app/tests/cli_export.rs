@@ -94,7 +94,7 @@ fn same_rows(
                 assert_eq!(&bytes[rows.clone()], &b2[..], "{what}: {name} (frames byte for byte)");
             }
             (Column::Text { values }, Column::Text { values: v2 }) => {
-                assert_eq!(&values[rows.clone()], &v2[..], "{what}: {name}")
+                assert_eq!(&values[rows.clone()], &v2[..], "{what}: {name}");
             }
             (Column::TextList { values }, Column::TextList { values: v2 }) => {
                 assert_eq!(&values[rows.clone()], &v2[..], "{what}: {name}");
