@@ -353,3 +353,42 @@ fn review_keys_write_the_review_file_and_reopening_restores_the_labels() {
     assert_eq!(again.review_of(e(0).row).unwrap().ranges.len(), 1);
     assert!(again.review_of(e(2).row).unwrap().label.is_none(), "cleared");
 }
+
+#[test]
+fn a_calibration_suggestion_applies_with_one_click() {
+    let mut app = demo_app();
+    let s = app.bench.session.as_mut().unwrap();
+    // The reviewer keeps the static episode (6); the rest as the rules judge them.
+    let lines: Vec<acego_loaders::review::ReviewLine> = s
+        .episodes()
+        .iter()
+        .filter(|e| e.source == 0)
+        .map(|e| acego_loaders::review::ReviewLine {
+            reviewer: "alice".into(),
+            time: "2026-12-15T10:00:00Z".into(),
+            source: "ego_demo".into(),
+            episode_index: e.position as u32,
+            fingerprint: acego_session::fingerprint_hex(s.table(), e.row),
+            label: match (e.position, s.rule_verdict(e)) {
+                (6, _) | (_, Verdict::Keep) => acego_loaders::review::Label::Keep,
+                (_, Verdict::Fixup) => acego_loaders::review::Label::Fixup,
+                (_, Verdict::Reject) => acego_loaders::review::Label::Reject,
+            },
+            tags: Vec::new(),
+            note: String::new(),
+            ranges: Vec::new(),
+        })
+        .collect();
+    s.set_reviews(lines);
+    let before = s.thresholds(0).static_energy;
+    let mut h = harness(app);
+    h.run();
+    h.get_by_role_and_label(Role::Button, "apply").scroll_to_me();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "apply").click();
+    h.run();
+    let s = h.state().bench.session.as_ref().unwrap();
+    assert!(s.thresholds(0).static_energy < before, "the suggested τ_static is now the source's override");
+    assert_eq!(s.threshold_state().overrides[0].static_energy, Some(s.thresholds(0).static_energy));
+    assert_eq!(s.thresholds(1).static_energy, before, "other sources keep theirs");
+}

@@ -7,6 +7,7 @@ use acego_core::qc::Verdict;
 use acego_loaders::LoadError;
 #[cfg(feature = "native")]
 use acego_loaders::lerobot::export::Mapped;
+#[cfg(feature = "native")]
 use serde_json::{Value, json};
 
 use crate::Session;
@@ -187,6 +188,7 @@ impl Session {
 }
 
 /// A 64-bit digest of bytes (FNV-1a).
+#[cfg(feature = "native")]
 fn digest(bytes: &[u8]) -> u64 {
     bytes
         .iter()

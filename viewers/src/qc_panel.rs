@@ -246,19 +246,20 @@ fn calibration(ui: &mut egui::Ui, session: &mut Session, scope: &mut QcScope) {
                 percent(c.recall())
             ));
             for sug in &r.suggestions {
-                ui.horizontal(|ui| {
-                    ui.monospace(format!(
-                        "  {}: {:.4} → {:.4} ({} flip, {} disagree)",
+                // Wrapped, so a long line never widens the panel.
+                ui.horizontal_wrapped(|ui| {
+                    if ui.small_button("apply").on_hover_text("write it as this source's override").clicked()
+                    {
+                        apply = Some((r.source, sug.key, sug.suggested));
+                    }
+                    ui.label(format!(
+                        "{}: {:.4} -> {:.4} ({} flip, {} disagree)",
                         sug.key,
                         sug.current,
                         sug.suggested,
                         sug.flips.len(),
                         sug.confusion.disagreements()
                     ));
-                    if ui.small_button("apply").on_hover_text("write it as this source's override").clicked()
-                    {
-                        apply = Some((r.source, sug.key, sug.suggested));
-                    }
                 });
             }
         }

@@ -208,6 +208,7 @@ impl WebApp {
             "frame": b.episode.as_ref().map(|_| b.playback.frame),
             "shown": self.browser.shown,
             "episodes": b.session.as_ref().map(|s| s.episodes().len()),
+            "reviews": b.session.as_ref().map(|s| s.reviews().labelled()),
             "messages": b.messages,
             "frame_cpu_ms": cpu_s.map(|s| (s * 1000.0).round()),
             "renderer": self.renderer,

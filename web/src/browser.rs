@@ -109,6 +109,10 @@ impl Platform for Browser {
                 page::open_url("");
             }
         });
+        if ui.button("Copy link").on_hover_text("a link to this episode, frame and view").clicked() {
+            let link = page::href_with_fragment(&bench.link().fragment());
+            ui.ctx().copy_text(link);
+        }
         ui.menu_button("Reviews", |ui| {
             ui.label("labels are kept in this browser; drop a .review.jsonl on the page to merge one");
             if ui.button("Download review file").clicked() {
@@ -127,10 +131,6 @@ impl Platform for Browser {
                 }
             }
         });
-        if ui.button("Copy link").on_hover_text("a link to this episode, frame and view").clicked() {
-            let link = page::href_with_fragment(&bench.link().fragment());
-            ui.ctx().copy_text(link);
-        }
     }
 
     fn frame(

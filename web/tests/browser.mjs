@@ -154,6 +154,21 @@ try {
   await page.waitForTimeout(500);
   const copied = await page.evaluate(() => navigator.clipboard.readText());
   check(copied === `${base}/index.html#source=ego_demo&episode=7&frame=13&view=heatmap`, `Copy link copies the deep link (${copied})`);
+  // Review mode: K keeps the episode; the label lives in the browser and survives a reload.
+  await page.mouse.click(740, 300);
+  await page.keyboard.press("k");
+  await page.waitForTimeout(1500);
+  s = await state();
+  const stored = await page.evaluate(() => Object.keys(localStorage).filter((k) => k.startsWith("acego-review:")).map((k) => localStorage.getItem(k)).join(""));
+  check(s && s.reviews === 1 && stored.includes('"label":"keep"') && stored.includes('"episode_index":7'), `K labels the episode, kept in the browser (${s && s.reviews}; ${stored.trim().split("\n").length} line)`);
+  await page.reload();
+  s = await shows("ego_demo", 7, 13, 120000);
+  check(s && s.reviews === 1, `after a reload the label is back (${s && s.reviews})`);
+  await page.mouse.click(740, 300);
+  await page.keyboard.press("c");
+  await page.waitForTimeout(1000);
+  s = await state();
+  check(s && s.reviews === 0, `C clears it again (${s && s.reviews})`);
 
   if (haveData) {
     // 3. LeRobot-written datasets over HTTP (range requests, no folder listings), AV1 video
