@@ -199,7 +199,9 @@ fn the_demo_exports_with_unified_columns_and_reopens_with_the_same_rows_and_rule
     assert!(out.join("ego_demo/meta/acego.json").exists());
     // The demo's source folders are untouched: exporting never writes there.
     assert!(std::fs::read_dir(dir.join("demo/ego_demo")).unwrap().count() == 2);
-    // The LeRobot library reads the export, frame by frame.
+    // The LeRobot library reads the demo and the export, frame by frame.
+    lerobot_frames(&dir.join("demo/ego_demo"));
+    lerobot_frames(&dir.join("demo/robot_demo"));
     lerobot_frames(&out.join("ego_demo"));
     lerobot_frames(&out.join("robot_demo"));
 }
