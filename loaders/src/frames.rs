@@ -3,7 +3,8 @@
 //! through [`crate::video`]. Rows are matched to video frames by presentation time
 //! (`from_timestamp` + the row's `timestamp`, nearest PTS), never by uniform spacing.
 
-use std::collections::HashMap;
+#[cfg(feature = "native")]
+use std::sync::Arc;
 
 use crate::columns::Column;
 use crate::error::LoadError;
@@ -33,13 +34,20 @@ pub struct CameraFrame {
     pub time_s: f64,
 }
 
-/// Opens and keeps video streams between frame requests (the GOP caches live in them).
+/// At most this many video streams stay open (each holds its index and a GOP cache); the
+/// least recently used closes first.
+pub const MAX_OPEN_STREAMS: usize = 8;
+
+/// Opens and keeps video streams between frame requests (the GOP caches live in them), keyed
+/// by the byte source and the path in it, so equal relative paths of two datasets stay apart
+/// (a stream holds its source, so the source's address stays its own while the entry lives).
 #[derive(Debug, Default)]
 pub struct FrameReader {
+    /// Least recently used first.
     #[cfg(feature = "native")]
-    streams: HashMap<String, crate::video::VideoStream>,
+    streams: Vec<((usize, String), crate::video::VideoStream)>,
     #[cfg(not(feature = "native"))]
-    streams: HashMap<String, ()>,
+    streams: Vec<()>,
 }
 
 fn row_timestamp(episode: &LoadedEpisode, row: usize) -> f64 {
@@ -120,11 +128,16 @@ impl FrameReader {
     #[cfg(feature = "native")]
     fn stream(&mut self, source: &Source, path: &str) -> Result<&mut crate::video::VideoStream, LoadError> {
         let ds = source.dataset.as_ref().map_err(Clone::clone)?;
-        if !self.streams.contains_key(path) {
-            let stream = crate::video::VideoStream::open(ds.source().as_ref(), path)?;
-            self.streams.insert(path.to_owned(), stream);
+        let key = (Arc::as_ptr(ds.source()).cast::<()>() as usize, path.to_owned());
+        let entry = match self.streams.iter().position(|(k, _)| *k == key) {
+            Some(i) => self.streams.remove(i),
+            None => (key, crate::video::VideoStream::open(ds.source().clone(), path)?),
+        };
+        if self.streams.len() >= MAX_OPEN_STREAMS {
+            self.streams.remove(0);
         }
-        Ok(self.streams.get_mut(path).expect("inserted above"))
+        self.streams.push(entry);
+        Ok(&mut self.streams.last_mut().expect("pushed above").1)
     }
 
     #[cfg(feature = "native")]

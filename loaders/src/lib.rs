@@ -3,7 +3,7 @@
 //! the robot registry with URDFs and meshes; and the writer of the built-in demo mixture.
 //!
 //! Parsing goes through [`bytes_source::ByteSource`], never `std::fs`, so everything but the
-//! `native` pieces (local files, ffmpeg) builds for wasm32.
+//! `native` pieces (local files, video decoding) builds for wasm32.
 
 pub mod bytes_source;
 pub mod columns;

@@ -95,6 +95,28 @@ fn missing_and_corrupt_videos_fail_only_their_episode() {
 }
 
 #[test]
+fn one_reader_keeps_equal_paths_of_two_datasets_apart() {
+    let Some(dir) = shared("synthetic_bimanual_v21") else { return };
+    let a = memory_copy(&dir);
+    let mut b = a.clone();
+    let ep1 = "videos/chunk-000/observation.images.cam_high/episode_000001.mp4";
+    let ep2 = "videos/chunk-000/observation.images.cam_high/episode_000002.mp4";
+    b.insert(ep1, a.files().find(|(p, _)| *p == ep2).unwrap().1.to_vec());
+    let (ma, mb) = (
+        Mixture::open_folder(Arc::new(a), "", "a").unwrap(),
+        Mixture::open_folder(Arc::new(b), "", "b").unwrap(),
+    );
+    let (sa, sb) = (&ma.sources[0], &mb.sources[0]);
+    let mut reader = FrameReader::new();
+    let fa = reader.frame(sa, &sa.load_episode(1).unwrap(), CAM, 10).unwrap();
+    let fb = reader.frame(sb, &sb.load_episode(1).unwrap(), CAM, 10).unwrap();
+    assert_eq!(reader.open_streams(), 2);
+    assert!(mean_abs_diff(&fa.image.rgb, &fb.image.rgb) > 5.0, "source b got source a's cached frame");
+    let alone = FrameReader::new().frame(sb, &sb.load_episode(1).unwrap(), CAM, 10).unwrap();
+    assert_eq!(fb, alone);
+}
+
+#[test]
 fn mixture_keys_are_a_contract() {
     let parse = |text: &str| acego_loaders::config::MixtureConfig::parse("mix.toml", text);
     let source = "[[source]]\nname = \"a\"\nkind = \"robot\"\npath = \"a\"\n";

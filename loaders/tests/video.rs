@@ -3,6 +3,7 @@
 //! input, and the `sync` report.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::video::{SyncReport, VideoFrame, VideoStream, sync_report};
@@ -69,12 +70,10 @@ fn shuffled(n: usize, seed: u64) -> Vec<usize> {
 #[test]
 fn av1_v21_episode_frames() {
     let Some(root) = lerobot_root() else { return };
-    let src = LocalSource::new(root.join("synthetic_bimanual_v21"));
-    let mut v = VideoStream::open(&src, V21_EP1).unwrap();
+    let src: Arc<dyn ByteSource> = Arc::new(LocalSource::new(root.join("synthetic_bimanual_v21")));
+    let mut v = VideoStream::open(src, V21_EP1).unwrap();
     assert_eq!(v.codec_name(), "av1");
     assert_eq!((v.width(), v.height()), (320, 240));
-    // A local file is read in place, not copied.
-    assert_eq!(v.opened_path(), Path::new(&src.describe(V21_EP1)));
 
     let times = v.presentation_times_s().to_vec();
     assert_eq!(times.len(), 157);
@@ -108,31 +107,28 @@ fn av1_v21_episode_frames() {
 }
 
 #[test]
-fn av1_memory_source_goes_through_a_removed_temp_file() {
+fn av1_memory_source_decodes_as_the_local_file() {
     let Some(root) = lerobot_root() else { return };
     let local = LocalSource::new(root.join("synthetic_bimanual_v21"));
     let mut mem = MemorySource::new();
     mem.insert(V21_EP1, local.read_all(V21_EP1).unwrap());
 
-    let mut a = VideoStream::open(&local, V21_EP1).unwrap();
-    let mut b = VideoStream::open(&mem, V21_EP1).unwrap();
-    let temp = b.opened_path().to_path_buf();
-    assert!(temp.starts_with(std::env::temp_dir()), "{}", temp.display());
-    assert!(temp.is_file());
+    let mut a = VideoStream::open(Arc::new(local), V21_EP1).unwrap();
+    let mut b = VideoStream::open(Arc::new(mem), V21_EP1).unwrap();
     assert_eq!(b.file(), V21_EP1);
     assert_eq!(a.presentation_times_s(), b.presentation_times_s());
-    assert_eq!(a.frame_at(2.0).unwrap(), b.frame_at(2.0).unwrap());
-    drop(b);
-    assert!(!temp.exists(), "temporary copy {} left behind", temp.display());
+    for t in [0.0, 2.0, 5.2] {
+        assert_eq!(a.frame_at(t).unwrap(), b.frame_at(t).unwrap());
+    }
 }
 
 #[test]
 fn av1_v30_shared_file_sync_and_content() {
     let Some(root) = lerobot_root() else { return };
-    let v30 = LocalSource::new(root.join("synthetic_bimanual_v30"));
-    let v21 = LocalSource::new(root.join("synthetic_bimanual_v21"));
-    let mut shared = VideoStream::open(&v30, V30_FILE).unwrap();
-    let mut ep1 = VideoStream::open(&v21, V21_EP1).unwrap();
+    let v30 = Arc::new(LocalSource::new(root.join("synthetic_bimanual_v30")));
+    let v21 = Arc::new(LocalSource::new(root.join("synthetic_bimanual_v21")));
+    let mut shared = VideoStream::open(v30, V30_FILE).unwrap();
+    let mut ep1 = VideoStream::open(v21, V21_EP1).unwrap();
     assert_eq!(shared.presentation_times_s().len(), 471);
 
     // Episode 1: from_timestamp 5.0, 157 rows at k/30.
@@ -169,6 +165,47 @@ fn av1_v30_shared_file_sync_and_content() {
     }
 }
 
+/// The 640x480 AV1 clip's pattern (tests/data/README.md) in RGB, BT.601 limited range:
+/// luma `20 + 6n` above row 240, `16 + (x + 4n) mod 220` below; chroma planes (half size)
+/// `cb = 128 + (xc - 320) / 8`, `cr = 128 + (yc - 240) / 8`.
+fn av1_clip_expected(n: usize, x: usize, y: usize) -> [f64; 3] {
+    let luma = if y < 240 { 20.0 + 6.0 * n as f64 } else { 16.0 + ((x + 4 * n) % 220) as f64 };
+    let (cb, cr) = (128.0 + ((x / 2) as f64 - 320.0) / 8.0, 128.0 + ((y / 2) as f64 - 240.0) / 8.0);
+    let (l, u, v) =
+        ((luma - 16.0) * 255.0 / 219.0, (cb - 128.0) * 255.0 / 224.0, (cr - 128.0) * 255.0 / 224.0);
+    [l + 1.402 * v, l - 0.344136 * u - 0.714136 * v, l + 1.772 * u].map(|c| c.clamp(0.0, 255.0))
+}
+
+fn av1_clip_error(f: &VideoFrame, n: usize) -> f64 {
+    let w = f.width as usize;
+    let mut sum = 0.0;
+    for (i, px) in f.rgb.chunks_exact(3).enumerate() {
+        let e = av1_clip_expected(n, i % w, i / w);
+        sum += px.iter().zip(e).map(|(&v, e)| (f64::from(v) - e).abs()).sum::<f64>();
+    }
+    sum / f.rgb.len() as f64
+}
+
+#[test]
+fn av1_640x480_clip_matches_its_pattern() {
+    let mut v = VideoStream::open(Arc::new(LocalSource::new(data_dir())), "av1_640x480.mp4").unwrap();
+    assert_eq!((v.codec_name(), v.width(), v.height()), ("av1", 640, 480));
+    let times = v.presentation_times_s().to_vec();
+    assert_eq!(times.len(), 30);
+    assert_eq!(v.keyframe_times_s().len(), 15, "GOP 2 as LeRobot writes it");
+    for n in [0, 1, 14, 29] {
+        let f = v.frame_at(times[n]).unwrap();
+        assert_rgb_frame(&f, 640, 480);
+        assert!((f.pts_s - n as f64 / FPS).abs() < 1e-9);
+        let e = av1_clip_error(&f, n);
+        // Measured 0.4..0.9 from the pattern, 4.7..8.1 from the neighbour.
+        assert!(e < 1.5, "frame {n} is {e} from its pattern");
+        // The pattern tells frames apart: a neighbour's is far off.
+        let other = if n == 0 { 1 } else { n - 1 };
+        assert!(av1_clip_error(&f, other) > 3.0, "frame {n} also matches frame {other}");
+    }
+}
+
 // ---------------------------------------------------------------- H.264 with B-frames
 
 /// The clip's pattern (tests/data/README.md): luma `20 + 7n` in the top half; in the bottom
@@ -197,7 +234,7 @@ fn clip_pattern_error(f: &VideoFrame, n: usize) -> f64 {
 }
 
 fn open_clip() -> VideoStream {
-    VideoStream::open(&LocalSource::new(data_dir()), CLIP).unwrap()
+    VideoStream::open(Arc::new(LocalSource::new(data_dir())), CLIP).unwrap()
 }
 
 #[test]
@@ -270,7 +307,8 @@ fn gop_cache_decodes_each_gop_once() {
     assert_eq!(v.gop_decodes(), 3);
 
     let Some(root) = lerobot_root() else { return };
-    let mut v = VideoStream::open(&LocalSource::new(root.join("synthetic_bimanual_v21")), V21_EP1).unwrap();
+    let mut v =
+        VideoStream::open(Arc::new(LocalSource::new(root.join("synthetic_bimanual_v21"))), V21_EP1).unwrap();
     let times = v.presentation_times_s().to_vec();
     for &t in &times {
         v.frame_at(t).unwrap();
@@ -303,10 +341,9 @@ fn h264_bframes_match_ffmpeg_cli_pngs() {
 
 #[test]
 fn missing_file_is_an_error_naming_it() {
-    let src = LocalSource::new(data_dir());
-    let err = VideoStream::open(&src, "no_such_video.mp4").unwrap_err();
+    let err = VideoStream::open(Arc::new(LocalSource::new(data_dir())), "no_such_video.mp4").unwrap_err();
     assert_names(&err, "no_such_video.mp4");
-    let err = VideoStream::open(&MemorySource::new(), "videos/missing.mp4").unwrap_err();
+    let err = VideoStream::open(Arc::new(MemorySource::new()), "videos/missing.mp4").unwrap_err();
     assert_names(&err, "videos/missing.mp4");
 }
 
@@ -328,12 +365,12 @@ fn truncated_mp4_is_an_error_naming_it() {
     for (full, name) in cases {
         let bytes = std::fs::read(&full).unwrap();
         std::fs::write(dir.join(name), &bytes[..bytes.len() * 3 / 10]).unwrap();
-        let err = VideoStream::open(&LocalSource::new(&dir), name).unwrap_err();
+        let err = VideoStream::open(Arc::new(LocalSource::new(&dir)), name).unwrap_err();
         assert_names(&err, name);
-        // Through the temp-file path too.
+        // From memory too.
         let mut mem = MemorySource::new();
         mem.insert(name, bytes[..bytes.len() * 3 / 10].to_vec());
-        assert_names(&VideoStream::open(&mem, name).unwrap_err(), name);
+        assert_names(&VideoStream::open(Arc::new(mem), name).unwrap_err(), name);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -354,13 +391,13 @@ fn garbage_and_audio_only_are_errors_naming_them() {
     let mut fake = b"\0\0\0\x20ftypisom\0\0\x02\0isomiso2avc1mp41".to_vec();
     fake.extend_from_slice(&garbage[..5000]);
     std::fs::write(dir.join("fake_header.mp4"), &fake).unwrap();
-    let local = LocalSource::new(&dir);
+    let local: Arc<dyn ByteSource> = Arc::new(LocalSource::new(&dir));
     for name in ["garbage.mp4", "empty.mp4", "fake_header.mp4"] {
-        assert_names(&VideoStream::open(&local, name).unwrap_err(), name);
+        assert_names(&VideoStream::open(local.clone(), name).unwrap_err(), name);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 
-    let err = VideoStream::open(&LocalSource::new(data_dir()), "audio_only.mp4").unwrap_err();
+    let err = VideoStream::open(Arc::new(LocalSource::new(data_dir())), "audio_only.mp4").unwrap_err();
     assert_names(&err, "audio_only.mp4");
     assert!(err.to_string().contains("no video stream"), "{err}");
 }
@@ -397,10 +434,10 @@ fn sync_report_hand_computed() {
 #[ignore = "timing, not a check"]
 fn decode_speed() {
     let Some(root) = lerobot_root() else { return };
-    let src = LocalSource::new(root.join("synthetic_bimanual_v30"));
+    let src: Arc<dyn ByteSource> = Arc::new(LocalSource::new(root.join("synthetic_bimanual_v30")));
     for pass in 0..3 {
         let start = std::time::Instant::now();
-        let mut v = VideoStream::open(&src, V30_FILE).unwrap();
+        let mut v = VideoStream::open(src.clone(), V30_FILE).unwrap();
         let times = v.presentation_times_s().to_vec();
         for &t in &times {
             v.frame_at(t).unwrap();

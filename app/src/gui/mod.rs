@@ -1,5 +1,5 @@
 //! The native window: eframe on wgpu around the shared [`Workbench`], with what only a
-//! desktop has — local files, the file dialog, ffmpeg video decoding, saving beside the data.
+//! desktop has — local files, the file dialog, native video decoding, saving beside the data.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

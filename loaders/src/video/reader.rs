@@ -1,0 +1,65 @@
+//! `Read + Seek` over a [`ByteSource`] file, for the mp4 demuxer: it reads only the boxes it
+//! parses and seeks past `mdat`, so the reads go through a small read-ahead block instead of
+//! fetching the whole file (which for a remote source would be the whole video).
+
+use std::io::{self, Read, Seek, SeekFrom};
+
+use crate::bytes_source::ByteSource;
+
+/// Bytes fetched per read (one range request for HTTP sources).
+const BLOCK: u64 = 256 << 10;
+
+#[derive(Debug)]
+pub(super) struct SourceReader<'a> {
+    source: &'a dyn ByteSource,
+    path: &'a str,
+    len: u64,
+    pos: u64,
+    block_start: u64,
+    block: Vec<u8>,
+}
+
+impl<'a> SourceReader<'a> {
+    pub(super) fn new(source: &'a dyn ByteSource, path: &'a str, len: u64) -> Self {
+        SourceReader { source, path, len, pos: 0, block_start: 0, block: Vec::new() }
+    }
+}
+
+impl Read for SourceReader<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        if self.pos >= self.len || buf.is_empty() {
+            return Ok(0);
+        }
+        let block_end = self.block_start + self.block.len() as u64;
+        if !(self.block_start..block_end).contains(&self.pos) {
+            // Large reads (a big `moov`) go straight through; small ones fill a block.
+            let want = (buf.len() as u64).max(BLOCK).min(self.len - self.pos);
+            self.block = self
+                .source
+                .read_range(self.path, self.pos..self.pos + want)
+                .map_err(|e| io::Error::other(e.to_string()))?;
+            self.block_start = self.pos;
+            if self.block.is_empty() {
+                return Ok(0);
+            }
+        }
+        let offset = (self.pos - self.block_start) as usize;
+        let n = buf.len().min(self.block.len() - offset);
+        buf[..n].copy_from_slice(&self.block[offset..offset + n]);
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+impl Seek for SourceReader<'_> {
+    fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
+        let target = match to {
+            SeekFrom::Start(p) => Some(p),
+            SeekFrom::End(d) => self.len.checked_add_signed(d),
+            SeekFrom::Current(d) => self.pos.checked_add_signed(d),
+        };
+        self.pos =
+            target.ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "seek before the start"))?;
+        Ok(self.pos)
+    }
+}
