@@ -60,9 +60,11 @@ fn rerun_verify(path: &Path) {
             Ok(out) => {
                 assert!(out.status.success(), "rerun rrd {cmd}: {}", String::from_utf8_lossy(&out.stderr));
             }
-            Err(_) => eprintln!(
-                "skipping `rerun rrd {cmd}`: the Rerun CLI is not installed (pip install rerun-sdk==0.36.3)"
-            ),
+            Err(_) => {
+                common::skip(&format!(
+                    "`rerun rrd {cmd}` cannot run: the Rerun CLI is not installed (pip install rerun-sdk==0.36.3)"
+                ));
+            }
         }
     }
 }
@@ -133,9 +135,88 @@ fn lerobot_export_reads_back() {
     let run = acego(&["export-rrd", dir, "--out", out.to_str().unwrap(), "--episodes", "1"]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let rows = read_back(&out);
-    // Episode 1 has 157 frames of AV1 video, decoded and logged as RGB.
+    // Episode 1 has 157 frames of AV1 video: a frame reference per row, the mp4 once.
     assert_eq!(rows["/synthetic_bimanual_v21/episode_000001/camera/image"], 157);
+    let asset = "/synthetic_bimanual_v21/videos/chunk-000/observation.images.cam_high/episode_000001.mp4";
+    assert_eq!(rows[asset], 1);
+    assert!(!rows.keys().any(|k| k.contains("episode_000000")), "only the requested episode");
     assert!(rows.contains_key("/synthetic_bimanual_v21/episode_000001/qc"));
+    rerun_verify(&out);
+}
+
+/// Every value of one component at `entity`, row by row.
+fn components<C: re_sdk_types::Component + Clone>(
+    path: &Path,
+    entity: &str,
+    id: re_sdk_types::ComponentIdentifier,
+) -> Vec<C> {
+    chunks(path)
+        .iter()
+        .filter(|c| c.entity_path().to_string() == entity)
+        .flat_map(|c| c.iter_component::<C>(id).flat_map(|v| v.to_vec()).collect::<Vec<_>>())
+        .collect()
+}
+
+#[test]
+fn videos_stay_encoded_once_per_file() {
+    use re_sdk_types::archetypes::{AssetVideo, VideoFrameReference};
+    use re_sdk_types::components::{Blob, EntityPath, VideoTimestamp};
+    let Some(v30) = common::shared("synthetic_bimanual_v30") else { return };
+    let shared = v30.parent().unwrap().canonicalize().unwrap();
+    // Both LeRobot datasets by absolute path, from a mixture file elsewhere.
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("rrd-video");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut toml = String::new();
+    for v in ["v21", "v30"] {
+        let root = shared.join(format!("synthetic_bimanual_{v}"));
+        toml += &format!(
+            "[[source]]\nname = \"{v}\"\nkind = \"robot\"\npath = {:?}\n\n",
+            root.display().to_string()
+        );
+    }
+    std::fs::write(dir.join("mix.toml"), toml).unwrap();
+    let out = dir.join("mix.rrd");
+    let run = acego(&["export-rrd", dir.join("mix.toml").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("exported 6 episodes"));
+
+    // The size: the mp4 bytes plus a little (measured 1.02 on these 6 episodes).
+    let mut video_bytes = 0;
+    for v in ["v21", "v30"] {
+        common::walk(&shared.join(format!("synthetic_bimanual_{v}/videos")), &mut |p| {
+            video_bytes += std::fs::metadata(p).unwrap().len();
+        });
+    }
+    let size = std::fs::metadata(&out).unwrap().len();
+    let ratio = size as f64 / video_bytes as f64;
+    println!("rrd {size} bytes for {video_bytes} bytes of mp4: ratio {ratio:.3}");
+    assert!((1.0..1.1).contains(&ratio), "ratio {ratio}");
+
+    // The shared v3.0 file is logged once, byte for byte.
+    let rows = read_back(&out);
+    let file = "videos/observation.images.cam_high/chunk-000/file-000.mp4";
+    let asset = format!("/v30/{file}");
+    assert_eq!(rows.keys().filter(|k| k.starts_with("/v30/videos/")).count(), 1, "{rows:?}");
+    let blobs: Vec<Blob> = components(&out, &asset, AssetVideo::descriptor_blob().component);
+    let original = std::fs::read(shared.join("synthetic_bimanual_v30").join(file)).unwrap();
+    assert_eq!(blobs.len(), 1);
+    assert_eq!(blobs[0].0.0.as_ref(), original.as_slice());
+
+    // Episode 1 starts 5 s into the file: its rows reference the frames at 5 + k/30 s.
+    let image = "/v30/episode_000001/camera/image";
+    let stamps: Vec<VideoTimestamp> =
+        components(&out, image, VideoFrameReference::descriptor_timestamp().component);
+    assert_eq!(stamps.len(), 157);
+    let mut got: Vec<i64> = stamps.iter().map(|t| t.0.0).collect();
+    got.sort_unstable();
+    for (k, ns) in got.iter().enumerate() {
+        let want = ((5.0 + k as f64 / 30.0) * 1e9).round() as i64;
+        assert!((ns - want).abs() < 1_000, "row {k}: {ns} ns, want {want}");
+    }
+    let refs: Vec<EntityPath> =
+        components(&out, image, VideoFrameReference::descriptor_video_reference().component);
+    let names: BTreeSet<&str> = refs.iter().map(|r| r.0.0.as_str().trim_start_matches('/')).collect();
+    assert_eq!((refs.len(), names), (157, BTreeSet::from([&asset[1..]])));
     rerun_verify(&out);
 }
 

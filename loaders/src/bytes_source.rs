@@ -51,6 +51,19 @@ pub trait ByteSource: Send + Sync + std::fmt::Debug {
     fn describe(&self, path: &str) -> String {
         path.to_owned()
     }
+
+    /// The tree at an absolute location a config names (`path = "/data/ego"`), for sources
+    /// on a filesystem; `None` where an absolute path means nothing (memory, HTTP).
+    fn absolute(&self, _path: &str) -> Option<Arc<dyn ByteSource>> {
+        None
+    }
+}
+
+/// `/data/x`, `C:\data\x` or `C:/data/x`: a path that does not hang off the config's folder.
+pub fn is_absolute(path: &str) -> bool {
+    let b = path.as_bytes();
+    path.starts_with('/')
+        || (b.len() > 2 && b[0].is_ascii_alphabetic() && b[1] == b':' && matches!(b[2], b'/' | b'\\'))
 }
 
 /// Join `/`-separated path pieces, refusing `..` that would climb out of the root.
@@ -237,6 +250,10 @@ mod local {
 
         fn describe(&self, path: &str) -> String {
             self.full(path).display().to_string()
+        }
+
+        fn absolute(&self, path: &str) -> Option<std::sync::Arc<dyn ByteSource>> {
+            Path::new(path).is_absolute().then(|| std::sync::Arc::new(LocalSource::new(path)) as _)
         }
     }
 }

@@ -6,9 +6,11 @@ use std::sync::Arc;
 
 use acego_core::camera::{CameraModel, Distortion, Intrinsics};
 
-use crate::bytes_source::{ByteSource, join, parent};
+use crate::bytes_source::{ByteSource, is_absolute, join, parent};
 use crate::columns::EpisodeColumns;
-use crate::config::{CameraConfig, DistortionModel, MixtureConfig, SourceConfig, SourceKind};
+use crate::config::{
+    CameraConfig, DistortionModel, KeyPart, MixtureConfig, SourceConfig, SourceKind, key_line,
+};
 use crate::error::LoadError;
 use crate::layout::{self, EpisodeActions, Layout};
 use crate::lerobot::{Dataset, EpisodeMeta};
@@ -124,9 +126,20 @@ impl Mixture {
         let base = parent(config_path).to_owned();
         let registry = Registry::new_in_file(&file, config.robots.clone())?;
         let mut sources = Vec::new();
-        for sc in &config.sources {
-            let root = join(&base, &sc.path)?;
-            let mut source = Source::open(files.clone(), &root, sc.clone());
+        for (i, sc) in config.sources.iter().enumerate() {
+            let mut source = if !is_absolute(&sc.path) {
+                Source::open(files.clone(), &join(&base, &sc.path)?, sc.clone())
+            } else if let Some(tree) = files.absolute(&sc.path) {
+                Source::open(tree, "", sc.clone())
+            } else {
+                let key = [KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key("path".into())];
+                let at = key_line(&text, &key).map(|l| format!(" (line {l})")).unwrap_or_default();
+                let why = format!(
+                    "an absolute path works only in a mixture file on disk; make it relative to the file{at}"
+                );
+                let field: String = key.iter().map(ToString::to_string).collect::<Vec<_>>().join(".");
+                Source::with_dataset(Err(LoadError::field(&file, field, why)), sc.clone())
+            };
             if let Some(id) = &sc.robot
                 && registry.lookup(id).is_none()
             {

@@ -1,18 +1,27 @@
 //! `acego-view export-rrd [PATH] --out FILE.rrd`: episodes with their QC verdicts and
 //! reliability weights as a Rerun recording (re_sdk 0.36), on `frame_index` and `time`
 //! timelines. Unreadable episodes are skipped with a warning; the file is written atomically.
+//!
+//! Video cameras stay encoded: each mp4 an exported episode uses is logged once, as it is
+//! stored, as a static `AssetVideo` (a v3.0 file shared by many episodes is logged once), and
+//! every row gets a `VideoFrameReference` to its frame's presentation time. So the recording
+//! is about the size of the video it carries plus the scalars; `image` features are logged
+//! as their PNG/JPEG bytes.
 
+use std::collections::HashMap;
 use std::process::ExitCode;
 
 use acego_core::action::{ACTION_DIM, Arm, channel_name};
-use acego_loaders::frames::FrameReader;
+use acego_loaders::frames::{FrameLocation, locate};
+use acego_loaders::mixture::Source;
 use acego_loaders::scan::ScanOptions;
 use acego_session::Episode;
 use anyhow::Context;
 use re_sdk_types::archetypes::{
-    EncodedImage, Image, LineStrips3D, Mesh3D, Pinhole, Points2D, Points3D, Scalars, TextDocument,
-    Transform3D,
+    AssetVideo, EncodedImage, LineStrips3D, Mesh3D, Pinhole, Points2D, Points3D, Scalars, TextDocument,
+    Transform3D, VideoFrameReference,
 };
+use re_sdk_types::components::{MediaType, VideoTimestamp};
 
 use crate::cli::ExportRrdArgs;
 use crate::commands::qc::check;
@@ -30,7 +39,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
         .save(&tmp)
         .with_context(|| format!("{}", tmp.display()))?;
-    let mut frames = FrameReader::new();
+    let mut videos = Videos::default();
     let mut exported = 0;
     for &e in session.episodes() {
         let source = session.source_name(e.source).to_owned();
@@ -93,7 +102,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
                 timestamps.as_ref().and_then(|v| v.get(t).copied()).unwrap_or(t as f64 / data.fps_hz),
             );
             if let Some(camera) = data.main_camera.clone().or_else(|| data.cameras.first().cloned()) {
-                log_frame(&rec, &format!("{base}/camera/image"), &mut frames, src, &data, &camera, t)?;
+                log_frame(&rec, &format!("{base}/camera/image"), &mut videos, src, &data, &camera, t)?;
             }
             if let Some(actions) = data.actions() {
                 let a = &actions[t];
@@ -139,23 +148,67 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
 fn log_frame(
     rec: &re_sdk::RecordingStream,
     path: &str,
-    frames: &mut FrameReader,
-    source: &acego_loaders::mixture::Source,
+    videos: &mut Videos,
+    source: &Source,
     data: &Episode,
     camera: &str,
     t: usize,
 ) -> anyhow::Result<()> {
-    // Image features are logged as they are stored (PNG/JPEG); video frames decoded to RGB.
     if let Some(acego_loaders::columns::Column::Image { bytes }) = data.loaded.columns.get(camera) {
         if let Some(Some(b)) = bytes.get(t) {
             rec.log(path, &EncodedImage::from_file_contents(b.clone()))?;
         }
         return Ok(());
     }
-    if let Ok(f) = frames.frame(source, &data.loaded, camera, t) {
-        rec.log(path, &Image::from_rgb24(f.image.rgb, [f.image.width, f.image.height]))?;
+    let Ok(FrameLocation::Video { path: file, time_s }) = locate(source, &data.loaded, camera, t) else {
+        return Ok(());
+    };
+    let Some(video) = videos.get(rec, source, &file) else { return Ok(()) };
+    if let Some(i) = acego_loaders::video::nearest_index(&video.times_s, time_s) {
+        let frame = VideoFrameReference::new(VideoTimestamp::from_nanos(video.times_ns[i]))
+            .with_video_reference(video.entity.as_str());
+        rec.log(path, &frame)?;
     }
     Ok(())
+}
+
+/// The mp4 files logged so far, by source and path; `None` for one that could not be read
+/// (warned about once).
+#[derive(Default)]
+struct Videos {
+    logged: HashMap<(String, String), Option<LoggedVideo>>,
+}
+
+struct LoggedVideo {
+    entity: String,
+    /// The frames' presentation times as Rerun reads them from the mp4.
+    times_ns: Vec<i64>,
+    times_s: Vec<f64>,
+}
+
+impl Videos {
+    fn get(&mut self, rec: &re_sdk::RecordingStream, source: &Source, file: &str) -> Option<&LoggedVideo> {
+        self.logged
+            .entry((source.config.name.clone(), file.to_owned()))
+            .or_insert_with(|| {
+                log_video(rec, source, file)
+                    .map_err(|e| eprintln!("warning: {}: video not exported: {e:#}", source.config.name))
+                    .ok()
+            })
+            .as_ref()
+    }
+}
+
+/// Log one mp4 as a static asset at `/{source}/{file}`.
+fn log_video(rec: &re_sdk::RecordingStream, source: &Source, file: &str) -> anyhow::Result<LoggedVideo> {
+    let ds = source.dataset.as_ref().map_err(Clone::clone)?;
+    let bytes = ds.source().read_all(file)?;
+    let asset = AssetVideo::from_file_contents(bytes, Some(MediaType::mp4()));
+    let times_ns = asset.read_frame_timestamps_nanos().with_context(|| ds.source().describe(file))?;
+    let entity = format!("{}/{file}", source.config.name);
+    rec.log_static(entity.as_str(), &asset)?;
+    let times_s = times_ns.iter().map(|&ns| ns as f64 * 1e-9).collect();
+    Ok(LoggedVideo { entity, times_ns, times_s })
 }
 
 /// A rigid transform as Rerun's Transform3D (translation + column-major 3×3).

@@ -20,6 +20,14 @@ pub fn copy_dir(src: &Path, dst: &Path) {
     }
 }
 
+/// Call `f` with every file under a folder.
+pub fn walk(dir: &Path, f: &mut dyn FnMut(&Path)) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() { walk(&p, f) } else { f(&p) }
+    }
+}
+
 /// Number of files under a folder.
 pub fn file_count(dir: &Path) -> usize {
     std::fs::read_dir(dir)
