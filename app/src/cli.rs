@@ -104,6 +104,9 @@ pub struct ReportArgs {
     /// Also write the findings as SARIF 2.1.0 (code-scanning UIs).
     #[arg(long, value_name = "FILE")]
     pub sarif: Option<PathBuf>,
+    /// Who draws the pictures: the GPU (wgpu), the CPU, or the GPU when an adapter exists.
+    #[arg(long, value_enum, default_value_t)]
+    pub renderer: crate::render::RendererChoice,
 }
 
 #[derive(Debug, Args)]

@@ -4,4 +4,5 @@ pub mod cli;
 pub mod commands;
 pub mod gui;
 pub mod open;
+pub mod render;
 pub mod reviews;

@@ -1,5 +1,8 @@
 //! `acego-view --headless report` as CI runs it: files, contract, pictures, exit codes.
 
+mod common;
+
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -169,4 +172,106 @@ fn reviews_carry_into_the_report_summary_and_gate() {
     std::fs::remove_file(dir.join("demo/mixture.review.jsonl")).unwrap();
     let run = acego(&["qc", toml.to_str().unwrap(), "--fail-on", "spike"]);
     assert_eq!(run.status.code(), Some(1));
+}
+
+/// Every PNG of a report folder, by path inside it.
+fn pngs(dir: &Path) -> BTreeMap<String, image::RgbaImage> {
+    let mut out = BTreeMap::new();
+    common::walk(dir, &mut |p| {
+        if p.extension().is_some_and(|e| e == "png") {
+            let name = p.strip_prefix(dir).unwrap().display().to_string();
+            out.insert(name, image::open(p).unwrap().to_rgba8());
+        }
+    });
+    out
+}
+
+const FEW: &str = "ego_demo:7 robot_demo:0";
+
+/// The CPU renderer writes every picture, none blank; where an adapter exists they agree
+/// with the GPU's pixel for pixel within a bound: mean difference under 0.5 per channel and
+/// under 0.5 % of pixels off by more than 32 (measured on the demo: 0.001..0.010, and none).
+#[test]
+fn cpu_report_matches_the_gpu_report() {
+    let cpu = out_dir("report-cpu");
+    let run = acego(&[
+        "--headless",
+        "report",
+        "--out",
+        cpu.to_str().unwrap(),
+        "--renderer",
+        "cpu",
+        "--episodes",
+        FEW,
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let cpu_pngs = pngs(&cpu);
+    for name in [
+        "coverage.png",
+        "qc_counts.png",
+        "chunking.png",
+        "robot_robot_demo.png",
+        "episodes/ego_demo_000007_sheet.png",
+        "episodes/ego_demo_000007_heatmap.png",
+        "episodes/robot_demo_000000_sheet.png",
+    ] {
+        assert!(cpu_pngs.contains_key(name), "{name} in {:?}", cpu_pngs.keys());
+        assert!(variance(&cpu.join(name)) > 10.0, "{name} is blank");
+    }
+    if common::cpu_rendering() {
+        return;
+    }
+    let gpu = out_dir("report-gpu");
+    let run = acego(&[
+        "--headless",
+        "report",
+        "--out",
+        gpu.to_str().unwrap(),
+        "--renderer",
+        "gpu",
+        "--episodes",
+        FEW,
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let gpu_pngs = pngs(&gpu);
+    assert_eq!(cpu_pngs.keys().collect::<Vec<_>>(), gpu_pngs.keys().collect::<Vec<_>>());
+    for (name, a) in &cpu_pngs {
+        let b = &gpu_pngs[name];
+        assert_eq!(a.dimensions(), b.dimensions(), "{name}");
+        let (mut sum, mut off) = (0u64, 0usize);
+        for (p, q) in a.pixels().zip(b.pixels()) {
+            let d: Vec<u8> = (0..3).map(|c| p.0[c].abs_diff(q.0[c])).collect();
+            sum += d.iter().map(|&v| u64::from(v)).sum::<u64>();
+            off += usize::from(d.iter().any(|&v| v > 32));
+        }
+        let n = u64::from(a.width() * a.height());
+        let mean = sum as f64 / (3 * n) as f64;
+        assert!(mean < 0.5, "{name}: mean difference {mean}");
+        assert!((off as f64) < 0.005 * n as f64, "{name}: {off} pixels off by more than 32");
+    }
+}
+
+/// With no adapter (the Vulkan loader pointed at nothing), the default renderer falls back
+/// to the CPU with one notice; `--renderer gpu` fails naming the way out.
+#[test]
+fn without_an_adapter_the_report_renders_on_the_cpu() {
+    let no_gpu = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_acego-view"))
+            .args(args)
+            .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+            .env("WGPU_BACKEND", "vulkan")
+            .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+            .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+            .output()
+            .unwrap()
+    };
+    let out = out_dir("report-no-gpu");
+    let run = no_gpu(&["--headless", "report", "--out", out.to_str().unwrap(), "--episodes", "ego_demo:7"]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert_eq!(err.matches("rendering on the CPU").count(), 1, "{err}");
+    assert!(variance(&out.join("episodes/ego_demo_000007_sheet.png")) > 50.0);
+    let run = no_gpu(&["--headless", "report", "--out", out.to_str().unwrap(), "--renderer", "gpu"]);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--renderer cpu"));
 }

@@ -1,4 +1,5 @@
-//! The GUI driven by egui_kittest and rendered with wgpu (Mesa lavapipe on CI): snapshots of
+//! The GUI driven by egui_kittest and rendered with wgpu (Mesa lavapipe on CI; the CPU
+//! rasteriser where no adapter exists, `common::renderer`): snapshots of
 //! the main window, the spike episode's overlay, the heatmap and the QC panel; interactions
 //! with the filter, the spike threshold and frame stepping.
 
@@ -23,10 +24,21 @@ fn demo_app() -> GuiApp {
 }
 
 fn harness(app: GuiApp) -> Harness<'static, GuiApp> {
-    Harness::builder()
-        .with_size([1480.0, 920.0])
-        .wgpu()
+    common::renderer()
+        .harness(Harness::builder().with_size([1480.0, 920.0]))
         .build_ui_state(|ui, app: &mut GuiApp| app.ui(ui), app)
+}
+
+/// The CPU rasteriser against the same reviewed snapshots, wherever the wgpu variants run too.
+#[test]
+fn cpu_renderer_matches_the_snapshots() {
+    let mut h = acego_view::render::Renderer::Cpu
+        .harness(Harness::builder().with_size([1480.0, 920.0]))
+        .build_ui_state(|ui, app: &mut GuiApp| app.ui(ui), demo_app());
+    h.run();
+    h.snapshot_options("main_window_demo", &common::cpu_snapshot_options());
+    select(&mut h, 0, 7, 12);
+    h.snapshot_options("episode_spike_overlay", &common::cpu_snapshot_options());
 }
 
 fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: usize) {
@@ -51,10 +63,10 @@ fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: us
 fn main_window_and_spike_overlay_snapshots() {
     let mut h = harness(demo_app());
     h.run();
-    h.snapshot("main_window_demo");
+    common::snapshot(&mut h, "main_window_demo");
     // The spike episode at a glitch frame (every 25th from 12): the wrists jump right.
     select(&mut h, 0, 7, 12);
-    h.snapshot("episode_spike_overlay");
+    common::snapshot(&mut h, "episode_spike_overlay");
 }
 
 #[test]
@@ -87,7 +99,7 @@ fn changing_the_spike_threshold_changes_the_spike_episode_verdict() {
     h.run();
     assert_eq!(spike_row(&h), (Verdict::Keep, 0), "κ = 8: no step is that far out");
     assert_eq!(h.state().bench.session.as_ref().unwrap().thresholds(0).spike_sigma, 8.0);
-    h.snapshot("qc_panel_after_spike_sigma_8");
+    common::snapshot(&mut h, "qc_panel_after_spike_sigma_8");
     assert_eq!(
         h.query_all_by_label_contains("qc.spike_sigma: 3.0 → 8.0").count(),
         1,
@@ -111,7 +123,7 @@ fn stepping_frames_moves_the_overlay() {
     let after = h.render().unwrap();
     let changed = before.pixels().zip(after.pixels()).filter(|(a, b)| a != b).count();
     assert!(changed > 500, "the frame and its overlay moved ({changed} pixels changed)");
-    h.snapshot("heatmap_and_timeline_frame_20");
+    common::snapshot(&mut h, "heatmap_and_timeline_frame_20");
 }
 
 #[test]
@@ -122,11 +134,11 @@ fn morphology_coverage_and_plots_tabs() {
     h.state_mut().bench.bottom_tab = BottomTab::Morphology;
     h.run();
     assert!(h.query_by_label_contains("acego_bimanual: 15 joints, 12 actuated").is_some());
-    h.snapshot("morphology_robot_demo");
+    common::snapshot(&mut h, "morphology_robot_demo");
     h.state_mut().bench.bottom_tab = BottomTab::Coverage;
     h.run();
     assert!(h.query_by_label_contains("human / robot hull area").is_some());
-    h.snapshot("coverage_demo");
+    common::snapshot(&mut h, "coverage_demo");
     select(&mut h, 0, 2, 65);
     h.state_mut().bench.bottom_tab = BottomTab::Morphology;
     h.run();

@@ -5,6 +5,7 @@
 pub mod chunking_view;
 pub mod coverage_view;
 pub mod deep_link;
+pub mod egui_raster;
 pub mod episode_list;
 pub mod episode_view;
 pub mod heatmap;

@@ -1,12 +1,13 @@
-//! The 3D view's renderer: every WGSL shader validates with naga, and a shared URDF renders
-//! offscreen through wgpu (Mesa lavapipe on CI) to a reviewed snapshot.
+//! The 3D view's renderers: every WGSL shader validates with naga, and a shared URDF renders
+//! offscreen through wgpu (Mesa lavapipe on CI) to a reviewed snapshot, and on the CPU to the
+//! same picture.
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::robot::{RobotEntry, load_robot};
-use acego_viewers::scene3d::{OrbitCamera, Primitives, SceneRenderer, add_frustum, robot_scene};
+use acego_viewers::scene3d::{OrbitCamera, Primitives, Scene, SceneRenderer, add_frustum, robot_scene, soft};
 use egui_wgpu::wgpu;
 
 #[test]
@@ -44,16 +45,19 @@ fn device() -> Option<(wgpu::Device, wgpu::Queue)> {
     pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).ok()
 }
 
-#[test]
-fn kuka_renders_offscreen() {
+/// A test that needs something absent here skips with a message, unless `ACEGO_STRICT=1`.
+fn skip(what: &str) {
+    assert!(std::env::var("ACEGO_STRICT").ok().is_none_or(|v| v != "1"), "ACEGO_STRICT=1 and {what}");
+    eprintln!("skipping: {what}");
+}
+
+/// The KUKA arm at a bent pose with a camera frustum on its flange, framed.
+fn kuka_scene() -> Option<(Scene, OrbitCamera, usize)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/urdf/kuka_iiwa_pybullet");
     if !root.exists() {
-        eprintln!("skipping: {} is absent", root.display());
-        return;
+        skip(&format!("{} is absent", root.display()));
+        return None;
     }
-    let Some((device, queue)) = device() else {
-        panic!("no wgpu adapter: install Mesa's Vulkan drivers (mesa-vulkan-drivers) for lavapipe");
-    };
     let entry = RobotEntry {
         urdf: "kuka_iiwa/model.urdf".into(),
         base_link: None,
@@ -65,7 +69,6 @@ fn kuka_renders_offscreen() {
     let robot = load_robot(&LocalSource::new(&root), "kuka_iiwa/model.urdf", &entry).unwrap();
     let values = HashMap::from([("lbr_iiwa_joint_2".to_owned(), 0.6), ("lbr_iiwa_joint_4".to_owned(), -1.0)]);
     let (mut scene, poses) = robot_scene(&robot, &values, &Primitives::default());
-    assert_eq!(scene.meshes.len(), robot.visuals.len());
     let k = acego_core::camera::Intrinsics {
         fx: 250.0,
         fy: 250.0,
@@ -76,10 +79,12 @@ fn kuka_renders_offscreen() {
     };
     add_frustum(&mut scene, &poses["lbr_iiwa_link_7"], &k, 0.15);
     let camera = OrbitCamera::framing(&scene, [0.0, 0.0, 1.0]);
-    let mut renderer = SceneRenderer::new(&device);
-    renderer.render(&device, &queue, &scene, &camera, [480, 360]);
-    let (w, h, rgba) = renderer.read_back(&device, &queue).unwrap();
-    assert_eq!((w, h, rgba.len()), (480, 360, 480 * 360 * 4));
+    Some((scene, camera, robot.visuals.len()))
+}
+
+/// What the render must show: the arm over a good part of the view, its light-blue link lit.
+fn assert_kuka_pixels(rgba: &[u8]) {
+    assert_eq!(rgba.len(), 480 * 360 * 4);
     let background = [rgba[0], rgba[1], rgba[2]];
     let robot_pixels = rgba.chunks(4).filter(|p| p[..3] != background).count();
     assert!(robot_pixels > 480 * 360 / 20, "the arm covers the view: {robot_pixels} pixels");
@@ -88,6 +93,44 @@ fn kuka_renders_offscreen() {
         rgba.chunks(4).any(|p| p[2] > 120 && u16::from(p[2]) > u16::from(p[0]) + 30),
         "lit blue link pixels"
     );
-    let image = image::RgbaImage::from_raw(w, h, rgba).unwrap();
-    egui_kittest::image_snapshot(&image, "scene3d_kuka");
+}
+
+fn gpu_render(scene: &Scene, camera: &OrbitCamera) -> Option<Vec<u8>> {
+    let Some((device, queue)) = device() else {
+        skip("no wgpu adapter (install Mesa's Vulkan drivers, mesa-vulkan-drivers, for lavapipe)");
+        return None;
+    };
+    let mut renderer = SceneRenderer::new(&device);
+    renderer.render(&device, &queue, scene, camera, [480, 360]);
+    let (w, h, rgba) = renderer.read_back(&device, &queue).unwrap();
+    assert_eq!((w, h), (480, 360));
+    Some(rgba)
+}
+
+#[test]
+fn kuka_renders_offscreen() {
+    let Some((scene, camera, visuals)) = kuka_scene() else { return };
+    assert_eq!(scene.meshes.len(), visuals);
+    let Some(rgba) = gpu_render(&scene, &camera) else { return };
+    assert_kuka_pixels(&rgba);
+    egui_kittest::image_snapshot(&image::RgbaImage::from_raw(480, 360, rgba).unwrap(), "scene3d_kuka");
+}
+
+/// The CPU renderer (headless reports without an adapter) draws the same picture: the same
+/// reviewed snapshot within a tolerance, and close to the GPU render pixel for pixel.
+#[test]
+fn kuka_renders_on_the_cpu() {
+    let Some((scene, camera, _)) = kuka_scene() else { return };
+    let cpu = soft::render(&scene, &camera, [480, 360]);
+    assert_kuka_pixels(&cpu);
+    let image = image::RgbaImage::from_raw(480, 360, cpu.clone()).unwrap();
+    let options = egui_kittest::SnapshotOptions::new().threshold(1.0).max_failed_pixels(480 * 360 / 100);
+    egui_kittest::image_snapshot_options(&image, "scene3d_kuka", &options);
+    let Some(gpu) = gpu_render(&scene, &camera) else { return };
+    let diff: Vec<u32> = cpu.iter().zip(&gpu).map(|(a, b)| u32::from(a.abs_diff(*b))).collect();
+    let mean = f64::from(diff.iter().sum::<u32>()) / diff.len() as f64;
+    let off = diff.chunks(4).filter(|d| d.iter().any(|&v| v > 32)).count();
+    // Edges may land a pixel apart; the picture may not.
+    assert!(mean < 1.0, "mean difference {mean} per channel");
+    assert!(off < 480 * 360 / 100, "{off} pixels differ by more than 32");
 }

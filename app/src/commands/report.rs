@@ -1,5 +1,6 @@
 //! `acego-view --headless report [PATH] --out DIR`: the inspector's views rendered offscreen
-//! (egui_kittest driving the same `acego-viewers` code on wgpu, no window or display) into
+//! (egui_kittest driving the same `acego-viewers` code, no window or display, drawn by wgpu
+//! or, without an adapter, on the CPU: `--renderer`) into
 //! a report folder: `index.html` (offline, sortable), PNGs, `summary.json`, the manifest
 //! (JSONL + Parquet) and optionally SARIF. Written atomically; exit 0 / 1 / 2.
 
@@ -15,13 +16,14 @@ use acego_loaders::output::TreeWriter;
 use acego_loaders::scan::ScanOptions;
 use acego_session::{Episode, EpisodeRef, Session, TOOL_VERSION};
 use acego_viewers::episode_view::{self, ImageView};
-use acego_viewers::scene3d::{OrbitCamera, Primitives, SceneRenderer};
+use acego_viewers::scene3d::{OrbitCamera, Primitives};
 use acego_viewers::{chunking_view, coverage_view, heatmap, qc_panel};
 use egui_kittest::Harness;
 use image::RgbaImage;
 
 use crate::cli::ReportArgs;
 use crate::commands::qc::{check, ensure_outside_sources, gate, parse_fail_on};
+use crate::render::Renderer;
 
 /// Frames per contact sheet.
 const SHEET_FRAMES: usize = 6;
@@ -36,8 +38,8 @@ struct Offscreen<'a> {
 }
 
 impl<'a> Offscreen<'a> {
-    fn new() -> Self {
-        let harness = Harness::builder().with_size([900.0, 600.0]).wgpu().build_ui_state(
+    fn new(renderer: &Renderer) -> Self {
+        let harness = renderer.harness(Harness::builder().with_size([900.0, 600.0])).build_ui_state(
             |ui, view: &mut Option<View<'a>>| {
                 egui::CentralPanel::default().show(ui, |ui| {
                     if let Some(v) = view.as_mut() {
@@ -58,9 +60,7 @@ impl<'a> Offscreen<'a> {
         *self.harness.state_mut() = Some(Box::new(view));
         self.harness.set_size(egui::vec2(size[0], size[1]));
         self.harness.run();
-        let image = self.harness.render().map_err(|e| {
-            format!("offscreen rendering failed (is a wgpu adapter such as Mesa lavapipe installed?): {e}")
-        });
+        let image = self.harness.render().map_err(|e| format!("offscreen rendering failed: {e}"));
         *self.harness.state_mut() = None;
         image
     }
@@ -143,30 +143,15 @@ fn heatmap_png(off: &mut Offscreen<'_>, session: &Session, data: &Rc<Episode>) -
 }
 
 /// Each robot source's URDF at the zero pose, rendered by the 3D view's renderer.
-fn robot_renders(session: &Session) -> Vec<(String, Vec<u8>)> {
-    let robots: Vec<(usize, &acego_loaders::robot::LoadedRobot)> = (0..session.mixture().sources.len())
-        .filter_map(|s| Some((s, session.robot(s)?.as_ref().ok()?)))
-        .collect();
-    if robots.is_empty() {
-        return Vec::new();
-    }
-    let rs =
-        egui_kittest::wgpu::create_render_state(egui_kittest::wgpu::default_wgpu_setup(), Default::default());
-    let mut renderer = SceneRenderer::new(&rs.device);
+fn robot_renders(session: &Session, renderer: &Renderer) -> Vec<(String, Vec<u8>)> {
     let primitives = Primitives::default();
-    robots
-        .into_iter()
-        .filter_map(|(s, robot)| {
+    let mut gpu_scene = None;
+    (0..session.mixture().sources.len())
+        .filter_map(|s| {
+            let robot = session.robot(s)?.as_ref().ok()?;
             let (scene, _) = acego_viewers::scene3d::robot_scene(robot, &Default::default(), &primitives);
-            renderer.render(
-                &rs.device,
-                &rs.queue,
-                &scene,
-                &OrbitCamera::framing(&scene, [0.0, 0.0, 1.0]),
-                [640, 480],
-            );
-            let (w, h, rgba) = renderer.read_back(&rs.device, &rs.queue)?;
-            let img = RgbaImage::from_raw(w, h, rgba)?;
+            let camera = OrbitCamera::framing(&scene, [0.0, 0.0, 1.0]);
+            let img = renderer.scene(&mut gpu_scene, &scene, &camera, [640, 480])?;
             Some((format!("robot_{}.png", session.source_name(s)), png(&img)))
         })
         .collect()
@@ -243,10 +228,8 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     files.add("manifest.jsonl", &jsonl)?;
     files.add("manifest.parquet", &parquet)?;
     // Per-mixture views.
-    // egui_kittest panics when no wgpu adapter exists; turn that into a clear error.
-    let mut off = std::panic::catch_unwind(std::panic::AssertUnwindSafe(Offscreen::new)).map_err(|_| {
-        anyhow::anyhow!("no wgpu adapter for offscreen rendering: install Mesa's Vulkan drivers (Debian: mesa-vulkan-drivers)")
-    })?;
+    let renderer = Renderer::select(args.renderer).map_err(anyhow::Error::msg)?;
+    let mut off = Offscreen::new(&renderer);
     let coverage =
         off.render([900.0, 480.0], |ui| coverage_view::show(ui, &session)).map_err(anyhow::Error::msg)?;
     files.add("coverage.png", &png(&coverage))?;
@@ -257,7 +240,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let chunks =
         off.render([900.0, 360.0], |ui| chunking_view::show(ui, &session)).map_err(anyhow::Error::msg)?;
     files.add("chunking.png", &png(&chunks))?;
-    for (name, bytes) in robot_renders(&session) {
+    for (name, bytes) in robot_renders(&session, &renderer) {
         files.add(&name, &bytes)?;
     }
     let keep = episode_filter(args.episodes.as_deref());

@@ -76,3 +76,44 @@ pub fn lerobot_python() -> Option<std::path::PathBuf> {
     }
     found
 }
+
+/// Whether a wgpu adapter exists (probed once per test binary).
+fn gpu_available() -> bool {
+    static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVAILABLE.get_or_init(|| match acego_view::render::gpu() {
+        Ok(_) => true,
+        Err(e) => !skip(&format!("no wgpu adapter ({e}): the CPU renderer draws instead")),
+    })
+}
+
+/// Whether pixel tests draw on the CPU: where no adapter exists (a failure under
+/// `ACEGO_STRICT=1`, so CI never silently drops the wgpu variants), or with
+/// `ACEGO_TEST_RENDERER=cpu`.
+pub fn cpu_rendering() -> bool {
+    std::env::var("ACEGO_TEST_RENDERER").is_ok_and(|v| v == "cpu") || !gpu_available()
+}
+
+/// The renderer for tests that need pixels: a fresh wgpu device, or the CPU rasteriser.
+pub fn renderer() -> acego_view::render::Renderer {
+    use acego_view::render::Renderer;
+    if cpu_rendering() {
+        return Renderer::Cpu;
+    }
+    Renderer::Gpu(acego_view::render::gpu().expect("probed above"))
+}
+
+/// The CPU rasteriser matches the lavapipe snapshots to within kittest's threshold 1.0 but
+/// for a few pixels (measured: at most 13 of 1.36 M above 1.0, on the morphology tab, none
+/// above 3.0); wgpu is held to the default.
+pub fn cpu_snapshot_options() -> egui_kittest::SnapshotOptions {
+    egui_kittest::SnapshotOptions::new().threshold(1.0).max_failed_pixels(32)
+}
+
+/// Compare with the reviewed snapshot `name`, with the renderer's tolerance.
+pub fn snapshot<S>(h: &mut egui_kittest::Harness<'_, S>, name: &str) {
+    if cpu_rendering() {
+        h.snapshot_options(name, &cpu_snapshot_options());
+    } else {
+        h.snapshot(name);
+    }
+}

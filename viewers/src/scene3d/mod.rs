@@ -7,6 +7,7 @@
 mod geometry;
 pub mod panel;
 mod renderer;
+pub mod soft;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -19,6 +20,9 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 
 pub use geometry::Primitives;
 pub use renderer::{LineVertex, SceneRenderer};
+
+/// The background, linear RGBA (both renderers write sRGB-encoded pixels).
+pub const CLEAR_LINEAR: [f32; 4] = [0.08, 0.085, 0.1, 1.0];
 
 /// One mesh drawn with a model matrix and a colour.
 #[derive(Debug, Clone)]
@@ -192,6 +196,13 @@ impl OrbitCamera {
             + e2 * (self.yaw.sin() * self.pitch.cos())
             + up * self.pitch.sin();
         Vector3::from(self.target) + dir * self.distance
+    }
+
+    /// The light both renderers shade with: xyz towards the light (from the eye, tilted up),
+    /// w the ambient share (see `shaders/mesh.wgsl`).
+    pub fn light(&self) -> [f32; 4] {
+        let l = (self.eye() - Vector3::from(self.target)).normalize() + Vector3::from(self.up) * 0.5;
+        [l.x, l.y, l.z, 0.35]
     }
 
     /// Perspective × view, with wgpu's depth range [0, 1].

@@ -262,11 +262,7 @@ impl SceneRenderer {
             self.upload(device, &m.mesh);
         }
         let aspect = size[0].max(1) as f32 / size[1].max(1) as f32;
-        let eye = camera.eye();
-        let light = (eye - nalgebra::Vector3::from(camera.target)).normalize()
-            + nalgebra::Vector3::from(camera.up) * 0.5;
-        let globals =
-            Globals { view_proj: camera.view_proj(aspect).into(), light: [light.x, light.y, light.z, 0.35] };
+        let globals = Globals { view_proj: camera.view_proj(aspect).into(), light: camera.light() };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         // Instances grouped by mesh, in one buffer.
         let mut groups: Vec<(usize, Vec<Instance>)> = Vec::new();
@@ -305,7 +301,10 @@ impl SceneRenderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.08, g: 0.085, b: 0.1, a: 1.0 }),
+                        load: wgpu::LoadOp::Clear({
+                            let [r, g, b, a] = super::CLEAR_LINEAR.map(f64::from);
+                            wgpu::Color { r, g, b, a }
+                        }),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
