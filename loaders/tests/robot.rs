@@ -31,6 +31,7 @@ fn entry(urdf: &str) -> RobotEntry {
         right_ee: None,
         aliases: Vec::new(),
         package_roots: vec![String::new()],
+        gltf_up: Default::default(),
     }
 }
 
@@ -180,7 +181,11 @@ fn tiago_dual_binary_stl_primitives_and_mirroring_scales() {
             continue;
         }
         let s = s.map(|v| v as f32);
-        let raw = load_mesh(&source, filename.strip_prefix("package://").unwrap()).unwrap().mesh;
+        let raw = load_mesh(&source, filename.strip_prefix("package://").unwrap(), &Default::default())
+            .unwrap()
+            .parts
+            .remove(0)
+            .mesh;
         let scaled = mesh_of(&c.robot, &link.name, 0);
         assert_eq!(scaled.positions.len(), raw.positions.len());
         for (p, r) in scaled.positions.iter().zip(&raw.positions) {
@@ -240,8 +245,9 @@ fn tiago_collada_collision_meshes() {
     assert!(daes.len() >= 10, "{daes:?}");
     for filename in &daes {
         let path = resolve_mesh_path(&source, filename, "", &[String::new()]).unwrap();
-        let loaded = load_mesh(&source, &path).unwrap_or_else(|e| panic!("{e}"));
-        assert_mesh_sane(&loaded.mesh, filename);
+        let loaded = load_mesh(&source, &path, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(loaded.parts.len(), 1, "{filename}");
+        assert_mesh_sane(&loaded.parts[0].mesh, filename);
         // Independent count: the `count` of every <triangles> element in the file.
         let text = std::fs::read_to_string(folder.join(&path)).unwrap();
         let triangles: usize = text
@@ -252,14 +258,22 @@ fn tiago_collada_collision_meshes() {
                 c[..c.find('"').unwrap()].parse::<usize>().unwrap()
             })
             .sum();
-        assert_eq!(loaded.mesh.triangle_count(), triangles, "{filename}");
+        assert_eq!(loaded.parts[0].mesh.triangle_count(), triangles, "{filename}");
     }
     // These files say <up_axis>Y_UP</up_axis> but hold Z-up vertices, like the STL visuals:
     // the loader keeps them as they are, so each lines up with its STL.
     let dir = "example-robot-data/robots/tiago_description/meshes/arm";
     for part in ["arm_1", "arm_2", "arm_3", "arm_4"] {
-        let dae = load_mesh(&source, &format!("{dir}/{part}_collision.dae")).unwrap().mesh;
-        let stl = load_mesh(&source, &format!("{dir}/{part}.stl")).unwrap().mesh;
+        let dae = load_mesh(&source, &format!("{dir}/{part}_collision.dae"), &Default::default())
+            .unwrap()
+            .parts
+            .remove(0)
+            .mesh;
+        let stl = load_mesh(&source, &format!("{dir}/{part}.stl"), &Default::default())
+            .unwrap()
+            .parts
+            .remove(0)
+            .mesh;
         let text = std::fs::read_to_string(folder.join(format!("{dir}/{part}_collision.dae"))).unwrap();
         assert!(text.contains("<up_axis>Y_UP</up_axis>"));
         let (dlo, dhi) = dae.bounds().unwrap();
@@ -297,7 +311,7 @@ fn simple_humanoid_ascii_stl() {
     let text = std::fs::read_to_string(folder.join(&path)).unwrap();
     assert!(text.trim_start().starts_with("solid"), "ASCII STL");
     let facets = text.lines().filter(|l| l.trim_start().starts_with("facet normal")).count();
-    let m = load_mesh(&source, &path).unwrap().mesh;
+    let m = load_mesh(&source, &path, &Default::default()).unwrap().parts.remove(0).mesh;
     assert_mesh_sane(&m, &path);
     assert_eq!(facets, 12);
     assert_eq!(m.triangle_count(), facets);
@@ -696,8 +710,8 @@ fn collada_unit_is_applied() {
     let mut mem = MemorySource::new();
     mem.insert("mm.dae", dae(r#"<unit meter="0.001" name="millimeter"/>"#).into_bytes());
     mem.insert("m.dae", dae("").into_bytes());
-    let mm = load_mesh(&mem, "mm.dae").unwrap().mesh;
-    let m = load_mesh(&mem, "m.dae").unwrap().mesh;
+    let mm = load_mesh(&mem, "mm.dae", &Default::default()).unwrap().parts.remove(0).mesh;
+    let m = load_mesh(&mem, "m.dae", &Default::default()).unwrap().parts.remove(0).mesh;
     assert_eq!(mm.bounds().unwrap().1, [1.0, 1.0, 0.0]);
     assert_eq!(m.bounds().unwrap().1, [1000.0, 1000.0, 0.0]);
     // No normals in the file: computed from the winding.
@@ -735,4 +749,115 @@ fn mesh_counts_per_robot_for_the_record() {
     assert_eq!(counts["tiago_dual"], 111);
     assert_eq!(counts["simple_humanoid_ascii_stl"], 0);
     assert_eq!(counts["kuka_iiwa_pybullet"], 8);
+}
+
+// ---------------------------------------------------------------- glTF / GLB
+
+fn glb_robot() -> LocalSource {
+    LocalSource::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/glb_robot"))
+}
+
+fn bounds(m: &TriMesh) -> ([f32; 3], [f32; 3]) {
+    m.bounds().unwrap()
+}
+
+fn assert_close(got: [f32; 3], want: [f32; 3]) {
+    for k in 0..3 {
+        assert!((got[k] - want[k]).abs() < 1e-6, "{got:?} vs {want:?}");
+    }
+}
+
+/// The scene of tests/data/glb_robot/make_meshes.py (written with Python's standard library):
+/// a red 0.2 m cube at glTF (0, 0.1, 0) and a green quad on a child node 0.15 further along X.
+#[test]
+fn gltf_meshes_follow_their_nodes_turn_z_up_and_keep_the_base_colour() {
+    let source = glb_robot();
+    let glb = load_mesh(&source, "glbbot/meshes/parts.glb", &Default::default()).unwrap();
+    // One part per material, each in its base colour.
+    assert_eq!(glb.parts.len(), 2);
+    let (cube, tab) = (&glb.parts[0], &glb.parts[1]);
+    assert_eq!((cube.mesh.triangle_count(), cube.rgba), (12, Some([0.8, 0.1, 0.1, 1.0])));
+    assert_eq!((tab.mesh.triangle_count(), tab.rgba), (2, Some([0.1, 0.8, 0.1, 1.0])));
+    // glTF (x, y, z) -> URDF (x, -z, y): the cube spans z 0..0.2 (it sat on glTF y = 0); the
+    // tab, on a child node 0.15 along X, spans x 0.1..0.2 and z 0.05..0.15 at y = 0.
+    let (lo, hi) = bounds(&cube.mesh);
+    assert_close(lo, [-0.1, -0.1, 0.0]);
+    assert_close(hi, [0.1, 0.1, 0.2]);
+    let (lo, hi) = bounds(&tab.mesh);
+    assert_close(lo, [0.1, 0.0, 0.05]);
+    assert_close(hi, [0.2, 0.0, 0.15]);
+    // The quad faced glTF +Z: now -Y.
+    assert_close(tab.mesh.normals[0], [0.0, -1.0, 0.0]);
+
+    // The same scene as .gltf with a data: buffer reads the same.
+    let gltf = load_mesh(&source, "glbbot/meshes/parts.gltf", &Default::default()).unwrap();
+    assert_eq!(gltf.parts, glb.parts);
+
+    // Files exported Z up keep their coordinates.
+    let options = acego_loaders::robot::MeshOptions { gltf_up: acego_loaders::robot::GltfUp::Z };
+    let raw = load_mesh(&source, "glbbot/meshes/parts.glb", &options).unwrap();
+    let (lo, hi) = bounds(&raw.parts[0].mesh);
+    assert_close(lo, [-0.1, 0.0, -0.1]);
+    assert_close(hi, [0.1, 0.2, 0.1]);
+}
+
+#[test]
+fn a_urdf_with_gltf_visuals_loads_them_as_meshes() {
+    let robot =
+        load_robot(&glb_robot(), "glbbot/urdf/glbbot.urdf", &entry("glbbot/urdf/glbbot.urdf")).unwrap();
+    assert!(robot.missing().next().is_none(), "{:?}", robot.warnings);
+    // Two <visual>s of two materials each.
+    let got: Vec<(&str, usize, [f32; 4])> = robot
+        .visuals
+        .iter()
+        .map(|v| {
+            let VisualGeometry::Mesh(m) = &v.geometry else { panic!("{}: not a mesh", v.link) };
+            (v.link.as_str(), m.triangle_count(), v.rgba)
+        })
+        .collect();
+    let (red, green) = ([0.8, 0.1, 0.1, 1.0], [0.1, 0.8, 0.1, 1.0]);
+    assert_eq!(
+        got,
+        [("base_link", 12, red), ("base_link", 2, green), ("arm_link", 12, red), ("arm_link", 2, green)]
+    );
+    // The arm's visual is scaled 2x.
+    let VisualGeometry::Mesh(arm) = &robot.visuals[2].geometry else { unreachable!() };
+    assert_close(bounds(arm).1, [0.2, 0.2, 0.4]);
+}
+
+#[test]
+fn broken_and_escaping_gltf_files_are_errors_naming_them() {
+    let base = glb_robot();
+    let glb = base.read_all("glbbot/meshes/parts.glb").unwrap();
+    let gltf = String::from_utf8(base.read_all("glbbot/meshes/parts.gltf").unwrap()).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&gltf).unwrap();
+    let with_uri = |uri: &str| {
+        let mut d = doc.clone();
+        d["buffers"][0]["uri"] = uri.into();
+        d.to_string().into_bytes()
+    };
+    let mut deep = doc.clone();
+    // A node that is its own child: the walk must stop.
+    deep["nodes"][1]["children"] = serde_json::json!([1]);
+    let mut mem = MemorySource::new();
+    mem.insert("m/cut.glb", glb[..glb.len() / 2].to_vec());
+    mem.insert("m/garbage.glb", b"glTF\x02\0\0\0garbage".to_vec());
+    mem.insert("m/escape.gltf", with_uri("../../secret.bin"));
+    mem.insert("m/absolute.gltf", with_uri("/etc/passwd"));
+    mem.insert("m/remote.gltf", with_uri("https://example.com/a.bin"));
+    mem.insert("m/missing.gltf", with_uri("nowhere.bin"));
+    mem.insert("m/cycle.gltf", deep.to_string().into_bytes());
+    mem.insert("secret.bin", vec![0; 4096]);
+    for (name, needle) in [
+        ("m/cut.glb", ""),
+        ("m/garbage.glb", ""),
+        ("m/escape.gltf", "escapes"),
+        ("m/absolute.gltf", "beside"),
+        ("m/remote.gltf", "beside"),
+        ("m/missing.gltf", "nowhere.bin"),
+        ("m/cycle.gltf", ""),
+    ] {
+        let e = load_mesh(&mem, name, &Default::default()).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains(needle), "{name}: {e}");
+    }
 }

@@ -65,6 +65,7 @@ fn kuka_scene() -> Option<(Scene, OrbitCamera, usize)> {
         right_ee: Some("lbr_iiwa_link_7".into()),
         aliases: vec![],
         package_roots: vec![String::new()],
+        gltf_up: Default::default(),
     };
     let robot = load_robot(&LocalSource::new(&root), "kuka_iiwa/model.urdf", &entry).unwrap();
     let values = HashMap::from([("lbr_iiwa_joint_2".to_owned(), 0.6), ("lbr_iiwa_joint_4".to_owned(), -1.0)]);
@@ -133,4 +134,41 @@ fn kuka_renders_on_the_cpu() {
     // Edges may land a pixel apart; the picture may not.
     assert!(mean < 1.0, "mean difference {mean} per channel");
     assert!(off < 480 * 360 / 100, "{off} pixels differ by more than 32");
+}
+
+/// A URDF whose visuals are glTF (`loaders/tests/data/glb_robot`) draws its meshes, not a
+/// skeleton: the red cube and the green tab show, lit, on both renderers.
+#[test]
+fn gltf_visuals_render_as_meshes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../loaders/tests/data/glb_robot");
+    let entry = RobotEntry {
+        urdf: "glbbot/urdf/glbbot.urdf".into(),
+        base_link: None,
+        left_ee: None,
+        right_ee: None,
+        aliases: vec![],
+        package_roots: vec![String::new()],
+        gltf_up: Default::default(),
+    };
+    let robot = load_robot(&LocalSource::new(&root), "glbbot/urdf/glbbot.urdf", &entry).unwrap();
+    assert!(robot.missing().next().is_none(), "{:?}", robot.warnings);
+    let (scene, _) = robot_scene(&robot, &HashMap::new(), &Primitives::default());
+    assert_eq!(scene.meshes.len(), 4, "two visuals of two materials");
+    // From the +X, -Y side, where the green tabs stick out of the cubes.
+    let camera = OrbitCamera { yaw: -2.2, ..OrbitCamera::framing(&scene, [0.0, 0.0, 1.0]) };
+    let count = |rgba: &[u8], red: bool| {
+        rgba.chunks(4)
+            .filter(|p| {
+                let (main, other) = if red { (p[0], p[1]) } else { (p[1], p[0]) };
+                main > 60 && u16::from(main) > 2 * u16::from(other) && u16::from(main) > 2 * u16::from(p[2])
+            })
+            .count()
+    };
+    let mut renders = vec![("cpu", soft::render(&scene, &camera, [480, 360]))];
+    renders.extend(gpu_render(&scene, &camera).map(|g| ("gpu", g)));
+    for (name, rgba) in renders {
+        let (red, green) = (count(&rgba, true), count(&rgba, false));
+        assert!(red > 480 * 360 / 50, "{name}: {red} red cube pixels");
+        assert!(green > 200, "{name}: {green} green tab pixels");
+    }
 }

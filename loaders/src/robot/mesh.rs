@@ -1,5 +1,6 @@
 //! Triangle meshes from STL (binary and ASCII), Wavefront OBJ (with its `.mtl` material
-//! libraries) and COLLADA `.dae`, read through [`ByteSource`] and parsed by `mesh-loader`.
+//! libraries) and COLLADA `.dae`, read through [`ByteSource`] and parsed by `mesh-loader`, and
+//! glTF 2.0 (`.glb`, `.gltf`; see [`super::gltf`]).
 //!
 //! # What each format gives
 //!
@@ -16,12 +17,15 @@
 //!   the same Z-up frame as the matching STL visuals: rotating them would misplace every one.
 //!   The diffuse colour of the largest geometry's effect becomes [`LoadedMesh::rgba`].
 //!
-//! Anything else (`.glb`, `.gltf`, `.ply`, ...) is an error naming the file; the robot loader
-//! turns it into a missing visual.
+//! - **glTF**: see [`super::gltf`] (node transforms, Y-up to Z-up, base colour factor).
+//!
+//! Anything else (`.ply`, `.fbx`, ...) is an error naming the file; the robot loader turns it
+//! into a missing visual.
 
 use std::io;
 use std::path::Path;
 
+use super::gltf::{GltfUp, load_gltf};
 use crate::bytes_source::{ByteSource, join};
 use crate::error::LoadError;
 
@@ -36,18 +40,31 @@ pub struct TriMesh {
     pub indices: Vec<u32>,
 }
 
-/// A mesh file as loaded: the geometry, the file's own colour, and what went wrong on the way
-/// without stopping the load (e.g. an unreadable `.mtl`).
+/// A mesh file as loaded: its parts, and what went wrong on the way without stopping the load
+/// (e.g. an unreadable `.mtl`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadedMesh {
-    pub mesh: TriMesh,
-    /// Diffuse colour from the file's material (OBJ `.mtl`, COLLADA effect), if it has one.
-    pub rgba: Option<[f32; 4]>,
+    /// One part for STL, OBJ and DAE (merged); one per material for glTF.
+    pub parts: Vec<MeshPart>,
     pub warnings: Vec<String>,
 }
 
+/// Geometry drawn in one colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshPart {
+    pub mesh: TriMesh,
+    /// Colour from the file's material (OBJ `.mtl`, COLLADA effect, glTF base colour), if any.
+    pub rgba: Option<[f32; 4]>,
+}
+
 /// Mesh formats this module reads, by lowercase file extension.
-pub const SUPPORTED_EXTENSIONS: [&str; 3] = ["stl", "obj", "dae"];
+pub const SUPPORTED_EXTENSIONS: [&str; 5] = ["stl", "obj", "dae", "glb", "gltf"];
+
+/// How to read formats that leave a choice open (per robot, from the mixture's `[robots]`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct MeshOptions {
+    pub gltf_up: GltfUp,
+}
 
 impl TriMesh {
     pub fn triangle_count(&self) -> usize {
@@ -160,18 +177,37 @@ pub fn extension(path: &str) -> String {
     name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase()).unwrap_or_default()
 }
 
-/// Read and parse the mesh file at `path` in `source` (STL, OBJ with `.mtl`, or DAE).
-pub fn load_mesh(source: &dyn ByteSource, path: &str) -> Result<LoadedMesh, LoadError> {
+/// Read and parse the mesh file at `path` in `source` (STL, OBJ with `.mtl`, DAE, glTF).
+pub fn load_mesh(
+    source: &dyn ByteSource,
+    path: &str,
+    options: &MeshOptions,
+) -> Result<LoadedMesh, LoadError> {
     let shown = source.describe(path);
     let ext = extension(path);
     if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
         let what = if ext.is_empty() { "a file without extension".to_owned() } else { format!("`.{ext}`") };
         return Err(LoadError::file(
             shown,
-            format!("unsupported mesh format {what} (supported: STL, OBJ, DAE)"),
+            format!("unsupported mesh format {what} (supported: STL, OBJ, DAE, glTF/GLB)"),
         ));
     }
     let bytes = source.read_all(path)?;
+    if ext == "glb" || ext == "gltf" {
+        // The parser is third-party code fed hostile bytes: a panic in it is this file's error.
+        let parse = std::panic::AssertUnwindSafe(|| load_gltf(source, path, &bytes, options.gltf_up));
+        let parsed = std::panic::catch_unwind(parse)
+            .unwrap_or_else(|_| Err("malformed glTF (the parser gave up)".to_owned()));
+        let (parts, notes) = parsed.map_err(|m| LoadError::file(shown.clone(), m))?;
+        if parts.is_empty() {
+            return Err(LoadError::file(shown, "the file holds no triangles"));
+        }
+        for p in &parts {
+            p.mesh.validate().map_err(|m| LoadError::file(shown.clone(), m))?;
+        }
+        let warnings = notes.into_iter().map(|n| format!("{shown}: {n}")).collect();
+        return Ok(LoadedMesh { parts, warnings });
+    }
     let loader = mesh_loader::Loader::default();
     let mut warnings = Vec::new();
     let scene = match ext.as_str() {
@@ -185,7 +221,7 @@ pub fn load_mesh(source: &dyn ByteSource, path: &str) -> Result<LoadedMesh, Load
     // STL facet normals are often zero or sloppy: only near-unit ones are trusted.
     let (mesh, rgba) = convert_scene(&scene, ext == "stl");
     mesh.validate().map_err(|m| LoadError::file(shown, m))?;
-    Ok(LoadedMesh { mesh, rgba, warnings })
+    Ok(LoadedMesh { parts: vec![MeshPart { mesh, rgba }], warnings })
 }
 
 /// A file an OBJ refers to (its `.mtl`), read through the source and never outside it.

@@ -21,6 +21,7 @@
 //! [`VisualGeometry::Missing`] and [`LoadedRobot::warnings`] gets a line naming the link and the
 //! filename, so the renderer draws that link as a skeleton.
 
+mod gltf;
 mod mesh;
 
 use std::collections::HashMap;
@@ -30,7 +31,10 @@ use acego_core::morphology::{ChainLinks, MorphologyError, MorphologyGraph};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-pub use self::mesh::{LoadedMesh, SUPPORTED_EXTENSIONS, TriMesh, area_weighted_normals, load_mesh};
+pub use self::gltf::GltfUp;
+pub use self::mesh::{
+    LoadedMesh, MeshOptions, MeshPart, SUPPORTED_EXTENSIONS, TriMesh, area_weighted_normals, load_mesh,
+};
 use crate::bytes_source::{ByteSource, join, parent};
 use crate::error::LoadError;
 
@@ -53,6 +57,10 @@ pub struct RobotEntry {
     /// Folders (relative to the config file) under which `package://NAME/...` resolves.
     #[serde(default)]
     pub package_roots: Vec<String>,
+    /// The up axis of the robot's glTF meshes: `"y"` (the glTF convention, turned to Z up)
+    /// or `"z"` (files exported without the conversion).
+    #[serde(default)]
+    pub gltf_up: GltfUp,
 }
 
 /// The key robot ids are matched by: lowercase, every non-alphanumeric character dropped
@@ -202,7 +210,8 @@ pub struct LoadedRobot {
     pub name: String,
     pub urdf: urdf_rs::Robot,
     pub graph: MorphologyGraph,
-    /// Every `<visual>` of every link, in file order.
+    /// Every `<visual>` of every link, in file order (a multi-material mesh gives one per
+    /// material).
     pub visuals: Vec<LinkVisual>,
     /// Problems that did not stop the load (missing meshes, unknown materials...).
     pub warnings: Vec<String>,
@@ -240,26 +249,29 @@ pub fn load_robot(
     for link in &urdf.links {
         for visual in &link.visual {
             let origin = pose_to_isometry(&visual.origin);
-            let (geometry, mesh_rgba) = match &visual.geometry {
-                urdf_rs::Geometry::Box { size } => (VisualGeometry::Box { size: **size }, None),
+            let parts: Vec<(VisualGeometry, Option<[f32; 4]>)> = match &visual.geometry {
+                urdf_rs::Geometry::Box { size } => vec![(VisualGeometry::Box { size: **size }, None)],
                 urdf_rs::Geometry::Cylinder { radius, length } => {
-                    (VisualGeometry::Cylinder { radius: *radius, length: *length }, None)
+                    vec![(VisualGeometry::Cylinder { radius: *radius, length: *length }, None)]
                 }
                 urdf_rs::Geometry::Capsule { radius, length } => {
-                    (VisualGeometry::Capsule { radius: *radius, length: *length }, None)
+                    vec![(VisualGeometry::Capsule { radius: *radius, length: *length }, None)]
                 }
-                urdf_rs::Geometry::Sphere { radius } => (VisualGeometry::Sphere { radius: *radius }, None),
+                urdf_rs::Geometry::Sphere { radius } => {
+                    vec![(VisualGeometry::Sphere { radius: *radius }, None)]
+                }
                 urdf_rs::Geometry::Mesh { filename, scale } => {
                     let scale = scale.map_or([1.0; 3], |s| *s);
-                    match meshes.get(source, filename, scale, &urdf_dir, &entry.package_roots) {
-                        Ok((mesh, rgba, notes)) => {
+                    let options = MeshOptions { gltf_up: entry.gltf_up };
+                    match meshes.get(source, filename, scale, &urdf_dir, &entry.package_roots, &options) {
+                        Ok((parts, notes)) => {
                             warnings.extend(notes.into_iter().map(|n| format!("link `{}`: {n}", link.name)));
-                            (VisualGeometry::Mesh(mesh), rgba)
+                            parts.into_iter().map(|(mesh, rgba)| (VisualGeometry::Mesh(mesh), rgba)).collect()
                         }
                         Err(why) => {
                             let reason = format!("mesh `{filename}`: {why}");
                             warnings.push(format!("link `{}`: {reason}", link.name));
-                            (VisualGeometry::Missing { reason }, None)
+                            vec![(VisualGeometry::Missing { reason }, None)]
                         }
                     }
                 }
@@ -274,8 +286,11 @@ pub fn load_robot(
                 }
                 found
             });
-            let rgba = urdf_rgba.or(mesh_rgba).unwrap_or(DEFAULT_RGBA);
-            visuals.push(LinkVisual { link: link.name.clone(), origin, geometry, rgba });
+            // A multi-material mesh (glTF) is one visual per material.
+            for (geometry, mesh_rgba) in parts {
+                let rgba = urdf_rgba.or(mesh_rgba).unwrap_or(DEFAULT_RGBA);
+                visuals.push(LinkVisual { link: link.name.clone(), origin, geometry, rgba });
+            }
         }
     }
     let name = if urdf.name.is_empty() {
@@ -334,14 +349,15 @@ fn material_rgba(m: &urdf_rs::Material, robot_materials: &[urdf_rs::Material]) -
     robot_materials.iter().find(|r| r.name == m.name).and_then(|r| r.color.as_ref()).map(to_f32)
 }
 
-type CachedMesh = Result<(Arc<TriMesh>, Option<[f32; 4]>, Vec<String>), String>;
+/// A mesh file's parts (each with its own colour, if the file gives one) and its warnings.
+type CachedMesh = Result<(Vec<(Arc<TriMesh>, Option<[f32; 4]>)>, Vec<String>), String>;
 
 /// Meshes by resolved path (as loaded) and by (path, scale) (as drawn), so a file used by
 /// several visuals is read and parsed once.
 #[derive(Default)]
 struct MeshCache {
     files: HashMap<String, CachedMesh>,
-    scaled: HashMap<(String, [u64; 3]), Arc<TriMesh>>,
+    scaled: HashMap<(String, usize, [u64; 3]), Arc<TriMesh>>,
 }
 
 impl MeshCache {
@@ -352,6 +368,7 @@ impl MeshCache {
         scale: [f64; 3],
         urdf_dir: &str,
         roots: &[String],
+        options: &MeshOptions,
     ) -> CachedMesh {
         // `resolve_mesh_path` errors are about `filename` itself: keep only their message.
         let path = resolve_mesh_path(source, filename, urdf_dir, roots).map_err(|e| match e {
@@ -362,18 +379,24 @@ impl MeshCache {
             .files
             .entry(path.clone())
             .or_insert_with(|| {
-                load_mesh(source, &path)
-                    .map(|m| (Arc::new(m.mesh), m.rgba, m.warnings))
+                load_mesh(source, &path, options)
+                    .map(|m| (m.parts.into_iter().map(|p| (Arc::new(p.mesh), p.rgba)).collect(), m.warnings))
                     .map_err(|e| e.to_string())
             })
             .clone();
-        let (mesh, rgba, notes) = loaded?;
+        let (parts, notes) = loaded?;
         if scale == [1.0; 3] {
-            return Ok((mesh, rgba, notes));
+            return Ok((parts, notes));
         }
-        let key = (path, scale.map(f64::to_bits));
-        let scaled = self.scaled.entry(key).or_insert_with(|| Arc::new(mesh.scaled(scale))).clone();
-        Ok((scaled, rgba, notes))
+        let scaled = parts
+            .into_iter()
+            .enumerate()
+            .map(|(i, (mesh, rgba))| {
+                let key = (path.clone(), i, scale.map(f64::to_bits));
+                (self.scaled.entry(key).or_insert_with(|| Arc::new(mesh.scaled(scale))).clone(), rgba)
+            })
+            .collect();
+        Ok((scaled, notes))
     }
 }
 
