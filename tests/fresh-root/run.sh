@@ -56,7 +56,9 @@ cargo run -q --release -p acego-view -- --headless report --out report
 test -s report/index.html && test -s report/coverage.png && ls report/episodes/*_sheet.png >/dev/null
 echo \"README command 1 (report on the demo, cold build included): \$(( \$(date +%s) - start )) s\"
 start=\$(date +%s)
-cargo test -q --workspace 2>&1 | grep -E '^test result|FAILED|panicked' | sort | uniq -c
-test \${PIPESTATUS[0]} -eq 0
+status=0
+cargo test -q --workspace >test.log 2>&1 || status=\$?
+echo \"test binaries passing: \$(grep -c '^test result: ok' test.log)\"
+[ \$status -eq 0 ] || { grep -E 'FAILED|panicked|error' test.log | head -40; exit 1; }
 echo \"README command 2 (cargo test --workspace, debug build included): \$(( \$(date +%s) - start )) s\"
 "
