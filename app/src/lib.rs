@@ -4,5 +4,6 @@ pub mod cli;
 pub mod commands;
 pub mod gui;
 pub mod open;
+pub mod progress;
 pub mod render;
 pub mod reviews;

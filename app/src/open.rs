@@ -39,13 +39,18 @@ pub fn resolve(path: Option<&Path>) -> anyhow::Result<PathBuf> {
 }
 
 /// Open PATH (or the demo), then let `--config FILE` supply the QC, reliability and
-/// chunking settings.
+/// chunking settings. A source that cannot be opened is bad input for a command (the GUI
+/// shows it and goes on).
 pub fn open(path: Option<&Path>, config: Option<&Path>) -> anyhow::Result<Mixture> {
     let path = resolve(path)?;
     let mut mixture = open_path(&path)?;
+    if let Some(e) = mixture.sources.iter().find_map(|s| s.dataset.as_ref().err()) {
+        return Err(e.clone().into());
+    }
     if let Some(file) = config {
-        let text =
-            std::fs::read_to_string(file).with_context(|| format!("{}: cannot read", file.display()))?;
+        let bytes = acego_loaders::bytes_source::read_regular_file(file)
+            .with_context(|| format!("{}: cannot read", file.display()))?;
+        let text = String::from_utf8(bytes).with_context(|| format!("{}: not UTF-8", file.display()))?;
         let c = MixtureConfig::parse(&file.display().to_string(), &text)?;
         if let Some(name) = c.qc.source.keys().find(|n| mixture.source(n).is_none()) {
             anyhow::bail!("{}: `qc.source.{name}`: names no source of {}", file.display(), path.display());

@@ -33,7 +33,14 @@ impl std::fmt::Debug for Renderer {
 /// A wgpu device for offscreen work, preferring software adapters like the test harness
 /// does (the pictures then match across machines); `Err` says why there is none.
 pub fn gpu() -> Result<egui_wgpu::RenderState, String> {
-    let setup = egui_kittest::wgpu::default_wgpu_setup();
+    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
+    // Offscreen work needs no GL: its EGL probing only prints noise (XDG_RUNTIME_DIR) on
+    // headless machines. WGPU_BACKEND still chooses.
+    if let egui_wgpu::WgpuSetup::CreateNew(new) = &mut setup
+        && std::env::var_os("WGPU_BACKEND").is_none()
+    {
+        new.instance_descriptor.backends = egui_wgpu::wgpu::Backends::PRIMARY;
+    }
     let instance = pollster::block_on(setup.new_instance());
     let config = egui_wgpu::WgpuConfiguration { wgpu_setup: setup, ..Default::default() };
     pollster::block_on(egui_wgpu::RenderState::create(

@@ -86,7 +86,7 @@ fn bad_input_exits_2_with_one_line() {
     let garbage = dir.join("garbage.urdf");
     std::fs::write(&garbage, "this is not xml <<<").unwrap();
     for (path, needle) in
-        [(&broken, "parent link `nope`"), (&missing, "cannot read"), (&garbage, "not a valid URDF")]
+        [(&broken, "parent link `nope`"), (&missing, "not found"), (&garbage, "not a valid URDF")]
     {
         let out = graph(&[path.to_str().unwrap()]);
         assert_eq!(out.status.code(), Some(2), "{}", path.display());

@@ -18,6 +18,10 @@ pub enum ByteError {
     Io { path: String, message: String },
     #[error("{path}: escapes the dataset root")]
     Escapes { path: String },
+    /// A directory, FIFO, socket or device where a file should be: reading it could block
+    /// forever or never end.
+    #[error("{path}: not a regular file (a directory, FIFO or device); refused")]
+    NotRegular { path: String },
     /// Not fetched yet (remote sources): the read is retried once it arrives.
     #[error("{path}: still being fetched")]
     Pending { path: String },
@@ -167,6 +171,19 @@ impl ByteSource for MemorySource {
 #[cfg(feature = "native")]
 pub use local::LocalSource;
 
+/// A local file the user named (a config, a review file): refused unless it is a regular
+/// file, so a FIFO or a device cannot block or flood the reader.
+#[cfg(feature = "native")]
+pub fn read_regular_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a directory, FIFO or device)",
+        ));
+    }
+    std::fs::read(path)
+}
+
 #[cfg(feature = "native")]
 mod local {
     use std::io::{Read, Seek, SeekFrom};
@@ -203,19 +220,33 @@ mod local {
         }
     }
 
+    impl LocalSource {
+        /// Open a regular file (checked before opening: opening a FIFO blocks) and its size.
+        fn open_regular(&self, path: &str) -> Result<(std::fs::File, u64), ByteError> {
+            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
+            if !meta.is_file() {
+                return Err(ByteError::NotRegular { path: self.describe(path) });
+            }
+            let f = std::fs::File::open(self.full(path)).map_err(|e| self.io(path, &e))?;
+            let len = f.metadata().map_err(|e| self.io(path, &e))?.len();
+            Ok((f, len))
+        }
+    }
+
     impl ByteSource for LocalSource {
         fn len(&self, path: &str) -> Result<u64, ByteError> {
             let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
             if meta.is_file() {
                 Ok(meta.len())
-            } else {
+            } else if meta.is_dir() {
                 Err(ByteError::NotFound { path: self.describe(path) })
+            } else {
+                Err(ByteError::NotRegular { path: self.describe(path) })
             }
         }
 
         fn read_range(&self, path: &str, range: Range<u64>) -> Result<Vec<u8>, ByteError> {
-            let mut f = std::fs::File::open(self.full(path)).map_err(|e| self.io(path, &e))?;
-            let len = f.metadata().map_err(|e| self.io(path, &e))?.len();
+            let (mut f, len) = self.open_regular(path)?;
             if range.start > range.end || range.end > len {
                 return Err(ByteError::OutOfRange {
                     path: self.describe(path),
@@ -231,7 +262,10 @@ mod local {
         }
 
         fn read_all(&self, path: &str) -> Result<Vec<u8>, ByteError> {
-            std::fs::read(self.full(path)).map_err(|e| self.io(path, &e))
+            let (mut f, len) = self.open_regular(path)?;
+            let mut buf = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+            f.read_to_end(&mut buf).map_err(|e| self.io(path, &e))?;
+            Ok(buf)
         }
 
         fn list(&self, dir: &str) -> Result<Vec<String>, ByteError> {

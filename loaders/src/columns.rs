@@ -33,6 +33,16 @@ pub enum Column {
 }
 
 impl Column {
+    /// What the column holds, for messages.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Column::Numeric { .. } => "numbers",
+            Column::Image { .. } => "images",
+            Column::Text { .. } => "text",
+            Column::TextList { .. } => "lists of text",
+        }
+    }
+
     pub fn rows(&self) -> usize {
         match self {
             Column::Numeric { values, width } => values.len().checked_div(*width).unwrap_or(0),

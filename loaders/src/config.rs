@@ -102,6 +102,45 @@ impl MixtureConfig {
             if let Some(w) = s.w_data {
                 in_range(w, 0.0, 1.0).map_err(|m| (at("w_data"), m))?;
             }
+            s.validate_paths().map_err(|m| (at("path"), m))?;
+            let nested = |table: &str, key: &str| {
+                vec![
+                    KeyPart::Key("source".into()),
+                    KeyPart::Index(i),
+                    KeyPart::Key(table.into()),
+                    KeyPart::Key(key.into()),
+                ]
+            };
+            if let Some(c) = &s.camera {
+                c.validate().map_err(|(key, m)| (nested("camera", key), m))?;
+            }
+            if let Some(e) = &s.extrinsic {
+                e.validate().map_err(|(key, m)| (nested("extrinsic", key), m))?;
+            }
+            if let Some(g) = &s.gripper {
+                in_range(g.closed, -1e6, 1e6).map_err(|m| (nested("gripper", "closed"), m))?;
+                in_range(g.open, -1e6, 1e6).map_err(|m| (nested("gripper", "open"), m))?;
+                if g.closed == g.open {
+                    return Err((
+                        nested("gripper", "open"),
+                        format!("equals `closed` ({}): no stroke", g.open),
+                    ));
+                }
+            }
+            if let Some(h) = &s.hand {
+                for (key, v, hi) in [
+                    ("stroke_min_m", h.stroke_min_m, 1.0),
+                    ("stroke_max_m", h.stroke_max_m, 1.0),
+                    ("neutral_gripper", h.neutral_gripper, 1.0),
+                    ("presence_min", h.presence_min, 1.0),
+                ] {
+                    in_range(v, 0.0, hi).map_err(|m| (nested("hand", key), m))?;
+                }
+                if h.stroke_min_m >= h.stroke_max_m {
+                    let m = format!("{} is not above stroke_min_m ({})", h.stroke_max_m, h.stroke_min_m);
+                    return Err((nested("hand", "stroke_max_m"), m));
+                }
+            }
         }
         self.reliability
             .validate()
@@ -334,6 +373,90 @@ pub struct SourceConfig {
 
 fn one() -> f64 {
     1.0
+}
+
+impl SourceConfig {
+    /// `path` names a folder beside (or under) the mixture file, not the file itself.
+    fn validate_paths(&self) -> Result<(), String> {
+        let p = self.path.trim_end_matches('/');
+        if p.is_empty() || p == "." {
+            return Err("names the mixture's own folder: point it at the dataset folder".into());
+        }
+        if p.ends_with(".toml") {
+            return Err(format!("`{p}` is a TOML file: point it at the dataset folder"));
+        }
+        Ok(())
+    }
+}
+
+impl CameraConfig {
+    /// Focal lengths positive, principal point and size finite, distortion of the model's
+    /// length: `Err((key, reason))`.
+    fn validate(&self) -> Result<(), (&'static str, String)> {
+        for (key, v, lo) in [
+            ("fx", self.fx, 1e-6),
+            ("fy", self.fy, 1e-6),
+            ("width", self.width, 1.0),
+            ("height", self.height, 1.0),
+        ] {
+            if let Some(v) = v {
+                in_range(v, lo, 1e7).map_err(|m| (key, m))?;
+            }
+        }
+        for (key, v) in [("cx", self.cx), ("cy", self.cy)] {
+            if let Some(v) = v {
+                in_range(v, -1e7, 1e7).map_err(|m| (key, m))?;
+            }
+        }
+        if let Some(d) = &self.distortion {
+            let n = match d.model {
+                DistortionModel::BrownConrady => 5,
+                DistortionModel::KannalaBrandt => 4,
+            };
+            if d.k.len() != n {
+                return Err((
+                    "distortion",
+                    format!("`k` has {} coefficients, the model takes {n}", d.k.len()),
+                ));
+            }
+            if let Some(bad) = d.k.iter().find(|k| !k.is_finite() || k.abs() > 1e6) {
+                return Err(("distortion", format!("coefficient {bad} is not a finite number within ±1e6")));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl ExtrinsicConfig {
+    /// Finite numbers; a quaternion that can be normalised; a rotation matrix that is one.
+    fn validate(&self) -> Result<(), (&'static str, String)> {
+        let finite = |key: &'static str, v: &[f64]| match v.iter().find(|x| !x.is_finite() || x.abs() > 1e6) {
+            Some(bad) => Err((key, format!("{bad} is not a finite number within ±1e6"))),
+            None => Ok(()),
+        };
+        finite("translation", &self.translation)?;
+        if let Some(r) = &self.rpy {
+            finite("rpy", r)?;
+        }
+        if let Some(q) = &self.quat_xyzw {
+            finite("quat_xyzw", q)?;
+            if q.iter().map(|x| x * x).sum::<f64>() < 1e-12 {
+                return Err(("quat_xyzw", "is zero: not a rotation".into()));
+            }
+        }
+        if let Some(r) = &self.rotation {
+            finite("rotation", r)?;
+            let m = nalgebra::Matrix3::from_row_slice(r);
+            let off = (m * m.transpose() - nalgebra::Matrix3::identity()).abs().max();
+            if off > 1e-3 || m.determinant() < 0.0 {
+                return Err((
+                    "rotation",
+                    format!("is not a rotation (R·Rᵀ is off identity by {off:.3e}, or det < 0)"),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// `[source.camera]`.

@@ -143,7 +143,11 @@ impl Mixture {
             if let Some(id) = &sc.robot
                 && registry.lookup(id).is_none()
             {
-                source.notices.push(format!("source `{}`: robot `{id}` is not in [robots]", sc.name));
+                // A notice, not an error: a bare dataset's robot_type names a robot nobody
+                // registered, and its episodes still audit without a morphology.
+                let key = [KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key("robot".into())];
+                let at = key_line(&text, &key).map(|l| format!(" (line {l})")).unwrap_or_default();
+                source.notices.push(format!("source `{}`: robot `{id}` is not in [robots]{at}", sc.name));
             }
             sources.push(source);
         }

@@ -4,7 +4,6 @@
 //! exported sources. Written to a temporary sibling and swapped in; the sources are never
 //! modified.
 
-use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -34,17 +33,6 @@ fn parse_format(f: &str) -> anyhow::Result<Format> {
         "v3.0" | "3.0" | "v3" => Ok(Format::V30),
         "v2.1" | "2.1" => Ok(Format::V21),
         other => anyhow::bail!("--format {other}: v3.0 or v2.1"),
-    }
-}
-
-/// A progress line on a terminal.
-fn progress(label: &str, done: usize, total: usize) {
-    if std::io::stderr().is_terminal() {
-        eprint!("\r{label}: {done}/{total}");
-        if done == total {
-            eprintln!();
-        }
-        let _ = std::io::stderr().flush();
     }
 }
 
@@ -88,7 +76,8 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
                 extra: e.unified.clone().map(Vec::from).unwrap_or_default(),
             })
             .collect();
-        let exported = export::export(source, &episodes, &extra, format, &mut |d, t| progress(&name, d, t))?;
+        let mut progress = crate::progress::Progress::new(name.clone());
+        let exported = export::export(source, &episodes, &extra, format, &mut |d, t| progress.update(d, t))?;
         let files = source.dataset.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?.source();
         for (rel, file) in &exported.files {
             let rel = format!("{name}/{rel}");

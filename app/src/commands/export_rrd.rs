@@ -24,7 +24,7 @@ use re_sdk_types::archetypes::{
 use re_sdk_types::components::{MediaType, VideoTimestamp};
 
 use crate::cli::ExportRrdArgs;
-use crate::commands::qc::check;
+use crate::commands::qc::{check, ensure_outside_sources};
 
 /// Entity path of one episode.
 pub fn episode_path(source: &str, index: u32) -> String {
@@ -34,10 +34,30 @@ pub fn episode_path(source: &str, index: u32) -> String {
 pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), None)?;
+    ensure_outside_sources(&mixture, &args.out)?;
     let session = check(mixture, &ScanOptions::default(), &path);
-    let tmp = args.out.with_extension("rrd.partial");
+    // Written beside the target and renamed; a failure leaves nothing behind.
+    let tmp = args.out.with_extension(format!("rrd.partial-{}", std::process::id()));
+    let exported = match write(args, &session, &tmp) {
+        Ok(n) => n,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    std::fs::rename(&tmp, &args.out).with_context(|| format!("{}", args.out.display()))?;
+    eprintln!("exported {exported} episodes to {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Log the selected episodes into `tmp`; the number exported.
+fn write(
+    args: &ExportRrdArgs,
+    session: &acego_session::Session,
+    tmp: &std::path::Path,
+) -> anyhow::Result<usize> {
     let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
-        .save(&tmp)
+        .save(tmp)
         .with_context(|| format!("{}", tmp.display()))?;
     let mut videos = Videos::default();
     let mut exported = 0;
@@ -125,7 +145,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
                 }
             }
             if let Some(Ok(robot)) = session.robot(e.source) {
-                let values = acego_viewers::scene3d::joint_values(&session, &data, t, robot);
+                let values = acego_viewers::scene3d::joint_values(session, &data, t, robot);
                 for (link, pose) in &robot.graph.forward_kinematics(&values) {
                     rec.log(format!("{base}/robot/{link}"), &transform(pose))?;
                 }
@@ -139,10 +159,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
         exported += 1;
     }
     rec.flush_blocking()?;
-    drop(rec);
-    std::fs::rename(&tmp, &args.out).with_context(|| format!("{}", args.out.display()))?;
-    eprintln!("exported {exported} episodes to {}", args.out.display());
-    Ok(ExitCode::SUCCESS)
+    Ok(exported)
 }
 
 fn log_frame(

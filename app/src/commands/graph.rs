@@ -32,9 +32,13 @@ struct GraphJson<'a> {
 
 pub fn run(args: &GraphArgs) -> anyhow::Result<ExitCode> {
     let path = &args.urdf;
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let robot =
-        urdf_rs::read_from_string(&text).with_context(|| format!("{}: not a valid URDF", path.display()))?;
+    // The loaders' URDF reader: size, depth and finite-number checks before the graph.
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .with_context(|| format!("{}: not a file name", path.display()))?;
+    let robot = acego_loaders::robot::parse_urdf(&acego_loaders::bytes_source::LocalSource::new(dir), name)?;
     let chains = ChainLinks {
         base_link: args.base_link.as_deref(),
         left_ee: args.left_ee.as_deref(),

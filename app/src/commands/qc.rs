@@ -1,7 +1,6 @@
 //! `acego-view qc [PATH]`: scan a mixture, print the per-source table (or summary.json),
 //! write the manifest, and exit 1 when a `--fail-on` rule fired.
 
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -29,20 +28,8 @@ pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
 /// Scan into a session, with a progress bar on a terminal, and merge the review files of
 /// `opened` (what the user pointed at).
 pub fn check(mixture: Mixture, options: &ScanOptions, opened: &Path) -> Session {
-    let tty = std::io::stderr().is_terminal();
-    let mut last = std::time::Instant::now();
-    let mut session = Session::open(mixture, options, &mut |done, total| {
-        if tty && (done == total || last.elapsed().as_millis() > 100) {
-            last = std::time::Instant::now();
-            let width = 30;
-            let filled = (done * width).checked_div(total).unwrap_or(width);
-            eprint!("\rscanning [{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(width - filled));
-            if done == total {
-                eprintln!();
-            }
-            let _ = std::io::stderr().flush();
-        }
-    });
+    let mut progress = crate::progress::Progress::new("scanning");
+    let mut session = Session::open(mixture, options, &mut |done, total| progress.update(done, total));
     for problem in crate::reviews::load(&mut session, opened) {
         eprintln!("warning: {problem}");
     }
@@ -64,24 +51,59 @@ pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
     if hit { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }
 
-/// Refuse to write outputs inside a source dataset (the user's data is never modified).
+/// Refuse an output that would land inside a source dataset or a robot's package root. The
+/// target is resolved through symlinks: its deepest existing ancestor canonicalized, the rest
+/// appended, so neither a link in the path nor a folder not created yet gets around it.
 pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> anyhow::Result<()> {
-    let root = PathBuf::from(mixture.files.describe(""));
-    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let out_dir = abs(out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")));
+    let target = resolve(out);
+    let mut protected: Vec<(String, PathBuf)> = Vec::new();
     for s in &mixture.sources {
         let Ok(ds) = &s.dataset else { continue };
-        let ds_root = abs(&root.join(ds.root()));
-        if out_dir.starts_with(&ds_root) {
-            anyhow::bail!(
-                "{}: inside source dataset `{}` ({}); write outputs elsewhere",
-                out.display(),
-                s.config.name,
-                ds_root.display()
-            );
+        // The dataset's own tree: a source may live anywhere (an absolute `path`).
+        let root = PathBuf::from(ds.source().describe(ds.root()));
+        protected.push((format!("source dataset `{}`", s.config.name), root));
+    }
+    let config_dir = mixture.config_path.as_deref().map_or("", acego_loaders::bytes_source::parent);
+    let workspace = std::fs::canonicalize(mixture.files.describe(config_dir)).ok();
+    for (name, robot) in &mixture.config.robots {
+        for r in &robot.package_roots {
+            let Ok(rel) = acego_loaders::bytes_source::join(config_dir, r) else { continue };
+            let root = PathBuf::from(mixture.files.describe(&rel));
+            // A package root at or above the mixture's own folder is the user's workspace.
+            let holds_mixture = std::fs::canonicalize(&root)
+                .is_ok_and(|root| workspace.as_ref().is_some_and(|w| w.starts_with(&root)));
+            if !holds_mixture {
+                protected.push((format!("package root of robot `{name}`"), root));
+            }
+        }
+    }
+    for (what, root) in protected {
+        // Only trees on disk can be written into.
+        let Ok(root) = std::fs::canonicalize(&root) else { continue };
+        if target.starts_with(&root) {
+            anyhow::bail!("{}: inside {what} ({}); write outputs elsewhere", out.display(), root.display());
         }
     }
     Ok(())
+}
+
+/// `p` made absolute and free of symlinks as far as it exists.
+fn resolve(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut existing = abs.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(real) = std::fs::canonicalize(existing) {
+            return rest.iter().rev().fold(real, |acc, part| acc.join(part));
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return abs,
+        }
+    }
 }
 
 /// Write `<stem>.jsonl` and `<stem>.parquet` for `--manifest OUT` (any extension of OUT is

@@ -248,8 +248,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
     let mut sections = String::new();
     let total = session.episodes().len();
+    let mut progress = crate::progress::Progress::new("rendering");
     for (k, e) in session.episodes().iter().copied().enumerate() {
-        eprint!("\rrendering {}/{total}", k + 1);
+        progress.update(k + 1, total);
         let name = session.source_name(e.source).to_owned();
         let index = session.table().episode_index[e.row];
         if !keep(&name, index) {
@@ -267,7 +268,6 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         }
         sections += &episode_section(&mut off, &session, e, &rows[e.row], &mut frames, &mut files)?;
     }
-    eprintln!();
     files.add("index.html", index_html(&session, &rows, &sections).as_bytes())?;
     if let Some(path) = &args.sarif {
         acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;

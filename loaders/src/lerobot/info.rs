@@ -50,7 +50,7 @@ impl FeatureSpec {
         self.dtype == "video" || self.dtype == "image"
     }
 
-    /// Values per row: the product of the shape.
+    /// Values per row: the product of the shape (bounded at parse time).
     pub fn width(&self) -> usize {
         self.shape.iter().product::<usize>().max(1)
     }
@@ -67,6 +67,38 @@ impl FeatureSpec {
             _ => Some((self.shape[0] as u32, self.shape[1] as u32)),
         }
     }
+}
+
+/// Frame rates outside this range are typos or hostile (loops and durations derive from it).
+pub const MIN_FPS: f64 = 1e-3;
+pub const MAX_FPS: f64 = 1e5;
+/// Values per row of one feature at most (2^28: a 16K x 16K RGB frame fits).
+pub const MAX_FEATURE_WIDTH: usize = 1 << 28;
+/// Widest `{name:0Nd}` padding a path template may ask for.
+pub const MAX_PAD_WIDTH: usize = 32;
+
+/// A path template must stay inside the dataset: relative, no `..`, padding in bounds.
+fn template(file: &str, key: &str, t: &str) -> Result<String, LoadError> {
+    let bad = |why: String| Err(LoadError::field(file, key, format!("`{t}`: {why}")));
+    if crate::bytes_source::is_absolute(t) || t.contains('\\') {
+        return bad("must be a relative path inside the dataset".into());
+    }
+    if t.split('/').any(|part| part == "..") {
+        return bad("`..` would leave the dataset".into());
+    }
+    let mut rest = t;
+    while let Some(open) = rest.find('{') {
+        let Some(close) = rest[open..].find('}') else { return bad("unclosed `{`".into()) };
+        let inner = &rest[open + 1..open + close];
+        if let Some((_, format)) = inner.split_once(':') {
+            let width = format.trim_start_matches('0').trim_end_matches('d');
+            if width.parse::<usize>().map_or(!width.is_empty(), |w| w > MAX_PAD_WIDTH) {
+                return bad(format!("padding `{format}` (at most {MAX_PAD_WIDTH} digits)"));
+            }
+        }
+        rest = &rest[open + close + 1..];
+    }
+    Ok(t.to_owned())
 }
 
 /// The fields of `meta/info.json` the viewer uses.
@@ -110,8 +142,8 @@ impl DatasetInfo {
                 .ok_or_else(|| LoadError::field(file, k, "not a non-negative integer"))
         };
         let fps = number("fps")?;
-        if !(fps.is_finite() && fps > 0.0) {
-            return Err(LoadError::field(file, "fps", format!("must be positive, got {fps}")));
+        if !(MIN_FPS..=MAX_FPS).contains(&fps) {
+            return Err(LoadError::field(file, "fps", format!("{fps} is outside [{MIN_FPS}, {MAX_FPS}]")));
         }
         let string = |k: &str| -> Result<String, LoadError> {
             field(k)?.as_str().map(str::to_owned).ok_or_else(|| LoadError::field(file, k, "not a string"))
@@ -129,9 +161,18 @@ impl DatasetInfo {
             robot_type: v.get("robot_type").and_then(Value::as_str).map(str::to_owned),
             total_episodes: count("total_episodes")?,
             total_frames: count("total_frames")?,
-            chunks_size: v.get("chunks_size").and_then(Value::as_u64).map_or(1000, |n| n.max(1) as usize),
-            data_path: string("data_path")?,
-            video_path: v.get("video_path").and_then(Value::as_str).map(str::to_owned),
+            chunks_size: match v.get("chunks_size") {
+                None => 1000,
+                Some(c) => c.as_u64().filter(|&n| n > 0 && n <= u64::from(u32::MAX)).ok_or_else(|| {
+                    LoadError::field(file, "chunks_size", format!("{c} is not a positive integer"))
+                })? as usize,
+            },
+            data_path: template(file, "data_path", &string("data_path")?)?,
+            video_path: match v.get("video_path") {
+                None | Some(Value::Null) => None,
+                Some(Value::String(t)) => Some(template(file, "video_path", t)?),
+                Some(_) => return Err(LoadError::field(file, "video_path", "not a string")),
+            },
             features,
         })
     }
@@ -162,6 +203,14 @@ fn parse_feature(file: &str, name: &str, spec: &Value) -> Result<FeatureSpec, Lo
             .ok_or_else(|| LoadError::field(file, key("shape"), "not a list of non-negative integers"))?,
         Some(_) => return Err(LoadError::field(file, key("shape"), "not a list")),
     };
+    let product = shape.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
+    if product.is_none_or(|p| p > MAX_FEATURE_WIDTH) || shape.len() > 8 {
+        return Err(LoadError::field(
+            file,
+            key("shape"),
+            format!("{shape:?} is too large (at most 8 axes and {MAX_FEATURE_WIDTH} values a row)"),
+        ));
+    }
     let mut names = Vec::new();
     if let Some(n) = spec.get("names") {
         flatten_names(n, &mut names);

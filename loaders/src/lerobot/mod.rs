@@ -79,11 +79,19 @@ impl Dataset {
             _ => read_episodes_v2(source.as_ref(), root, &info)?,
         };
         episodes.sort_by_key(|e| e.episode_index);
+        if let Some(w) = episodes.windows(2).find(|w| w[0].episode_index == w[1].episode_index) {
+            let index_file = match info.codebase_version {
+                CodebaseVersion::V3_0 => source.describe(&path("meta/episodes")?),
+                _ => source.describe(&path("meta/episodes.jsonl")?),
+            };
+            let message = format!("episode {} is listed twice", w[0].episode_index);
+            return Err(LoadError::field(index_file, "episode_index", message));
+        }
         for e in &mut episodes {
             e.task_index = e.tasks.first().and_then(|t| tasks.iter().find(|(_, s)| s == t)).map(|(i, _)| *i);
         }
         let mut problems = Vec::new();
-        let frames: usize = episodes.iter().map(|e| e.length).sum();
+        let frames = episodes.iter().fold(0usize, |n, e| n.saturating_add(e.length));
         if frames != info.total_frames {
             problems.push(LoadError::field(
                 &info_file,
@@ -169,6 +177,30 @@ impl Dataset {
         }
         for (name, column) in &data.columns {
             let Some(spec) = self.info.feature(name) else { continue };
+            let numeric = matches!(
+                spec.dtype.as_str(),
+                "float16"
+                    | "float32"
+                    | "float64"
+                    | "int8"
+                    | "int16"
+                    | "int32"
+                    | "int64"
+                    | "uint8"
+                    | "uint16"
+                    | "uint32"
+                    | "uint64"
+                    | "bool"
+            );
+            if numeric && !matches!(column, Column::Numeric { .. }) {
+                let message = format!(
+                    "declared {} {:?} but the column holds {}",
+                    spec.dtype,
+                    spec.shape,
+                    column.kind()
+                );
+                return Err(LoadError::field(&file, name, message));
+            }
             if let Column::Numeric { width, .. } = column
                 && !spec.is_camera()
                 && *width != spec.width()
@@ -300,10 +332,13 @@ fn read_episodes_v2(
     }
     // Global row ranges follow episode order, as LeRobot assigns `index`.
     out.sort_by_key(|e| e.episode_index);
-    let mut start = 0;
+    let mut start = 0usize;
     for e in &mut out {
-        e.dataset_rows = start..start + e.length;
-        start += e.length;
+        let end = start.checked_add(e.length).ok_or_else(|| {
+            LoadError::field(&file, "length", format!("episode {}: lengths overflow", e.episode_index))
+        })?;
+        e.dataset_rows = start..end;
+        start = end;
     }
     Ok(out)
 }
@@ -373,7 +408,12 @@ fn read_episodes_v3(
     let wanted_refs: Vec<&str> = wanted.iter().map(String::as_str).collect();
     let info_file = source.describe(&join(root, "meta/info.json")?);
     let mut out = Vec::new();
-    for path in episode_meta_files(source.as_ref(), root)? {
+    // A dataset created and not yet filled has no episode files at all.
+    let files = match episode_meta_files(source.as_ref(), root) {
+        Err(_) if info.total_episodes == 0 => Vec::new(),
+        files => files?,
+    };
+    for path in files {
         let file = source.describe(&path);
         let batches = parquet_io::read_rows(source, &path, Some(&wanted_refs), None)?;
         let data = columns::from_batches(&batches).map_err(|(f, m)| LoadError::field(&file, f, m))?;

@@ -305,15 +305,99 @@ pub fn load_robot(
 /// Read and parse a URDF (no graph, no meshes); errors name the file.
 pub fn parse_urdf(source: &dyn ByteSource, urdf_path: &str) -> Result<urdf_rs::Robot, LoadError> {
     let shown = source.describe(urdf_path);
+    let size = source.len(urdf_path)?;
+    if size > MAX_URDF_BYTES {
+        return Err(LoadError::file(shown, format!("{size} bytes: larger than {MAX_URDF_BYTES}, refused")));
+    }
     let bytes = source.read_all(urdf_path)?;
     let text = String::from_utf8(bytes)
         .map_err(|e| LoadError::file(shown.clone(), format!("not UTF-8 text: {e}")))?;
+    // The XML parser recurses per element: a hostile nesting must stop before it.
+    if let Some(line) = too_deep(&text, MAX_URDF_DEPTH) {
+        let message = format!("elements nest deeper than {MAX_URDF_DEPTH} (line {line}); refused");
+        return Err(LoadError::file(shown, message));
+    }
     let robot = urdf_rs::read_from_string(&text)
         .map_err(|e| LoadError::file(shown.clone(), format!("not a valid URDF: {e}")))?;
     if robot.links.is_empty() {
         return Err(LoadError::file(shown, "no <link> elements: not a URDF <robot>"));
     }
+    check_finite(&robot).map_err(|(field, message)| LoadError::field(shown, field, message))?;
     Ok(robot)
+}
+
+/// URDFs larger than this are refused (the largest real ones are a few MB).
+const MAX_URDF_BYTES: u64 = 64 << 20;
+/// Element nesting deeper than this is refused (a URDF nests about 5 deep).
+const MAX_URDF_DEPTH: usize = 128;
+
+/// The line where XML elements first nest deeper than `max`, by a linear scan of the tags
+/// (comments, declarations, CDATA and processing instructions do not nest).
+fn too_deep(text: &str, max: usize) -> Option<usize> {
+    let mut depth = 0usize;
+    let mut rest = text;
+    while let Some(open) = rest.find('<') {
+        let tag = &rest[open..];
+        let skip_to = |end: &str| tag.find(end).map_or(tag.len(), |i| i + end.len());
+        let len = if tag.starts_with("<!--") {
+            skip_to("-->")
+        } else if tag.starts_with("<![CDATA[") {
+            skip_to("]]>")
+        } else if tag.starts_with("<?") || tag.starts_with("<!") {
+            skip_to(">")
+        } else {
+            let len = skip_to(">");
+            if tag.starts_with("</") {
+                depth = depth.saturating_sub(1);
+            } else if !tag[..len].ends_with("/>") {
+                depth += 1;
+                if depth > max {
+                    return Some(text[..text.len() - rest.len() + open].matches('\n').count() + 1);
+                }
+            }
+            len
+        };
+        rest = &tag[len..];
+    }
+    None
+}
+
+/// Every number that places or sizes something is finite (a NaN origin would poison forward
+/// kinematics and never converge in rotation routines); `Err((field, reason))`.
+fn check_finite(robot: &urdf_rs::Robot) -> Result<(), (String, String)> {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    let pose = |p: &urdf_rs::Pose, field: String| -> Result<(), (String, String)> {
+        if finite(&*p.xyz) && finite(&*p.rpy) {
+            Ok(())
+        } else {
+            Err((field, format!("xyz {:?} rpy {:?}: not finite", *p.xyz, *p.rpy)))
+        }
+    };
+    for j in &robot.joints {
+        pose(&j.origin, format!("joint[{}]/origin", j.name))?;
+        if !finite(&*j.axis.xyz) {
+            return Err((format!("joint[{}]/axis", j.name), format!("{:?}: not finite", *j.axis.xyz)));
+        }
+    }
+    for l in &robot.links {
+        for (k, v) in l.visual.iter().enumerate() {
+            let at = |what: &str| format!("link[{}]/visual[{k}]/{what}", l.name);
+            pose(&v.origin, at("origin"))?;
+            let sizes: Vec<f64> = match &v.geometry {
+                urdf_rs::Geometry::Box { size } => size.to_vec(),
+                urdf_rs::Geometry::Cylinder { radius, length }
+                | urdf_rs::Geometry::Capsule { radius, length } => {
+                    vec![*radius, *length]
+                }
+                urdf_rs::Geometry::Sphere { radius } => vec![*radius],
+                urdf_rs::Geometry::Mesh { scale, .. } => scale.map_or_else(Vec::new, |s| s.to_vec()),
+            };
+            if !finite(&sizes) {
+                return Err((at("geometry"), format!("{sizes:?}: not finite")));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The URDF element or registry field a tree problem is about.
