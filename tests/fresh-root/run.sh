@@ -36,11 +36,14 @@ if ls /usr/local/share/ca-certificates/*.crt >/dev/null 2>&1; then
   chroot "$root" update-ca-certificates >/dev/null
 fi
 
+# An ordinary user, as on a laptop (rustup refuses a HOME that is not the user's own).
+chroot "$root" id -u user >/dev/null 2>&1 || chroot "$root" useradd -m -s /bin/bash user
 rm -rf "$root/home/user"
 mkdir -p "$root/home/user"
 git clone -q "$repo" "$root/home/user/acego-view"
+chroot "$root" chown -R user:user /home/user
 
-chroot "$root" /usr/bin/env -i HOME=/home/user PATH=/usr/local/bin:/usr/bin:/bin TERM=dumb \
+chroot --userspec=user:user "$root" /usr/bin/env -i HOME=/home/user PATH=/usr/local/bin:/usr/bin:/bin TERM=dumb \
   /bin/bash -euo pipefail -c "
 cd /home/user
 curl -sSf https://static.rust-lang.org/rustup/dist/x86_64-unknown-linux-gnu/rustup-init -o rustup-init
