@@ -1,4 +1,5 @@
 //! The `acego-view` application: CLI commands, the GUI, and what they open.
+#![warn(clippy::unwrap_used)]
 
 pub mod cli;
 pub mod commands;

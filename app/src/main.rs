@@ -1,4 +1,5 @@
 //! `acego-view`: audit mixed-source robot and egocentric human datasets.
+#![warn(clippy::unwrap_used)]
 
 use acego_view::{cli, commands, gui};
 

@@ -15,7 +15,13 @@ pub fn demo_dir() -> PathBuf {
         .map(PathBuf::from)
         .or_else(|| std::env::var_os("XDG_CACHE_HOME").map(|d| PathBuf::from(d).join("acego-view")))
         .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/acego-view")))
-        .unwrap_or_else(|| std::env::temp_dir().join("acego-view"));
+        .unwrap_or_else(|| {
+            #[expect(
+                clippy::disallowed_methods,
+                reason = "the last resort when no home or cache folder is set"
+            )]
+            std::env::temp_dir().join("acego-view")
+        });
     base.join(format!("demo-{}", env!("CARGO_PKG_VERSION")))
 }
 

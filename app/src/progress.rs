@@ -29,6 +29,6 @@ impl Progress {
         if done >= total {
             eprintln!();
         }
-        let _ = std::io::stderr().flush();
+        std::io::stderr().flush().ok();
     }
 }

@@ -8,7 +8,8 @@ fn demo(out: &std::path::Path) -> std::process::Output {
 
 #[test]
 fn demo_writes_a_mixture_replaces_its_own_output_and_spares_user_folders() {
-    let base = std::env::temp_dir().join(format!("acego-cli-demo-{}", std::process::id()));
+    let base = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("acego-cli-demo-{}", std::process::id()));
     let out = base.join("demo");
     let first = demo(&out);
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));

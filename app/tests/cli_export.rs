@@ -26,7 +26,7 @@ fn acego(args: &[&str]) -> std::process::Output {
 
 fn tmp(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&p);
+    std::fs::remove_dir_all(&p).ok();
     std::fs::create_dir_all(&p).unwrap();
     p
 }

@@ -19,11 +19,7 @@ fn graph_json(urdf: &Path, left: &str, right: &str) -> serde_json::Value {
 
 #[test]
 fn json_contract_on_every_shared_robot() {
-    let shared = repo().join("../shared/data/urdf");
-    if !shared.exists() {
-        eprintln!("skipping: {} is absent", shared.display());
-        return;
-    }
+    let Some(shared) = acego_testkit::shared("data/urdf") else { return };
     let cases = [
         ("kuka_iiwa_pybullet/kuka_iiwa/model.urdf", "lbr_iiwa_link_6", "lbr_iiwa_link_7", 7, 6, 7),
         ("so100/example-robot-data/robots/so_arm_description/urdf/so100.urdf", "jaw", "gripper", 6, 6, 5),
@@ -78,7 +74,7 @@ fn tables_on_the_bundled_robot() {
 
 #[test]
 fn bad_input_exits_2_with_one_line() {
-    let dir = std::env::temp_dir().join(format!("acego-graph-{}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("acego-graph-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let broken = dir.join("broken.urdf");
     std::fs::write(&broken, "<robot name=\"x\"><link name=\"a\"/><joint name=\"j\" type=\"fixed\"><parent link=\"nope\"/><child link=\"a\"/></joint></robot>").unwrap();

@@ -80,12 +80,8 @@ fn table_gate_manifest_and_bad_input() {
 
 #[test]
 fn lerobot_written_datasets_pass_the_layout_independent_rules() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/lerobot/synthetic_bimanual_v21");
-    if !std::path::Path::new(dir).exists() {
-        eprintln!("skipping: {dir} is absent");
-        return;
-    }
-    let out = qc(&[dir, "--json"]);
+    let Some(dir) = acego_testkit::shared_dataset("synthetic_bimanual_v21") else { return };
+    let out = qc(&[dir.to_str().unwrap(), "--json"]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["sources"][0]["kept"], 3);
@@ -116,7 +112,7 @@ fn summary_json_carries_the_live_numbers_and_config_equals_the_same_thresholds_w
     // --config FILE with other thresholds gives what the same thresholds written into the
     // mixture give, key for key.
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("qc-config");
-    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
     let demo = std::fs::read_dir(concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
         .unwrap()
@@ -149,7 +145,7 @@ fn summary_json_carries_the_live_numbers_and_config_equals_the_same_thresholds_w
 #[test]
 fn calibrate_prints_agreement_and_the_threshold_the_labels_ask_for() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("qc-calibrate");
-    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::remove_dir_all(&dir).ok();
     let demo = dir.join("demo");
     assert!(qc_demo(&demo));
     let toml = demo.join("mixture.toml");

@@ -93,13 +93,9 @@ fn report_bad_input_and_lerobot_datasets() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.starts_with("error: ") && err.contains("/no/such/dataset"), "{err}");
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/lerobot/synthetic_bimanual_v30");
-    if !Path::new(dir).exists() {
-        eprintln!("skipping: {dir} is absent");
-        return;
-    }
+    let Some(dir) = common::shared("synthetic_bimanual_v30") else { return };
     let out = out_dir("report-lerobot");
-    let run = acego(&["--headless", "report", dir, "--out", out.to_str().unwrap()]);
+    let run = acego(&["--headless", "report", dir.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let sheet = out.join("episodes/synthetic_bimanual_v30_000000_sheet.png");
     assert!(variance(&sheet) > 50.0, "AV1 frames in the kept sample's contact sheet");
@@ -108,7 +104,7 @@ fn report_bad_input_and_lerobot_datasets() {
 #[test]
 fn reviews_carry_into_the_report_summary_and_gate() {
     let dir = out_dir("report-review");
-    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::remove_dir_all(&dir).ok();
     assert!(acego(&["demo", "--out", dir.join("demo").to_str().unwrap()]).status.success());
     let toml = dir.join("demo/mixture.toml");
     // Fingerprints from the session the commands open.

@@ -126,13 +126,10 @@ fn robot_links_are_posed_and_meshed() {
 
 #[test]
 fn lerobot_export_reads_back() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/lerobot/synthetic_bimanual_v21");
-    if !Path::new(dir).exists() {
-        eprintln!("skipping: {dir} is absent");
-        return;
-    }
+    let Some(dir) = common::shared("synthetic_bimanual_v21") else { return };
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lerobot.rrd");
-    let run = acego(&["export-rrd", dir, "--out", out.to_str().unwrap(), "--episodes", "1"]);
+    let run =
+        acego(&["export-rrd", dir.to_str().unwrap(), "--out", out.to_str().unwrap(), "--episodes", "1"]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let rows = read_back(&out);
     // Episode 1 has 157 frames of AV1 video: a frame reference per row, the mp4 once.
@@ -222,15 +219,10 @@ fn videos_stay_encoded_once_per_file() {
 
 #[test]
 fn an_unreadable_episode_is_skipped_with_a_warning() {
-    let src =
-        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/lerobot/synthetic_bimanual_v21"));
-    if !src.exists() {
-        eprintln!("skipping: {} is absent", src.display());
-        return;
-    }
+    let Some(src) = common::shared("synthetic_bimanual_v21") else { return };
     let copy = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("rrd-broken/synthetic_bimanual_v21");
-    let _ = std::fs::remove_dir_all(&copy);
-    common::copy_dir(src, &copy);
+    std::fs::remove_dir_all(&copy).ok();
+    common::copy_dir(&src, &copy);
     let broken = copy.join("data/chunk-000/episode_000001.parquet");
     let bytes = std::fs::read(&broken).unwrap();
     std::fs::write(&broken, &bytes[..bytes.len() / 3]).unwrap();

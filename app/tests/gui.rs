@@ -153,14 +153,9 @@ fn morphology_coverage_and_plots_tabs() {
 
 #[test]
 fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
-    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data/lerobot/synthetic_bimanual_v21");
-    if !src.exists() {
-        eprintln!("skipping: {} is absent", src.display());
-        return;
-    }
+    let Some(src) = common::shared("synthetic_bimanual_v21") else { return };
     let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gui-save");
-    let _ = std::fs::remove_dir_all(&base);
+    std::fs::remove_dir_all(&base).ok();
     let copy = base.join("synthetic_bimanual_v21");
     common::copy_dir(&src, &copy);
     let count = common::file_count;
@@ -285,7 +280,7 @@ fn all_sources_edits_keep_a_per_source_override() {
 #[test]
 fn review_keys_write_the_review_file_and_reopening_restores_the_labels() {
     let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gui-review");
-    let _ = std::fs::remove_dir_all(&base);
+    std::fs::remove_dir_all(&base).ok();
     let (_, files) = acego_loaders::demo::in_memory().unwrap();
     for (path, bytes) in files.files() {
         let to = base.join(path);

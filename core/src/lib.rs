@@ -2,6 +2,7 @@
 //!
 //! Everything here works on plain slices and nalgebra types: no file or network I/O, no GUI,
 //! no threads, so the same code runs natively, in the headless report and in the browser.
+#![warn(clippy::unwrap_used)]
 
 pub mod action;
 pub mod camera;

@@ -1,17 +1,13 @@
 mod common;
 
 use std::collections::HashMap;
-use std::path::PathBuf;
 
 use acego_core::morphology::*;
 use common::assert_close;
 
 fn shared_urdf(rel: &str) -> Option<(String, urdf_rs::Robot)> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/urdf").join(rel);
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipping: {} not found (../shared/data is absent)", path.display());
-        return None;
-    };
+    let path = acego_testkit::shared(&format!("data/urdf/{rel}"))?;
+    let text = std::fs::read_to_string(&path).expect("shared URDF reads");
     let robot = urdf_rs::read_from_string(&text).expect("shared URDF parses");
     Some((text, robot))
 }

@@ -33,7 +33,8 @@ fn spec(episodes: usize) -> DatasetSpec {
 }
 
 fn main() {
-    let root = std::env::temp_dir().join(format!("acego-bench-open-{}", std::process::id()));
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("acego-bench-open-{}", std::process::id()));
     println!(
         "{:>9} {:>10} {:>12} {:>14} {:>16}",
         "episodes", "frames", "data MiB", "open (ms)", "ms / 1k episodes"
@@ -60,5 +61,5 @@ fn main() {
             best / n as f64 * 1e3,
         );
     }
-    let _ = std::fs::remove_dir_all(&root);
+    std::fs::remove_dir_all(&root).ok();
 }

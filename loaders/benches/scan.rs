@@ -43,7 +43,8 @@ fn main() {
         })
         .collect();
     let spec = DatasetSpec { fps: 30.0, robot_type: "bench".into(), features, episodes };
-    let dir = std::env::temp_dir().join(format!("acego-bench-scan-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("acego-bench-scan-{}", std::process::id()));
     write_tree_atomic(&dir, &spec.write().expect("synthetic dataset")).expect("write");
     let frames = (EPISODES * STEPS) as f64;
     let mixture = Mixture::open_folder(Arc::new(LocalSource::new(&dir)), "", "bench").expect("open");
@@ -67,5 +68,5 @@ fn main() {
     println!("raw parquet decode of the layout columns: {:>10.0} frames/s", frames / raw);
     println!("full QC scan (read + unified action + statistics): {:>10.0} frames/s", frames / full);
     println!("scan / raw decode: {:.0}%", 100.0 * raw / full);
-    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::remove_dir_all(&dir).ok();
 }

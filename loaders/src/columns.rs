@@ -1,5 +1,6 @@
 //! Episode columns as plain arrays: numeric features flattened row-major to f64 with their
 //! per-row width, camera images as encoded bytes. Arrow stays inside the loaders.
+#![warn(clippy::indexing_slicing, clippy::arithmetic_side_effects)]
 
 use std::collections::BTreeMap;
 
@@ -55,7 +56,9 @@ impl Column {
     /// Row `t` of a numeric column.
     pub fn row(&self, t: usize) -> Option<&[f64]> {
         match self {
-            Column::Numeric { values, width } => values.get(t * width..(t + 1) * width),
+            Column::Numeric { values, width } => {
+                values.get(t.checked_mul(*width)?..t.checked_add(1)?.checked_mul(*width)?)
+            }
             _ => None,
         }
     }
@@ -130,7 +133,8 @@ pub fn from_batches(batches: &[RecordBatch]) -> Result<EpisodeColumns, (String, 
 
 /// `Ok(None)` for columns of a kind the viewer has no use for (e.g. nested stats lists).
 fn convert(arrays: &[ArrayRef]) -> Result<Option<Column>, String> {
-    let dt = arrays[0].data_type().clone();
+    let Some(first) = arrays.first() else { return Ok(None) };
+    let dt = first.data_type().clone();
     if let DataType::Struct(fields) = &dt {
         if fields.iter().any(|f| f.name() == "bytes") {
             let mut bytes = Vec::new();
@@ -188,7 +192,7 @@ fn convert(arrays: &[ArrayRef]) -> Result<Option<Column>, String> {
         for r in 0..a.len() {
             let before = values.len();
             flatten_row(a.as_ref(), r, &mut values)?;
-            let w = values.len() - before;
+            let w = values.len().saturating_sub(before);
             match width {
                 None => width = Some(w),
                 Some(prev) if prev != w => {
@@ -268,7 +272,7 @@ fn append_flat(a: &dyn Array, out: &mut Vec<f64>) -> Option<usize> {
         DataType::FixedSizeList(_, w) => {
             let l = a.as_fixed_size_list();
             let w = usize::try_from(*w).ok()?;
-            let inner = l.values().slice(l.offset() * w, l.len() * w);
+            let inner = l.values().slice(l.offset().checked_mul(w)?, l.len().checked_mul(w)?);
             (l.null_count() == 0 && scalars(inner.as_ref(), out)).then_some(w)
         }
         _ => scalars(a, out).then_some(1),

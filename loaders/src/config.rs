@@ -56,7 +56,17 @@ impl MixtureConfig {
             }
             let at =
                 e.span().map(|s| line_of(text, s.start)).map(|l| format!(" (line {l})")).unwrap_or_default();
-            LoadError::file(file, format!("{message}{at}"))
+            // toml names the expected type, not the key: the key written on that line.
+            let key = e.span().and_then(|s| {
+                let start = text.get(..s.start)?.rfind('\n').map_or(0, |i| i + 1);
+                let line = text.get(start..)?.lines().next()?;
+                let (key, _) = line.split_once('=')?;
+                Some(key.trim().trim_matches('"').to_owned()).filter(|k| !k.is_empty() && !message.contains(k.as_str()))
+            });
+            match key {
+                Some(key) => LoadError::field(file, key, format!("{message}{at}")),
+                None => LoadError::file(file, format!("{message}{at}")),
+            }
         })?;
         config.validate().map_err(|(path, message)| {
             let at = key_line(text, &path).map(|l| format!(" (line {l})")).unwrap_or_default();

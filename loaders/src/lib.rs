@@ -4,6 +4,7 @@
 //!
 //! Parsing goes through [`bytes_source::ByteSource`], never `std::fs`, so everything but the
 //! `native` pieces (local files, video decoding) builds for wasm32.
+#![warn(clippy::unwrap_used)]
 
 pub mod bytes_source;
 pub mod columns;

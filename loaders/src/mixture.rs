@@ -108,6 +108,13 @@ pub fn find_entry_point<'a>(paths: impl Iterator<Item = &'a str>, fallback_name:
     Some(EntryPoint::Folder { root: root.to_owned(), name })
 }
 
+/// An error at `key` of the mixture file `file`, with the key's line where it can be found.
+fn at_key(file: &str, text: &str, key: &[KeyPart], why: impl std::fmt::Display) -> LoadError {
+    let at = key_line(text, key).map(|l| format!(" (line {l})")).unwrap_or_default();
+    let field = key.iter().map(ToString::to_string).collect::<Vec<_>>().join(".");
+    LoadError::field(file, field, format!("{why}{at}"))
+}
+
 impl Mixture {
     /// Open what an [`EntryPoint`] names.
     pub fn open_entry(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Self, LoadError> {
@@ -124,29 +131,65 @@ impl Mixture {
         let text = String::from_utf8(bytes).map_err(|e| LoadError::file(&file, format!("not UTF-8: {e}")))?;
         let config = MixtureConfig::parse(&file, &text)?;
         let base = parent(config_path).to_owned();
+        let key =
+            |parts: &[&str]| -> Vec<KeyPart> { parts.iter().map(|p| KeyPart::Key((*p).into())).collect() };
+        if config.sources.is_empty() {
+            return Err(at_key(
+                &file,
+                &text,
+                &key(&["source"]),
+                "no [[source]]: a mixture needs at least one",
+            ));
+        }
+        // Robot files resolve against the mixture's folder like sources do: refuse what escapes.
+        for (name, entry) in &config.robots {
+            let paths = std::iter::once(("urdf", &entry.urdf))
+                .chain(entry.package_roots.iter().map(|r| ("package_roots", r)));
+            for (field, path) in paths {
+                if let (false, Err(e)) = (is_absolute(path), join(&base, path)) {
+                    return Err(at_key(
+                        &file,
+                        &text,
+                        &key(&["robots", name, field]),
+                        format!("`{path}`: {e}"),
+                    ));
+                }
+            }
+        }
         let registry = Registry::new_in_file(&file, config.robots.clone())?;
         let mut sources = Vec::new();
         for (i, sc) in config.sources.iter().enumerate() {
+            let source_key = |field: &str| {
+                vec![KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key(field.into())]
+            };
+            let path_error = |why: String| {
+                Source::with_dataset(Err(at_key(&file, &text, &source_key("path"), why)), sc.clone())
+            };
             let mut source = if !is_absolute(&sc.path) {
-                Source::open(files.clone(), &join(&base, &sc.path)?, sc.clone())
+                match join(&base, &sc.path) {
+                    Ok(root) => Source::open(files.clone(), &root, sc.clone()),
+                    Err(e) => path_error(format!("`{}`: {e}", sc.path)),
+                }
             } else if let Some(tree) = files.absolute(&sc.path) {
                 Source::open(tree, "", sc.clone())
             } else {
-                let key = [KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key("path".into())];
-                let at = key_line(&text, &key).map(|l| format!(" (line {l})")).unwrap_or_default();
-                let why = format!(
-                    "an absolute path works only in a mixture file on disk; make it relative to the file{at}"
-                );
-                let field: String = key.iter().map(ToString::to_string).collect::<Vec<_>>().join(".");
-                Source::with_dataset(Err(LoadError::field(&file, field, why)), sc.clone())
+                path_error(
+                    "an absolute path works only in a mixture file on disk; make it relative to the file"
+                        .into(),
+                )
             };
+            // A folder that is not there (or not a dataset) is the mixture's `path` being wrong.
+            if let Err(e @ LoadError::Bytes(_)) = &source.dataset {
+                let why = format!("`{}` does not open as a LeRobot dataset: {e}", sc.path);
+                source.dataset = Err(at_key(&file, &text, &source_key("path"), why));
+            }
             if let Some(id) = &sc.robot
                 && registry.lookup(id).is_none()
             {
                 // A notice, not an error: a bare dataset's robot_type names a robot nobody
                 // registered, and its episodes still audit without a morphology.
-                let key = [KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key("robot".into())];
-                let at = key_line(&text, &key).map(|l| format!(" (line {l})")).unwrap_or_default();
+                let at =
+                    key_line(&text, &source_key("robot")).map(|l| format!(" (line {l})")).unwrap_or_default();
                 source.notices.push(format!("source `{}`: robot `{id}` is not in [robots]{at}", sc.name));
             }
             sources.push(source);

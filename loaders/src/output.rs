@@ -26,7 +26,7 @@ pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
     let tmp = sibling(path, "tmp");
     std::fs::write(&tmp, bytes).map_err(|e| io(&tmp, &e))?;
     std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
+        std::fs::remove_file(&tmp).ok();
         io(path, &e)
     })
 }
@@ -66,7 +66,7 @@ impl TreeWriter {
             }
         }
         let tmp = sibling(dir, "tmp");
-        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::remove_dir_all(&tmp).ok();
         std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, &e))?;
         Ok(Self { dir: dir.to_path_buf(), tmp, done: false })
     }
@@ -107,7 +107,7 @@ impl TreeWriter {
             let old = sibling(&dir, "old");
             std::fs::rename(&dir, &old).map_err(|e| io(&dir, &e))?;
             std::fs::rename(&self.tmp, &dir).map_err(|e| io(&dir, &e))?;
-            let _ = std::fs::remove_dir_all(&old);
+            std::fs::remove_dir_all(&old).ok();
         } else {
             if let Some(parent) = dir.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(parent).map_err(|e| io(parent, &e))?;
@@ -123,7 +123,7 @@ impl Drop for TreeWriter {
     /// An unfinished output is removed, never half-swapped in.
     fn drop(&mut self) {
         if !self.done {
-            let _ = std::fs::remove_dir_all(&self.tmp);
+            std::fs::remove_dir_all(&self.tmp).ok();
         }
     }
 }

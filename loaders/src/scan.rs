@@ -62,9 +62,23 @@ pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(u
                 Ok(ep) => {
                     let task = table.task_id(meta.tasks.first().map_or("", String::as_str));
                     let cluster = task_cluster(source, &ep).unwrap_or(task);
-                    let sync = if options.video_sync { video_sync(&mut frames, source, &ep) } else { None };
-                    let stats = episode_stats(source, &ep, fps, is_human, [task, cluster], sync);
-                    table.push(si16, meta.episode_index as u32, &stats);
+                    let sync =
+                        if options.video_sync { video_sync(&mut frames, source, &ep) } else { Ok(None) };
+                    match sync {
+                        Ok(sync) => {
+                            let stats = episode_stats(source, &ep, fps, is_human, [task, cluster], sync);
+                            table.push(si16, meta.episode_index as u32, &stats);
+                        }
+                        // Rows without their frames are no training sample: the episode is
+                        // unreadable, with the video's error as the reason.
+                        Err(why) => table.push_unreadable(
+                            si16,
+                            meta.episode_index as u32,
+                            meta.length as u32,
+                            is_human,
+                            why,
+                        ),
+                    }
                 }
             }
             done += 1;
@@ -81,21 +95,24 @@ fn task_cluster(source: &Source, ep: &LoadedEpisode) -> Option<u32> {
     (v.is_finite() && v >= 0.0 && v <= f64::from(u32::MAX)).then_some(v as u32)
 }
 
+/// The largest presentation-time offset over the episode's videos; the first video that
+/// cannot be read is the error.
 #[cfg(feature = "native")]
-fn video_sync(frames: &mut FrameReader, source: &Source, ep: &LoadedEpisode) -> Option<f64> {
+fn video_sync(frames: &mut FrameReader, source: &Source, ep: &LoadedEpisode) -> Result<Option<f64>, String> {
     let mut worst: Option<f64> = None;
     for camera in ep.meta.videos.keys() {
-        // An unreadable video fails the episode's frames, not its statistics.
-        if let Ok(Some(report)) = frames.sync(source, ep, camera) {
+        if let Some(report) =
+            frames.sync(source, ep, camera).map_err(|e| format!("camera `{camera}`: {e}"))?
+        {
             worst = Some(worst.map_or(report.max_abs_offset_s, |w| w.max(report.max_abs_offset_s)));
         }
     }
-    worst
+    Ok(worst)
 }
 
 #[cfg(not(feature = "native"))]
-fn video_sync(_: &mut FrameReader, _: &Source, _: &LoadedEpisode) -> Option<f64> {
-    None
+fn video_sync(_: &mut FrameReader, _: &Source, _: &LoadedEpisode) -> Result<Option<f64>, String> {
+    Ok(None)
 }
 
 /// Statistics of one loaded episode.

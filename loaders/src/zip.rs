@@ -6,6 +6,7 @@
 //! A zip bomb cannot allocate more than [`MAX_UNPACKED`]: declared sizes are checked against
 //! that cap and against deflate's largest ratio before anything is allocated, and inflating
 //! stops one byte past the declared size.
+#![warn(clippy::indexing_slicing, clippy::arithmetic_side_effects)]
 
 use std::io::Read;
 
@@ -22,13 +23,11 @@ const CENTRAL: u32 = 0x0201_4b50;
 const LOCAL: u32 = 0x0403_4b50;
 
 fn u16_at(b: &[u8], at: usize) -> Option<u16> {
-    let s = b.get(at..at.checked_add(2)?)?;
-    Some(u16::from_le_bytes([s[0], s[1]]))
+    Some(u16::from_le_bytes(b.get(at..at.checked_add(2)?)?.try_into().ok()?))
 }
 
 fn u32_at(b: &[u8], at: usize) -> Option<u32> {
-    let s = b.get(at..at.checked_add(4)?)?;
-    Some(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+    Some(u32::from_le_bytes(b.get(at..at.checked_add(4)?)?.try_into().ok()?))
 }
 
 /// Every file of the archive `bytes` (called `name` in errors), by its path inside.
@@ -40,8 +39,8 @@ pub fn read_zip(name: &str, bytes: &[u8]) -> Result<MemorySource, LoadError> {
         .rev()
         .find(|&i| u32_at(bytes, i) == Some(EOCD))
         .ok_or_else(|| bad("not a zip archive (no end-of-central-directory record)".into()))?;
-    let entries = u16_at(bytes, eocd + 10).ok_or_else(truncated)?;
-    let offset = u32_at(bytes, eocd + 16).ok_or_else(truncated)?;
+    let entries = u16_at(bytes, eocd.saturating_add(10)).ok_or_else(truncated)?;
+    let offset = u32_at(bytes, eocd.saturating_add(16)).ok_or_else(truncated)?;
     if entries == 0xFFFF || offset == 0xFFFF_FFFF {
         return Err(bad("zip64 archives are not supported; zip it without zip64 (under 4 GiB)".into()));
     }
@@ -62,7 +61,7 @@ pub fn read_zip(name: &str, bytes: &[u8]) -> Result<MemorySource, LoadError> {
         let name_at = at.saturating_add(46);
         let path_bytes = bytes.get(name_at..name_at.saturating_add(name_len)).ok_or_else(truncated)?;
         let path = String::from_utf8_lossy(path_bytes).replace('\\', "/");
-        at = name_at.saturating_add(name_len + extra_len + comment_len);
+        at = name_at.saturating_add(name_len).saturating_add(extra_len).saturating_add(comment_len);
         if path.ends_with('/') {
             continue;
         }
@@ -71,7 +70,7 @@ pub fn read_zip(name: &str, bytes: &[u8]) -> Result<MemorySource, LoadError> {
             return Err(entry("encrypted entries are not supported"));
         }
         let safe = join("", &path).map_err(|e| entry(&e.to_string()))?;
-        unpacked += size as u64;
+        unpacked = unpacked.saturating_add(size as u64);
         if unpacked > MAX_UNPACKED {
             return Err(entry(&format!(
                 "the archive unpacks to more than {} GiB; refused",
@@ -96,7 +95,7 @@ pub fn read_zip(name: &str, bytes: &[u8]) -> Result<MemorySource, LoadError> {
             8 => {
                 let mut out = Vec::with_capacity(size);
                 flate2::read::DeflateDecoder::new(data)
-                    .take(size as u64 + 1)
+                    .take((size as u64).saturating_add(1))
                     .read_to_end(&mut out)
                     .map_err(|e| entry(&format!("cannot inflate: {e}")))?;
                 out

@@ -5,7 +5,7 @@ use acego_loaders::output::write_file_atomic;
 #[test]
 fn a_failing_write_leaves_the_original_and_no_temporary_file() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("atomic-write");
-    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
     let config = dir.join("mixture.toml");
     std::fs::write(&config, "# the user's file\n").unwrap();

@@ -165,12 +165,7 @@ fn rules_agree_with_their_definitions_and_live_updates_with_full_evaluation() {
 #[test]
 fn lerobot_written_datasets_scan_without_errors() {
     for name in ["synthetic_bimanual_v21", "synthetic_bimanual_v30"] {
-        let dir =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-        if !dir.exists() {
-            eprintln!("skipping: {} is absent", dir.display());
-            return;
-        }
+        let Some(dir) = acego_testkit::shared_dataset(name) else { return };
         let m = acego_loaders::mixture::open_path(&dir).unwrap();
         let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
         assert_eq!(s.len(), 3);
@@ -185,12 +180,7 @@ fn lerobot_written_datasets_scan_without_errors() {
 
 #[test]
 fn an_unreadable_episode_is_rejected_and_the_scan_goes_on() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data/lerobot/synthetic_bimanual_v21");
-    if !dir.exists() {
-        eprintln!("skipping: {} is absent", dir.display());
-        return;
-    }
+    let Some(dir) = acego_testkit::shared_dataset("synthetic_bimanual_v21") else { return };
     let mut files =
         MemorySource::copy_tree(&acego_loaders::bytes_source::LocalSource::new(&dir), "").unwrap();
     let broken = "data/chunk-000/episode_000001.parquet";

@@ -14,13 +14,7 @@ use acego_loaders::robot::{
 };
 
 fn urdf_data() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/urdf");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipping: {} absent", dir.display());
-        None
-    }
+    acego_testkit::shared("data/urdf")
 }
 
 fn entry(urdf: &str) -> RobotEntry {
@@ -560,7 +554,8 @@ fn escaping_package_path_is_refused_and_never_read() {
     );
 
     // On disk: a real STL just outside the source root, which a naive join would load.
-    let dir = std::env::temp_dir().join(format!("acego_robot_escape_{}", std::process::id()));
+    let dir =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("acego_robot_escape_{}", std::process::id()));
     let root = dir.join("root");
     std::fs::create_dir_all(root.join("x/meshes")).unwrap();
     std::fs::write(dir.join("secret.stl"), one_triangle_stl()).unwrap();

@@ -18,13 +18,8 @@ const CLIP_H: u32 = 48;
 const CLIP_FRAMES: usize = 30;
 
 fn lerobot_root() -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot");
-    if root.join("synthetic_bimanual_v21").is_dir() && root.join("synthetic_bimanual_v30").is_dir() {
-        Some(root)
-    } else {
-        println!("skipping: LeRobot test data {} absent", root.display());
-        None
-    }
+    acego_testkit::shared_dataset("synthetic_bimanual_v21")?;
+    acego_testkit::shared_dataset("synthetic_bimanual_v30")?.parent().map(Path::to_path_buf)
 }
 
 fn data_dir() -> PathBuf {
@@ -348,7 +343,8 @@ fn missing_file_is_an_error_naming_it() {
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("acego-video-test-{tag}-{}", std::process::id()));
+    let dir =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("acego-video-test-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }

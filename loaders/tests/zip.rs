@@ -22,7 +22,8 @@ fn python_zip(dir: &Path, out: &Path, method: &str, extra: &str) -> Option<Vec<u
          for r,_,fs in os.walk(d):\n    for f in fs:\n      p=os.path.join(r,f); \
          z.write(p, os.path.join(os.path.basename(d), os.path.relpath(p,d)))\n  {extra}\n"
     );
-    let status = Command::new("python3").arg("-c").arg(script).arg(dir).arg(out).status().ok()?;
+    let python = acego_testkit::program("python3", "its zipfile module writes the test archives")?;
+    let status = Command::new(python).arg("-c").arg(script).arg(dir).arg(out).status().ok()?;
     assert!(status.success(), "python zipfile failed");
     Some(std::fs::read(out).unwrap())
 }
@@ -39,7 +40,6 @@ fn zipped_datasets_read_back_exactly_and_open() {
     let want = MemorySource::copy_tree(&LocalSource::new(&root), "").unwrap();
     for method in ["ZIP_DEFLATED", "ZIP_STORED"] {
         let Some(bytes) = python_zip(&root, &tmp(&format!("v30-{method}.zip")), method, "pass") else {
-            eprintln!("skipping: python3 is absent");
             return;
         };
         let files = read_zip("v30.zip", &bytes).unwrap();

@@ -6,6 +6,7 @@
 //! The fields are private and every change goes through a method that re-derives all that
 //! depends on it at once, so no caller can update one copy and leave another stale: after
 //! any sequence of edits, everything equals what a fresh session of the edited config gives.
+#![warn(clippy::unwrap_used)]
 
 mod calibration;
 mod document;

@@ -1,6 +1,7 @@
 //! The views of acego-view, drawn with egui and shared by the GUI and the headless report:
 //! the episode view (camera frame + projected trajectories), timeline, reliability heatmap,
 //! episode list, sources and QC panels, over the live [`acego_session::Session`].
+#![warn(clippy::unwrap_used)]
 
 pub mod chunking_view;
 pub mod coverage_view;

@@ -45,19 +45,11 @@ fn device() -> Option<(wgpu::Device, wgpu::Queue)> {
     pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).ok()
 }
 
-/// A test that needs something absent here skips with a message, unless `ACEGO_STRICT=1`.
-fn skip(what: &str) {
-    assert!(std::env::var("ACEGO_STRICT").ok().is_none_or(|v| v != "1"), "ACEGO_STRICT=1 and {what}");
-    eprintln!("skipping: {what}");
-}
+use acego_testkit::skip;
 
 /// The KUKA arm at a bent pose with a camera frustum on its flange, framed.
 fn kuka_scene() -> Option<(Scene, OrbitCamera, usize)> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/urdf/kuka_iiwa_pybullet");
-    if !root.exists() {
-        skip(&format!("{} is absent", root.display()));
-        return None;
-    }
+    let root = acego_testkit::shared("data/urdf/kuka_iiwa_pybullet")?;
     let entry = RobotEntry {
         urdf: "kuka_iiwa/model.urdf".into(),
         base_link: None,

@@ -5,6 +5,7 @@
 //! fragment is a deep link kept in sync with the view.
 //!
 //! [`Workbench`]: acego_viewers::workbench::Workbench
+#![warn(clippy::unwrap_used)]
 
 pub mod target;
 

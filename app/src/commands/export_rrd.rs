@@ -36,12 +36,16 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let mixture = crate::open::open(Some(&path), None)?;
     ensure_outside_sources(&mixture, &args.out)?;
     let session = check(mixture, &ScanOptions::default(), &path);
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+    }
     // Written beside the target and renamed; a failure leaves nothing behind.
     let tmp = args.out.with_extension(format!("rrd.partial-{}", std::process::id()));
     let exported = match write(args, &session, &tmp) {
         Ok(n) => n,
         Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
+            std::fs::remove_file(&tmp).ok();
             return Err(e);
         }
     };

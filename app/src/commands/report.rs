@@ -69,13 +69,14 @@ impl<'a> Offscreen<'a> {
 fn png(img: &RgbaImage) -> Vec<u8> {
     let mut out = Vec::new();
     let encoder = image::codecs::png::PngEncoder::new(&mut out);
-    let _ = image::ImageEncoder::write_image(
+    image::ImageEncoder::write_image(
         encoder,
         img.as_raw(),
         img.width(),
         img.height(),
         image::ExtendedColorType::Rgba8,
-    );
+    )
+    .ok();
     out
 }
 
@@ -297,25 +298,26 @@ fn episode_section(
     );
     let table = session.table();
     let task = table.tasks.get(table.task[e.row] as usize).cloned().unwrap_or_default();
-    let _ = write!(html, "<p>“{}” · {:.1} s</p>", esc(&task), table.duration_s[e.row]);
+    write!(html, "<p>“{}” · {:.1} s</p>", esc(&task), table.duration_s[e.row]).ok();
     html += &review_html(row);
     if !row.reasons.is_empty() {
         html += "<table><tr><th>rule</th><th>value</th><th>threshold</th><th>why</th></tr>";
         for r in &row.reasons {
-            let _ = write!(
+            write!(
                 html,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 r.rule,
                 num(r.value),
                 num(r.threshold),
                 esc(&r.detail)
-            );
+            )
+            .ok();
         }
         html += "</table>";
     }
     match session.load_episode(e) {
         Err(err) => {
-            let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err.to_string()));
+            write!(html, "<p class=\"error\">{}</p>", esc(&err.to_string())).ok();
         }
         Ok(data) => {
             let data = Rc::new(data);
@@ -325,11 +327,11 @@ fn episode_section(
                 match image {
                     Ok(img) => {
                         let file = format!("{stem}_{suffix}.png");
-                        let _ = write!(html, "<img src=\"{}\" alt=\"{suffix}\">", esc(&file));
+                        write!(html, "<img src=\"{}\" alt=\"{suffix}\">", esc(&file)).ok();
                         files.add(&file, &png(&img))?;
                     }
                     Err(err) => {
-                        let _ = write!(html, "<p class=\"error\">{}</p>", esc(&err));
+                        write!(html, "<p class=\"error\">{}</p>", esc(&err)).ok();
                     }
                 }
             }
@@ -350,16 +352,17 @@ fn review_html(row: &manifest::ManifestRow) -> String {
         row.rule_verdict
     );
     for (who, label, note) in &r.reviewers {
-        let _ = write!(
+        write!(
             html,
             "<li>{}: {}{}</li>",
             esc(who),
             label,
             if note.is_empty() { String::new() } else { format!(" — {}", esc(note)) }
-        );
+        )
+        .ok();
     }
     if !r.tags.is_empty() {
-        let _ = write!(html, "<li>tags: {}</li>", esc(&r.tags.join(", ")));
+        write!(html, "<li>tags: {}</li>", esc(&r.tags.join(", "))).ok();
     }
     html + "</ul>"
 }
@@ -370,15 +373,16 @@ fn robot_imgs(session: &Session) -> String {
         let name = session.source_name(s);
         match session.robot(s) {
             Some(Ok(robot)) => {
-                let _ = write!(
+                write!(
                     out,
                     "<h2>Robot of {0}: {1}</h2><img src=\"robot_{0}.png\" alt=\"{1}\">",
                     esc(name),
                     esc(&robot.name)
-                );
+                )
+                .ok();
             }
             Some(Err(e)) => {
-                let _ = write!(out, "<p class=\"error\">robot of {}: {}</p>", esc(name), esc(e));
+                write!(out, "<p class=\"error\">robot of {}: {}</p>", esc(name), esc(e)).ok();
             }
             None => {}
         }
@@ -399,7 +403,7 @@ fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str)
             .filter(|r| c.per_rule[**r as usize] > 0)
             .map(|r| format!("{} {}", r.id(), c.per_rule[*r as usize]))
             .collect();
-        let _ = write!(
+        write!(
             cards,
             "<div class=\"card\"><h3>{}</h3><p>{} · {} Hz · H_d {} · {} episodes · {:.3} h</p><p>kept {} · rejected {} · fix-up {} · signal share {}</p><p>{}</p></div>",
             esc(session.source_name(s)),
@@ -413,7 +417,7 @@ fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str)
             c.fixup,
             share,
             esc(&per_rule.join(", "))
-        );
+        ).ok();
     }
     let mut table = String::from(
         "<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>from</th><th>rules</th><th>hours</th><th>reasons</th><th>review</th></tr></thead><tbody>",
@@ -421,7 +425,7 @@ fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str)
     for r in rows {
         let reasons: Vec<&str> = r.reasons.iter().map(|x| x.rule).collect();
         let link = format!("episodes/{}_{:06}", r.source, r.episode_index);
-        let _ = write!(
+        write!(
             table,
             "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td class=\"{}\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>",
             esc(&r.source),
@@ -438,7 +442,7 @@ fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str)
                 let conflict = if v.conflict { " (conflict)" } else { "" };
                 format!("{}{conflict} {}", v.label.unwrap_or("cleared"), v.tags.join(", "))
             }))
-        );
+        ).ok();
     }
     table += "</tbody></table>";
     format!(

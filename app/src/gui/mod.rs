@@ -23,7 +23,8 @@ type Loaded = Result<(Session, PathBuf, Vec<String>), String>;
 /// review files beside what was opened.
 fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loaded> {
     let (tx, rx) = channel();
-    std::thread::spawn(move || {
+    let failed = tx.clone();
+    let spawned = std::thread::Builder::new().name("open-and-scan".into()).spawn(move || {
         let open = || -> anyhow::Result<(Session, PathBuf, Vec<String>)> {
             let path = crate::open::resolve(path.as_deref())?;
             let mixture = crate::open::open(Some(&path), None)?;
@@ -34,8 +35,12 @@ fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Rece
             let problems = crate::reviews::load(&mut session, &path);
             Ok((session, path, problems))
         };
-        let _ = tx.send(open().map_err(|e| format!("{e:#}")));
+        // The window may be gone already; nobody is left to tell.
+        tx.send(open().map_err(|e| format!("{e:#}"))).ok();
     });
+    if let Err(e) = spawned {
+        failed.send(Err(format!("cannot start the loading thread: {e}"))).ok();
+    }
     rx
 }
 

@@ -37,24 +37,11 @@ pub fn file_count(dir: &Path) -> usize {
         .sum()
 }
 
-/// Whether a test that needs something absent here may skip: yes with a message, unless
-/// `ACEGO_STRICT=1` (CI), where every skip is a failure.
-pub fn skip(what: &str) -> bool {
-    if std::env::var("ACEGO_STRICT").is_ok_and(|v| v == "1") {
-        panic!("ACEGO_STRICT=1 and {what}");
-    }
-    eprintln!("skipping: {what}");
-    true
-}
+pub use acego_testkit::skip;
 
 /// A dataset of `../shared/data/lerobot`, or `None` when absent (a failure under ACEGO_STRICT).
 pub fn shared(name: &str) -> Option<std::path::PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-    if p.exists() {
-        return Some(p);
-    }
-    skip(&format!("../shared/data/lerobot/{name} is absent"));
-    None
+    acego_testkit::shared_dataset(name)
 }
 
 /// The Python of a virtual environment with the LeRobot library: `$ACEGO_LEROBOT_PYTHON`,

@@ -172,7 +172,7 @@ pub fn suggest(
             continue;
         }
         let mut tv = t.clone();
-        let _ = tv.set(key, ThresholdValue::Number(v));
+        tv.set(key, ThresholdValue::Number(v)).ok();
         let tasks_ok: Vec<bool> = table.tasks.iter().map(|task| caption_ok(task, t)).collect();
         let flips = labelled
             .iter()

@@ -1,5 +1,6 @@
 //! `meta/info.json`: version, fps, features with shapes and per-dimension names, path
 //! templates.
+#![warn(clippy::indexing_slicing, clippy::arithmetic_side_effects)]
 
 use std::collections::BTreeMap;
 
@@ -57,14 +58,15 @@ impl FeatureSpec {
 
     /// (height, width) of a camera feature, from its shape and axis names (HWC or CHW).
     pub fn image_size(&self) -> Option<(u32, u32)> {
-        if self.shape.len() != 3 {
-            return None;
-        }
-        let at = |name: &str| self.names.iter().position(|n| n == name).map(|i| self.shape[i] as u32);
+        let &[a, b, c] = self.shape.as_slice() else { return None };
+        let at = |name: &str| {
+            let i = self.names.iter().position(|n| n == name)?;
+            self.shape.get(i).map(|&v| v as u32)
+        };
         match (at("height"), at("width")) {
             (Some(h), Some(w)) => Some((h, w)),
-            _ if self.shape[0] <= 4 => Some((self.shape[1] as u32, self.shape[2] as u32)),
-            _ => Some((self.shape[0] as u32, self.shape[1] as u32)),
+            _ if a <= 4 => Some((b as u32, c as u32)),
+            _ => Some((a as u32, b as u32)),
         }
     }
 }
@@ -87,16 +89,15 @@ fn template(file: &str, key: &str, t: &str) -> Result<String, LoadError> {
         return bad("`..` would leave the dataset".into());
     }
     let mut rest = t;
-    while let Some(open) = rest.find('{') {
-        let Some(close) = rest[open..].find('}') else { return bad("unclosed `{`".into()) };
-        let inner = &rest[open + 1..open + close];
+    while let Some((_, after)) = rest.split_once('{') {
+        let Some((inner, tail)) = after.split_once('}') else { return bad("unclosed `{`".into()) };
         if let Some((_, format)) = inner.split_once(':') {
             let width = format.trim_start_matches('0').trim_end_matches('d');
             if width.parse::<usize>().map_or(!width.is_empty(), |w| w > MAX_PAD_WIDTH) {
                 return bad(format!("padding `{format}` (at most {MAX_PAD_WIDTH} digits)"));
             }
         }
-        rest = &rest[open + close + 1..];
+        rest = tail;
     }
     Ok(t.to_owned())
 }
@@ -233,21 +234,21 @@ fn flatten_names(v: &Value, out: &mut Vec<String>) {
 pub fn expand_template(template: &str, values: &BTreeMap<&str, TemplateValue<'_>>) -> Result<String, String> {
     let mut out = String::new();
     let mut rest = template;
-    while let Some(open) = rest.find('{') {
-        out.push_str(&rest[..open]);
-        let close = rest[open..].find('}').ok_or_else(|| format!("unclosed `{{` in `{template}`"))? + open;
-        let inner = &rest[open + 1..close];
+    while let Some((before, after)) = rest.split_once('{') {
+        out.push_str(before);
+        let (inner, tail) = after.split_once('}').ok_or_else(|| format!("unclosed `{{` in `{template}`"))?;
         let (name, format) = inner.split_once(':').unwrap_or((inner, ""));
         let value =
             values.get(name).ok_or_else(|| format!("unknown placeholder `{name}` in `{template}`"))?;
         match value {
             TemplateValue::Int(n) => {
                 let width: usize = format.trim_start_matches('0').trim_end_matches('d').parse().unwrap_or(0);
+                let width = width.min(MAX_PAD_WIDTH);
                 out.push_str(&format!("{n:0width$}"));
             }
             TemplateValue::Text(s) => out.push_str(s),
         }
-        rest = &rest[close + 1..];
+        rest = tail;
     }
     out.push_str(rest);
     Ok(out)

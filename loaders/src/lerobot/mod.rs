@@ -79,11 +79,16 @@ impl Dataset {
             _ => read_episodes_v2(source.as_ref(), root, &info)?,
         };
         episodes.sort_by_key(|e| e.episode_index);
+        let index_file = match info.codebase_version {
+            CodebaseVersion::V3_0 => source.describe(&path("meta/episodes")?),
+            _ => source.describe(&path("meta/episodes.jsonl")?),
+        };
+        if episodes.is_empty() && info.total_episodes > 0 {
+            let message =
+                format!("lists no episode, but info.json declares total_episodes = {}", info.total_episodes);
+            return Err(LoadError::file(index_file, message));
+        }
         if let Some(w) = episodes.windows(2).find(|w| w[0].episode_index == w[1].episode_index) {
-            let index_file = match info.codebase_version {
-                CodebaseVersion::V3_0 => source.describe(&path("meta/episodes")?),
-                _ => source.describe(&path("meta/episodes.jsonl")?),
-            };
             let message = format!("episode {} is listed twice", w[0].episode_index);
             return Err(LoadError::field(index_file, "episode_index", message));
         }

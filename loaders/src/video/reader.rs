@@ -1,6 +1,7 @@
 //! `Read + Seek` over a [`ByteSource`] file, for the mp4 demuxer: it reads only the boxes it
 //! parses and seeks past `mdat`, so the reads go through a small read-ahead block instead of
 //! fetching the whole file (which for a remote source would be the whole video).
+#![warn(clippy::indexing_slicing, clippy::arithmetic_side_effects)]
 
 use std::io::{self, Read, Seek, SeekFrom};
 
@@ -30,23 +31,26 @@ impl Read for SourceReader<'_> {
         if self.pos >= self.len || buf.is_empty() {
             return Ok(0);
         }
-        let block_end = self.block_start + self.block.len() as u64;
+        let block_end = self.block_start.saturating_add(self.block.len() as u64);
         if !(self.block_start..block_end).contains(&self.pos) {
             // Large reads (a big `moov`) go straight through; small ones fill a block.
-            let want = (buf.len() as u64).max(BLOCK).min(self.len - self.pos);
+            let want = (buf.len() as u64).max(BLOCK).min(self.len.saturating_sub(self.pos));
             self.block = self
                 .source
-                .read_range(self.path, self.pos..self.pos + want)
+                .read_range(self.path, self.pos..self.pos.saturating_add(want))
                 .map_err(|e| io::Error::other(e.to_string()))?;
             self.block_start = self.pos;
             if self.block.is_empty() {
                 return Ok(0);
             }
         }
-        let offset = (self.pos - self.block_start) as usize;
-        let n = buf.len().min(self.block.len() - offset);
-        buf[..n].copy_from_slice(&self.block[offset..offset + n]);
-        self.pos += n as u64;
+        let offset = usize::try_from(self.pos.saturating_sub(self.block_start)).unwrap_or(usize::MAX);
+        let held = self.block.get(offset..).unwrap_or_default();
+        let n = buf.len().min(held.len());
+        if let (Some(dst), Some(src)) = (buf.get_mut(..n), held.get(..n)) {
+            dst.copy_from_slice(src);
+        }
+        self.pos = self.pos.saturating_add(n as u64);
         Ok(n)
     }
 }

@@ -1,13 +1,9 @@
 //! Shared by the loaders' integration tests.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// A LeRobot-written dataset of `../shared/data/lerobot`, or `None` (with a message saying
-/// the test skips) when that folder is absent.
+/// A LeRobot-written dataset of `../shared/data/lerobot`, or `None` when absent (a skip with
+/// a message, a failure under `ACEGO_STRICT=1`).
 pub fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lerobot").join(name);
-    p.exists().then_some(p).or_else(|| {
-        eprintln!("skipping: ../shared/data/lerobot/{name} is absent");
-        None
-    })
+    acego_testkit::shared_dataset(name)
 }
