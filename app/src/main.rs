@@ -9,6 +9,9 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
+    if cli.command.is_some() {
+        quiet_device_select();
+    }
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
@@ -29,5 +32,19 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         Some(cli::Command::Report(args)) => commands::report::run(&args),
         Some(cli::Command::ExportRrd(args)) => commands::export_rrd::run(&args),
         Some(cli::Command::Export(args)) => commands::export::run(&args),
+    }
+}
+
+/// Mesa's device-select Vulkan layer (implicit, so on wherever Mesa is) asks a Wayland or X
+/// display which GPU to prefer, and prints "XDG_RUNTIME_DIR is invalid" where there is none:
+/// on every headless run in CI. The commands pick their adapter through wgpu alone, so they
+/// turn the layer off (`NODEVICE_SELECT`, its documented switch) unless the user set it.
+fn quiet_device_select() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: called first thing in `main`, before any other thread exists.
+        #[allow(unsafe_code)]
+        unsafe {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
     }
 }

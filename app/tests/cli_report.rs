@@ -10,6 +10,9 @@ fn acego(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_acego-view"))
         .args(args)
         .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+        // As on a CI runner: no desktop session (Mesa's device-select layer complained here).
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
         .output()
         .expect("run acego-view")
 }
@@ -229,6 +232,11 @@ fn cpu_report_matches_the_gpu_report() {
         FEW,
     ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.lines().all(|l| l.starts_with("report: ")),
+        "a report that worked says only where it is: {err}"
+    );
     let gpu_pngs = pngs(&gpu);
     assert_eq!(cpu_pngs.keys().collect::<Vec<_>>(), gpu_pngs.keys().collect::<Vec<_>>());
     for (name, a) in &cpu_pngs {
