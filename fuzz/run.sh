@@ -19,15 +19,18 @@ else
   fuzz=(cargo fuzz)
 fi
 python3 seeds.py
-# Coverage instrumentation and overflow checks (debug assertions); no sanitizer: the code
-# under test is Rust apart from openh264, and the run stays fast on two cores.
-"${fuzz[@]}" build -s none --debug-assertions -O
+# Coverage instrumentation on the release build users run (no debug assertions: rav1d's
+# debug checks make one 640x480 frame take seconds, and what matters is what a user's
+# binary does); no sanitizer: the code under test is Rust apart from openh264. The build
+# lives outside the checkout so a fresh clone on the same machine reuses it.
+opts=(-s none -O --target-dir "${ACEGO_FUZZ_TARGET_DIR:-$HOME/.cache/acego-view-fuzz-target}")
+"${fuzz[@]}" build "${opts[@]}"
 status=0
 for t in "${targets[@]}"; do
   mkdir -p "artifacts/$t"
   log="$(mktemp)"
   # -timeout: one input running longer than 10 s is a hang; -rss_limit_mb: a runaway allocation.
-  if "${fuzz[@]}" run -s none --debug-assertions -O "$t" "corpus/$t" -- \
+  if "${fuzz[@]}" run "${opts[@]}" "$t" "corpus/$t" -- \
       -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=1048576 \
       -artifact_prefix="artifacts/$t/" -print_final_stats=1 >"$log" 2>&1; then
     echo "fuzz $t: $(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}') executions in ${seconds} s, no crash; corpus $(ls "corpus/$t" | wc -l) inputs"

@@ -4,7 +4,7 @@
 
 use std::collections::{HashMap, VecDeque};
 
-use nalgebra::{DMatrix, Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, Isometry3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::rotation::EulerConvention;
 
@@ -130,7 +130,8 @@ impl JointNode {
         let r = EulerConvention::default().to_matrix(self.origin_rpy);
         let origin = Isometry3::from_parts(
             Translation3::from(Vector3::from(self.origin_xyz)),
-            UnitQuaternion::from_matrix(&r),
+            // Closed form: `from_matrix` iterates to convergence, forever on a NaN.
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
         );
         let axis = Unit::new_normalize(self.axis);
         let motion = match self.kind {

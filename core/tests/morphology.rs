@@ -145,3 +145,16 @@ fn prismatic_continuous_and_bad_trees() {
     let unknown = MorphologyGraph::build(&robot, ChainLinks { right_ee: Some("hand"), ..Default::default() });
     assert!(matches!(unknown, Err(MorphologyError::UnknownLink { .. })));
 }
+
+/// A non-finite origin must not hang forward kinematics (nalgebra's iterative rotation
+/// extraction never converges on a NaN); the pose is simply not finite.
+#[test]
+fn non_finite_origins_end_in_non_finite_poses() {
+    let text = r#"<robot name="r"><link name="a"/><link name="b"/>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+        <origin xyz="0 0 1" rpy="nan 0 inf"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    let robot = urdf_rs::read_from_string(text).unwrap();
+    let g = MorphologyGraph::build(&robot, ChainLinks::default()).unwrap();
+    let pose = g.forward_kinematics(&HashMap::from([("j".to_owned(), 0.5)]));
+    assert!(!pose["b"].rotation.coords.iter().all(|v| v.is_finite()), "{:?}", pose["b"]);
+}

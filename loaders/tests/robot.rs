@@ -837,6 +837,9 @@ fn broken_and_escaping_gltf_files_are_errors_naming_them() {
     let mut mem = MemorySource::new();
     mem.insert("m/cut.glb", glb[..glb.len() / 2].to_vec());
     mem.insert("m/garbage.glb", b"glTF\x02\0\0\0garbage".to_vec());
+    // A declared length under the header's own 12 bytes (the fuzzer's find: the gltf crate
+    // subtracts without a check).
+    mem.insert("m/short.glb", b"glTF\x02\0\0\0\x04\0\0\0JSON".to_vec());
     mem.insert("m/escape.gltf", with_uri("../../secret.bin"));
     mem.insert("m/absolute.gltf", with_uri("/etc/passwd"));
     mem.insert("m/remote.gltf", with_uri("https://example.com/a.bin"));
@@ -846,6 +849,7 @@ fn broken_and_escaping_gltf_files_are_errors_naming_them() {
     for (name, needle) in [
         ("m/cut.glb", ""),
         ("m/garbage.glb", ""),
+        ("m/short.glb", "declares 4 bytes"),
         ("m/escape.gltf", "escapes"),
         ("m/absolute.gltf", "beside"),
         ("m/remote.gltf", "beside"),

@@ -31,6 +31,20 @@ pub enum GltfUp {
     Z,
 }
 
+/// A GLB's declared length, checked before the crate reads it: its subtraction of the 12-byte
+/// header overflows on a shorter length (found by the `urdf_mesh` fuzz target).
+fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
+    if bytes.get(..4) != Some(b"glTF".as_slice()) {
+        return Ok(());
+    }
+    let declared = bytes.get(8..12).and_then(|b| b.try_into().ok()).map(u32::from_le_bytes);
+    let declared = declared.ok_or("truncated GLB header")? as usize;
+    if declared < 12 || declared > bytes.len() {
+        return Err(format!("the GLB header declares {declared} bytes; the file has {}", bytes.len()));
+    }
+    Ok(())
+}
+
 /// One part per material (in the order materials are first used), and warnings.
 pub fn load_gltf(
     source: &dyn ByteSource,
@@ -38,6 +52,7 @@ pub fn load_gltf(
     bytes: &[u8],
     up: GltfUp,
 ) -> Result<(Vec<MeshPart>, Vec<String>), String> {
+    check_glb_header(bytes)?;
     let doc = gltf::Gltf::from_slice(bytes).map_err(|e| format!("not a readable glTF file: {e}"))?;
     let mut buffers = Vec::new();
     for b in doc.buffers() {
