@@ -31,8 +31,7 @@ pub fn href_with_fragment(fragment: &str) -> String {
 /// Show `fragment` in the address bar without a new history entry or a `hashchange`.
 pub fn replace_fragment(fragment: &str) {
     if let Ok(history) = window().history() {
-        let _ =
-            history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&format!("#{fragment}")));
+        history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&format!("#{fragment}"))).ok();
     }
 }
 
@@ -44,7 +43,7 @@ pub fn watch_fragment(ctx: &egui::Context) -> Rc<RefCell<Option<String>>> {
         *inner.borrow_mut() = window().location().hash().ok();
         ctx.request_repaint();
     });
-    let _ = window().add_event_listener_with_callback("hashchange", on_change.as_ref().unchecked_ref());
+    window().add_event_listener_with_callback("hashchange", on_change.as_ref().unchecked_ref()).ok();
     // The page lives as long as the app: the listener may too.
     on_change.forget();
     slot
@@ -53,7 +52,7 @@ pub fn watch_fragment(ctx: &egui::Context) -> Rc<RefCell<Option<String>>> {
 /// Navigate to the page with a new `?url=` (a fresh start, like opening a link).
 pub fn open_url(url: &str) {
     let search = format!("?url={}", acego_viewers::deep_link::encode(url));
-    let _ = window().location().set_search(&search);
+    window().location().set_search(&search).ok();
 }
 
 fn blob_url(bytes: &[u8], mime: &str) -> Result<String, wasm_bindgen::JsValue> {
@@ -77,7 +76,7 @@ pub fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
     a.set_href(&url);
     a.set_download(name);
     a.click();
-    let _ = web_sys::Url::revoke_object_url(&url);
+    web_sys::Url::revoke_object_url(&url).ok();
     Ok(())
 }
 
@@ -104,5 +103,5 @@ pub fn now_unix_s() -> f64 {
 
 /// Publish the app's state (JSON) as `window.acegoState`.
 pub fn publish(json: &str) {
-    let _ = js_sys::Reflect::set(&window(), &"acegoState".into(), &json.into());
+    js_sys::Reflect::set(&window(), &"acegoState".into(), &json.into()).ok();
 }

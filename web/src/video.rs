@@ -55,10 +55,9 @@ impl Drop for Player {
     /// Stop listening and let the browser release the decoder and the buffered bytes.
     fn drop(&mut self) {
         for (event, listener) in &self.listeners {
-            let _ =
-                self.element.remove_event_listener_with_callback(event, listener.as_ref().unchecked_ref());
+            self.element.remove_event_listener_with_callback(event, listener.as_ref().unchecked_ref()).ok();
         }
-        let _ = self.element.remove_attribute("src");
+        self.element.remove_attribute("src").ok();
         self.element.load();
     }
 }
