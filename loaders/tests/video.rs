@@ -453,3 +453,15 @@ fn video_stream_is_send() {
     fn assert_send<T: Send>() {}
     assert_send::<VideoStream>();
 }
+
+/// Inputs the `mp4` fuzz target found (`tests/data/fuzz/`): each ends in an error naming the
+/// file, never a hang.
+#[test]
+fn fuzz_finds_end_in_errors() {
+    let dir = data_dir().join("fuzz");
+    for (name, needle) in [("moov_child_size_zero.mp4", "loop")] {
+        let err = VideoStream::open(Arc::new(LocalSource::new(&dir)), name).unwrap_err();
+        assert_names(&err, name);
+        assert!(err.to_string().contains(needle), "{err}");
+    }
+}

@@ -9,6 +9,10 @@ use crate::bytes_source::ByteSource;
 
 /// Bytes fetched per read (one range request for HTTP sources).
 const BLOCK: u64 = 256 << 10;
+/// A demux reads each box once; a box tree that points back at itself (a child of size 0
+/// inside `moov` makes re_mp4 read the same header forever: the `mp4` fuzz target's find)
+/// reads without end. Past this many times the file's size, reading stops with an error.
+const READ_BUDGET_FACTOR: u64 = 4;
 
 #[derive(Debug)]
 pub(super) struct SourceReader<'a> {
@@ -18,11 +22,13 @@ pub(super) struct SourceReader<'a> {
     pos: u64,
     block_start: u64,
     block: Vec<u8>,
+    /// Bytes handed out so far, against [`READ_BUDGET_FACTOR`].
+    delivered: u64,
 }
 
 impl<'a> SourceReader<'a> {
     pub(super) fn new(source: &'a dyn ByteSource, path: &'a str, len: u64) -> Self {
-        SourceReader { source, path, len, pos: 0, block_start: 0, block: Vec::new() }
+        SourceReader { source, path, len, pos: 0, block_start: 0, block: Vec::new(), delivered: 0 }
     }
 }
 
@@ -30,6 +36,12 @@ impl Read for SourceReader<'_> {
     fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         if self.pos >= self.len || buf.is_empty() {
             return Ok(0);
+        }
+        if self.delivered > self.len.saturating_mul(READ_BUDGET_FACTOR).saturating_add(1 << 20) {
+            return Err(io::Error::other(format!(
+                "its boxes loop (read {} bytes of a {}-byte file); refused",
+                self.delivered, self.len
+            )));
         }
         let block_end = self.block_start.saturating_add(self.block.len() as u64);
         if !(self.block_start..block_end).contains(&self.pos) {
@@ -51,6 +63,7 @@ impl Read for SourceReader<'_> {
             dst.copy_from_slice(src);
         }
         self.pos = self.pos.saturating_add(n as u64);
+        self.delivered = self.delivered.saturating_add(n as u64);
         Ok(n)
     }
 }
