@@ -12,6 +12,7 @@ pub mod config;
 pub mod demo;
 pub mod error;
 pub mod frames;
+pub mod guard;
 pub mod http_source;
 pub mod layout;
 pub mod lerobot;

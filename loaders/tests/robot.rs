@@ -860,3 +860,14 @@ fn broken_and_escaping_gltf_files_are_errors_naming_them() {
         assert!(e.contains(name) && e.contains(needle), "{name}: {e}");
     }
 }
+
+/// A GLB the `urdf_mesh` fuzz target found (gltf-json indexes an attribute past its end):
+/// an error naming the file, not a panic.
+#[test]
+fn a_mesh_that_panics_its_parser_is_an_error_naming_it() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+    let e =
+        load_mesh(&LocalSource::new(dir), "gltf_attribute_past_end.glb", &Default::default()).unwrap_err();
+    let e = e.to_string();
+    assert!(e.contains("gltf_attribute_past_end.glb") && e.contains("parser gave up"), "{e}");
+}

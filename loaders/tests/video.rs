@@ -459,7 +459,9 @@ fn video_stream_is_send() {
 #[test]
 fn fuzz_finds_end_in_errors() {
     let dir = data_dir().join("fuzz");
-    for (name, needle) in [("moov_child_size_zero.mp4", "loop")] {
+    for (name, needle) in
+        [("moov_child_size_zero.mp4", "loop"), ("empty_sample_table.mp4", "demuxer gave up")]
+    {
         let err = VideoStream::open(Arc::new(LocalSource::new(&dir)), name).unwrap_err();
         assert_names(&err, name);
         assert!(err.to_string().contains(needle), "{err}");

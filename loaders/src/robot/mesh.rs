@@ -193,11 +193,11 @@ pub fn load_mesh(
         ));
     }
     let bytes = source.read_all(path)?;
+    let gave_up =
+        |m: String| LoadError::file(shown.clone(), format!("malformed mesh (the parser gave up: {m})"));
     if ext == "glb" || ext == "gltf" {
-        // The parser is third-party code fed hostile bytes: a panic in it is this file's error.
-        let parse = std::panic::AssertUnwindSafe(|| load_gltf(source, path, &bytes, options.gltf_up));
-        let parsed = std::panic::catch_unwind(parse)
-            .unwrap_or_else(|_| Err("malformed glTF (the parser gave up)".to_owned()));
+        let parsed =
+            crate::guard::guarded(|| load_gltf(source, path, &bytes, options.gltf_up)).map_err(gave_up)?;
         let (parts, notes) = parsed.map_err(|m| LoadError::file(shown.clone(), m))?;
         if parts.is_empty() {
             return Err(LoadError::file(shown, "the file holds no triangles"));
@@ -210,13 +210,14 @@ pub fn load_mesh(
     }
     let loader = mesh_loader::Loader::default();
     let mut warnings = Vec::new();
-    let scene = match ext.as_str() {
+    let scene = crate::guard::guarded(|| match ext.as_str() {
         "stl" => loader.load_stl_from_slice(&bytes, path),
         "dae" => loader.load_collada_from_slice(&bytes, path),
         _ => loader.load_obj_from_slice_with_reader(&bytes, path, |p: &Path| {
             read_companion(source, p).inspect_err(|e| warnings.push(format!("{shown}: {e}")))
         }),
-    }
+    })
+    .map_err(gave_up)?
     .map_err(|e| LoadError::file(shown.clone(), format!("cannot parse the mesh: {e}")))?;
     // STL facet normals are often zero or sloppy: only near-unit ones are trusted.
     let (mesh, rgba) = convert_scene(&scene, ext == "stl");

@@ -136,10 +136,12 @@ impl VideoStream {
             return Err(fail("not a readable video file: the file is empty".into()));
         }
         let mut reader = reader::SourceReader::new(source.as_ref(), path, len);
-        let vd = VideoDataDescription::load_mp4_from_reader(&mut reader, len, path).map_err(|e| match e {
-            VideoLoadError::NoVideoTrack => fail("no video stream".into()),
-            e => fail(format!("not a readable video file: {e}")),
-        })?;
+        let vd = crate::guard::guarded(|| VideoDataDescription::load_mp4_from_reader(&mut reader, len, path))
+            .map_err(|m| fail(format!("not a readable video file (the demuxer gave up: {m})")))?
+            .map_err(|e| match e {
+                VideoLoadError::NoVideoTrack => fail("no video stream".into()),
+                e => fail(format!("not a readable video file: {e}")),
+            })?;
         let timescale = vd.timescale.ok_or_else(|| fail("the video track has no timescale".into()))?;
         let details = vd.encoding_details.as_ref();
         let (codec_name, decoder): (&'static str, Box<dyn Decode>) = match vd.codec {
@@ -262,7 +264,9 @@ impl VideoStream {
         let end = self.keyframes.get(k).copied().unwrap_or(self.samples.len());
         for back in [1, 2] {
             let start = k.checked_sub(back).map_or(0, |ki| self.keyframes[ki]);
-            let gop = self.decode_gop(start..end, target)?;
+            let gop = crate::guard::guarded(|| self.decode_gop(start..end, target)).map_err(|m| {
+                LoadError::file(&self.file, format!("the decoder gave up on this stream: {m}"))
+            })??;
             if let Some(frame) = gop.frames.get(&target).cloned() {
                 self.cache.insert(gop);
                 return Ok(frame);
