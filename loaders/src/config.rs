@@ -68,11 +68,7 @@ impl MixtureConfig {
                 None => LoadError::file(file, format!("{message}{at}")),
             }
         })?;
-        config.validate().map_err(|(path, message)| {
-            let at = key_line(text, &path).map(|l| format!(" (line {l})")).unwrap_or_default();
-            let key: Vec<String> = path.iter().map(ToString::to_string).collect();
-            LoadError::field(file, key.join("."), format!("{message}{at}"))
-        })?;
+        config.validate().map_err(|(path, message)| at_key(file, text, &path, message))?;
         let mut seen = std::collections::BTreeSet::new();
         for s in &config.sources {
             if !seen.insert(s.name.as_str()) {
@@ -190,6 +186,14 @@ impl std::fmt::Display for KeyPart {
             KeyPart::Index(i) => write!(f, "{i}"),
         }
     }
+}
+
+/// An error at `key` of the TOML file `file` (text `text`), with the key's line where it can
+/// be found.
+pub fn at_key(file: &str, text: &str, key: &[KeyPart], why: impl std::fmt::Display) -> LoadError {
+    let at = key_line(text, key).map(|l| format!(" (line {l})")).unwrap_or_default();
+    let field = key.iter().map(ToString::to_string).collect::<Vec<_>>().join(".");
+    LoadError::field(file, field, format!("{why}{at}"))
 }
 
 /// The line of the value at `path` in TOML text (the key's own line when it is written).

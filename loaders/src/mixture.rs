@@ -9,7 +9,7 @@ use acego_core::camera::{CameraModel, Distortion, Intrinsics};
 use crate::bytes_source::{ByteSource, is_absolute, join, parent};
 use crate::columns::EpisodeColumns;
 use crate::config::{
-    CameraConfig, DistortionModel, KeyPart, MixtureConfig, SourceConfig, SourceKind, key_line,
+    CameraConfig, DistortionModel, KeyPart, MixtureConfig, SourceConfig, SourceKind, at_key, key_line,
 };
 use crate::error::LoadError;
 use crate::layout::{self, EpisodeActions, Layout};
@@ -106,13 +106,6 @@ pub fn find_entry_point<'a>(paths: impl Iterator<Item = &'a str>, fallback_name:
     let root = datasets.into_iter().min_by_key(|r| (depth(r), r.len()))?;
     let name = root.rsplit('/').next().filter(|n| !n.is_empty()).unwrap_or(fallback_name).to_owned();
     Some(EntryPoint::Folder { root: root.to_owned(), name })
-}
-
-/// An error at `key` of the mixture file `file`, with the key's line where it can be found.
-fn at_key(file: &str, text: &str, key: &[KeyPart], why: impl std::fmt::Display) -> LoadError {
-    let at = key_line(text, key).map(|l| format!(" (line {l})")).unwrap_or_default();
-    let field = key.iter().map(ToString::to_string).collect::<Vec<_>>().join(".");
-    LoadError::field(file, field, format!("{why}{at}"))
 }
 
 impl Mixture {
