@@ -10,8 +10,8 @@ use std::sync::Arc;
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, scan};
-use acego_session::Session;
-use acego_view::gui::GuiApp;
+use acego_session::{Alignment, EpisodeRef, Session};
+use acego_view::gui::{GuiApp, Preset, View};
 use egui::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -41,18 +41,14 @@ fn cpu_renderer_matches_the_snapshots() {
     h.snapshot_options("episode_spike_overlay", &common::cpu_snapshot_options());
 }
 
+fn episode(h: &Harness<'_, GuiApp>, source: usize, position: usize) -> EpisodeRef {
+    let s = h.state().bench.session.as_ref().unwrap();
+    s.episodes().iter().copied().find(|e| e.source == source && e.position == position).unwrap()
+}
+
 fn select(h: &mut Harness<'_, GuiApp>, source: usize, position: usize, frame: usize) {
+    let e = episode(h, source, position);
     let app = h.state_mut();
-    let e = app
-        .bench
-        .session
-        .as_ref()
-        .unwrap()
-        .episodes()
-        .iter()
-        .copied()
-        .find(|e| e.source == source && e.position == position)
-        .unwrap();
     app.bench.select(e);
     app.bench.load_selected(&mut app.desktop);
     app.bench.playback.frame = frame;
@@ -128,25 +124,24 @@ fn stepping_frames_moves_the_overlay() {
 
 #[test]
 fn morphology_coverage_and_plots_tabs() {
-    use acego_view::gui::BottomTab;
     let mut h = harness(demo_app());
     select(&mut h, 1, 0, 30);
-    h.state_mut().bench.bottom_tab = BottomTab::Morphology;
+    h.state_mut().bench.show_view(View::Morphology);
     h.run();
     assert!(h.query_by_label_contains("acego_bimanual: 15 joints, 12 actuated").is_some());
     common::snapshot(&mut h, "morphology_robot_demo");
-    h.state_mut().bench.bottom_tab = BottomTab::Coverage;
+    h.state_mut().bench.show_view(View::Coverage);
     h.run();
     assert!(h.query_by_label_contains("human / robot hull area").is_some());
     common::snapshot(&mut h, "coverage_demo");
     select(&mut h, 0, 2, 65);
-    h.state_mut().bench.bottom_tab = BottomTab::Morphology;
+    h.state_mut().bench.show_view(View::Morphology);
     h.run();
     assert!(
         h.query_by_label_contains("surrogate embedding").is_some(),
         "human sources show their surrogate identity"
     );
-    h.state_mut().bench.bottom_tab = BottomTab::Plots;
+    h.state_mut().bench.show_view(View::Plots);
     h.run();
     assert!(h.query_by_role_and_label(Role::Button, "left.pos.x").is_some(), "a channel toggle");
 }
@@ -184,7 +179,6 @@ fn save_writes_a_mixture_beside_a_bare_dataset_never_inside() {
 
 #[test]
 fn a_deep_link_opens_its_episode_frame_and_view_and_reads_back() {
-    use acego_view::gui::BottomTab;
     use acego_viewers::deep_link::DeepLink;
     let mut h = harness(demo_app());
     h.run();
@@ -195,7 +189,8 @@ fn a_deep_link_opens_its_episode_frame_and_view_and_reads_back() {
     let ep = b.episode.as_ref().expect("the linked episode loaded");
     assert_eq!(b.session.as_ref().unwrap().source_name(ep.reference.source), "robot_demo");
     assert_eq!(ep.loaded.meta.episode_index, 1);
-    assert_eq!((b.playback.frame, b.bottom_tab), (30, BottomTab::Coverage));
+    assert_eq!(b.playback.frame, 30);
+    assert!(b.layouts.visible(Preset::Robot).contains(&View::Coverage), "the coverage tab is in front");
     assert_eq!(b.link(), link, "the state reads back as the same link");
     // Stepping moves the link's frame; a link to a missing source is reported, not followed.
     h.key_press(egui::Key::ArrowRight);
@@ -206,24 +201,23 @@ fn a_deep_link_opens_its_episode_frame_and_view_and_reads_back() {
     assert_eq!(h.state().bench.link().frame, Some(31));
 }
 
-/// The pixels of the bottom panel (heatmap or coverage), where the views below the timeline
-/// are drawn.
-fn bottom_pixels(h: &mut Harness<'_, GuiApp>) -> Vec<[u8; 4]> {
+/// The pixels of a view, where the layout drew it last frame.
+fn view_pixels(h: &mut Harness<'_, GuiApp>, view: View) -> Vec<[u8; 4]> {
+    let b = &h.state().bench;
+    let rect = b.layouts.rect(b.active_preset(), view).expect("the view is in the layout");
     let img = h.render().unwrap();
-    let (w, height) = img.dimensions();
-    (height * 3 / 4..height - 30)
-        .flat_map(|y| (w / 3..w * 2 / 3).map(move |x| (x, y)))
+    (rect.min.y as u32..rect.max.y as u32)
+        .flat_map(|y| (rect.min.x as u32..rect.max.x as u32).map(move |x| (x, y)))
         .map(|(x, y)| img.get_pixel(x, y).0)
         .collect()
 }
 
 #[test]
 fn a_spike_sigma_edit_repaints_the_heatmap_and_moves_the_coverage() {
-    use acego_view::gui::BottomTab;
     let mut h = harness(demo_app());
     select(&mut h, 0, 0, 10);
-    let heat_before = bottom_pixels(&mut h);
-    h.state_mut().bench.bottom_tab = BottomTab::Coverage;
+    let heat_before = view_pixels(&mut h, View::Heatmap);
+    h.state_mut().bench.show_view(View::Coverage);
     h.run();
     // The coverage tab shows the session's hull area of the kept human episodes.
     let area = |h: &Harness<'_, GuiApp>| {
@@ -233,16 +227,12 @@ fn a_spike_sigma_edit_repaints_the_heatmap_and_moves_the_coverage() {
         a
     };
     let coverage_before = area(&h);
-    h.state_mut().bench.bottom_tab = BottomTab::Heatmap;
-    h.run();
     // κ = 8 keeps the spike episode: its glitch steps raise τ, so every human W changes.
     h.get_by_role_and_label(Role::SpinButton, "spike_sigma").set_value_accesskit(8.0);
     h.run();
-    let heat_after = bottom_pixels(&mut h);
+    let heat_after = view_pixels(&mut h, View::Heatmap);
     let changed = heat_before.iter().zip(&heat_after).filter(|(a, b)| a != b).count();
     assert!(changed > 1000, "the heatmap of a kept episode repaints under the new τ ({changed} pixels)");
-    h.state_mut().bench.bottom_tab = BottomTab::Coverage;
-    h.run();
     let coverage_after = area(&h);
     assert_ne!(coverage_before, coverage_after, "the spike episode's hull joins the kept coverage");
 }
@@ -398,4 +388,176 @@ fn a_calibration_suggestion_applies_with_one_click() {
     assert!(s.thresholds(0).static_energy < before, "the suggested τ_static is now the source's override");
     assert_eq!(s.threshold_state().overrides[0].static_energy, Some(s.thresholds(0).static_energy));
     assert_eq!(s.thresholds(1).static_energy, before, "other sources keep theirs");
+}
+
+/// The default layouts: a robot episode shows camera and 3D side by side, a human one camera
+/// and heatmap; both full size above the data views.
+#[test]
+fn default_layouts_for_robot_and_human_sources() {
+    let mut h = harness(demo_app());
+    select(&mut h, 1, 0, 30);
+    let b = &h.state().bench;
+    assert_eq!(b.active_preset(), Preset::Robot);
+    assert_eq!(b.layouts.visible(Preset::Robot), [View::Camera, View::Scene3d, View::Heatmap]);
+    let (camera, scene) = (
+        b.layouts.rect(Preset::Robot, View::Camera).unwrap(),
+        b.layouts.rect(Preset::Robot, View::Scene3d).unwrap(),
+    );
+    assert!((camera.top() - scene.top()).abs() < 1.0 && camera.right() <= scene.left() + 1.0, "side by side");
+    assert!(scene.height() > 350.0 && scene.width() > 250.0, "the 3D view at full size: {scene:?}");
+    common::snapshot(&mut h, "layout_robot_default");
+    select(&mut h, 0, 0, 30);
+    let b = &h.state().bench;
+    assert_eq!(b.active_preset(), Preset::Human);
+    assert_eq!(b.layouts.visible(Preset::Human), [View::Camera, View::Heatmap, View::Plots]);
+    common::snapshot(&mut h, "layout_human_default");
+}
+
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+/// Dragging the divider between the main row and the data views moves the split; the
+/// window's saved state brings it back in a fresh app, and "reset layout" undoes it.
+#[test]
+fn a_dragged_split_persists_across_a_restart() {
+    let mut h = harness(demo_app());
+    select(&mut h, 1, 0, 30);
+    // The timeline appears once the episode has loaded: measure the settled layout.
+    h.run();
+    let before = h.state().bench.layouts.root_share(Preset::Robot).unwrap();
+    let rects = h.state().bench.layouts.split_rects(Preset::Robot);
+    let (top, bottom) = (rects[0], rects[1]);
+    // A quarter across: clear of the camera | 3D divider in the middle.
+    let divider = egui::pos2(top.left() + top.width() / 4.0, (top.bottom() + bottom.top()) / 2.0);
+    h.hover_at(divider);
+    h.run();
+    h.drag_at(divider);
+    h.run();
+    for dy in [40.0, 80.0, 120.0] {
+        h.hover_at(divider + egui::vec2(0.0, dy));
+        h.run();
+    }
+    h.drop_at(divider + egui::vec2(0.0, 120.0));
+    h.run();
+    let after = h.state().bench.layouts.root_share(Preset::Robot).unwrap();
+    assert!(after > before + 0.05, "the split moved down: {before} → {after} ({rects:?}, {divider:?})");
+    let mut storage = MemoryStorage::default();
+    eframe::App::save(h.state_mut(), &mut storage);
+    let mut fresh = demo_app();
+    assert!((fresh.bench.layouts.root_share(Preset::Robot).unwrap() - before).abs() < 1e-6);
+    fresh.load_ui_state(&storage);
+    assert_eq!(fresh.bench.layouts, h.state().bench.layouts, "the whole layout came back");
+    let mut h2 = harness(fresh);
+    select(&mut h2, 1, 0, 30);
+    let restored = h2.state().bench.layouts.root_share(Preset::Robot).unwrap();
+    assert!((restored - after).abs() < 1e-4, "drawn with the saved split: {restored} vs {after}");
+    h2.state_mut().bench.layouts.reset(Preset::Robot);
+    h2.run();
+    assert!((h2.state().bench.layouts.root_share(Preset::Robot).unwrap() - before).abs() < 1e-6);
+}
+
+/// Two episodes of different sources and rates on one clock: each alignment puts each
+/// pane at the step worked out here, and a step of the first moves the second with it.
+#[test]
+fn compare_mode_steps_two_episodes_together_in_each_alignment() {
+    let mut h = harness(demo_app());
+    h.run();
+    // ego_demo #0: 30 Hz, 150 steps, H_d = 60; robot_demo #0: 20 Hz, 120 steps, H_d = 40.
+    let (ego, robot) = (episode(&h, 0, 0), episode(&h, 1, 0));
+    h.state_mut().bench.toggle_pin(ego);
+    h.state_mut().bench.toggle_pin(robot);
+    h.run();
+    assert_eq!(h.state().bench.active_preset(), Preset::Compare);
+    let cases = [
+        // frame: the same step; after → both 31.
+        (Alignment::Frame, 30.0, [30, 30], [31, 31]),
+        // time 1.5 s: 45 at 30 Hz, 30 at 20 Hz; after, 46/30 s → round(30.67) = 31.
+        (Alignment::Time, 1.5, [45, 30], [46, 31]),
+        // φ = 0.5: t = round(φ·L − H_d/2) = 45 and 40; after, φ(46) = 76/150 → round(40.8) = 41.
+        (Alignment::Phase, 0.5, [45, 40], [46, 41]),
+    ];
+    for (alignment, clock, at, after) in cases {
+        let c = &mut h.state_mut().bench.compare;
+        c.alignment = alignment;
+        c.clock = clock;
+        h.run();
+        let steps: Vec<usize> = h.state().bench.compare.steps().into_iter().flatten().collect();
+        assert_eq!(steps, at, "{alignment:?}");
+        for (step, len) in at.iter().zip([150, 120]) {
+            let label = format!("step {step} / {}", len - 1);
+            assert!(h.query_by_label_contains(&label).is_some(), "{alignment:?}: a pane shows {label}");
+        }
+        h.key_press(egui::Key::ArrowRight);
+        h.run();
+        let steps: Vec<usize> = h.state().bench.compare.steps().into_iter().flatten().collect();
+        assert_eq!(steps, after, "{alignment:?} after one step");
+    }
+    common::snapshot(&mut h, "compare_two_episodes");
+}
+
+/// The verdicts table marks the rules the compared episodes disagree on, with each value.
+#[test]
+fn compare_verdict_table_shows_the_differences() {
+    let mut h = harness(demo_app());
+    h.run();
+    let (spike, kept) = (episode(&h, 0, 7), episode(&h, 0, 0));
+    h.state_mut().bench.toggle_pin(spike);
+    h.state_mut().bench.toggle_pin(kept);
+    h.run();
+    let diff = h.state().bench.session.as_ref().unwrap().verdict_diff(&[spike, kept]);
+    let spike_row = diff.rows.iter().find(|r| r.rule == Rule::Spike).unwrap();
+    assert!(h.query_by_label("spike (differs)").is_some(), "the spike row is marked as differing");
+    for row in diff.rows.iter().filter(|r| !r.differs) {
+        assert!(h.query_all_by_label(row.rule.id()).next().is_some(), "{} is listed unmarked", row.rule.id());
+    }
+    assert_eq!(diff.rows.iter().filter(|r| r.differs).count(), 1, "only the spike rule differs");
+    for cell in spike_row.cells.iter().flatten() {
+        let text =
+            format!("{} {:.4} vs {:.4}", if cell.fired { "fires" } else { "ok" }, cell.value, cell.threshold);
+        assert!(h.query_by_label(&text).is_some(), "cell `{text}` shown");
+    }
+}
+
+/// A link with a compare set, an alignment, a clock and a layout preset opens as linked and
+/// reads back as the same link.
+#[test]
+fn a_deep_link_opens_a_compare_set_and_a_layout() {
+    use acego_viewers::deep_link::DeepLink;
+    let mut h = harness(demo_app());
+    h.run();
+    let link = DeepLink::parse(
+        "#view=compare-diff&layout=compare&compare=ego_demo:7,robot_demo:1&align=phase&at=0.5",
+    );
+    h.state_mut().bench.follow(&link);
+    h.run();
+    let b = &h.state().bench;
+    assert_eq!(b.active_preset(), Preset::Compare);
+    let s = b.session.as_ref().unwrap();
+    let pinned: Vec<(String, u32)> = b
+        .compare
+        .references()
+        .iter()
+        .map(|e| (s.source_name(e.source).to_owned(), s.table().episode_index[e.row]))
+        .collect();
+    assert_eq!(pinned, [("ego_demo".to_owned(), 7), ("robot_demo".to_owned(), 1)]);
+    assert_eq!(b.compare.alignment, Alignment::Phase);
+    assert_eq!(b.compare.steps(), [Some(60), Some(40)], "φ = 0.5 in a 180- and a 120-step episode");
+    let mut back = b.link();
+    back.source = None;
+    back.episode = None;
+    back.frame = None;
+    assert_eq!(back, link);
 }

@@ -32,6 +32,17 @@ pub fn phase(start_step: usize, horizon_steps: usize, episode_len: usize) -> f64
     ((start_step as f64 + horizon_steps as f64 / 2.0) / episode_len as f64).clamp(0.0, 1.0)
 }
 
+/// The step whose φ is nearest to `phase` (the inverse of [`phase`] where φ is not clipped):
+/// t = round(φ · L_e − H_d/2), within the episode.
+pub fn step_at_phase(phase: f64, horizon_steps: usize, episode_len: usize) -> usize {
+    let last = episode_len.saturating_sub(1);
+    if !phase.is_finite() {
+        return 0;
+    }
+    let t = (phase * episode_len as f64 - horizon_steps as f64 / 2.0).round();
+    if t <= 0.0 { 0 } else { (t as usize).min(last) }
+}
+
 /// b_φ = min(floor(φ · B_φ), B_φ − 1).
 pub fn phase_bucket(phase: f64, buckets: usize) -> usize {
     ((phase * buckets as f64).floor() as usize).min(buckets.saturating_sub(1))

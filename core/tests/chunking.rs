@@ -56,3 +56,26 @@ fn phase_bucket_counts_equal_the_step_by_step_buckets() {
         }
     }
 }
+
+/// `step_at_phase` inverts `phase`: for every φ it picks the step whose φ is nearest (brute
+/// force over the episode), and every unclipped step maps back to itself.
+#[test]
+fn step_at_phase_is_the_nearest_step() {
+    use acego_core::chunking::{phase, step_at_phase};
+    for (len, h) in [(1usize, 0usize), (7, 0), (50, 10), (97, 31), (300, 60)] {
+        for k in 0..=200 {
+            let target = k as f64 / 200.0;
+            let t = step_at_phase(target, h, len);
+            let best = (0..len).map(|s| (phase(s, h, len) - target).abs()).fold(f64::INFINITY, f64::min);
+            assert!(
+                (phase(t, h, len) - target).abs() <= best + 1e-12,
+                "len {len} H {h} φ {target}: step {t}"
+            );
+        }
+        for s in (0..len).filter(|s| (*s as f64 + h as f64 / 2.0) < len as f64) {
+            assert_eq!(step_at_phase(phase(s, h, len), h, len), s);
+        }
+    }
+    assert_eq!(step_at_phase(f64::NAN, 10, 50), 0);
+    assert_eq!(step_at_phase(0.5, 0, 0), 0);
+}

@@ -42,6 +42,11 @@ impl Episode {
         self.len() == 0
     }
 
+    /// What a shared compare clock needs of this episode.
+    pub fn pace(&self) -> crate::Pace {
+        crate::Pace { len: self.len(), fps_hz: self.fps_hz, horizon_steps: self.horizon_steps }
+    }
+
     /// The session generation this episode's derived data belongs to.
     pub fn generation(&self) -> u64 {
         self.generation

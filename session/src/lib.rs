@@ -9,6 +9,7 @@
 #![warn(clippy::unwrap_used)]
 
 mod calibration;
+mod compare;
 mod document;
 mod episode;
 mod export;
@@ -30,6 +31,7 @@ use acego_loaders::robot::{LoadedRobot, load_robot};
 use acego_loaders::scan::{ScanOptions, scan};
 
 pub use calibration::{OverFlagging, RuleCalibration};
+pub use compare::{Alignment, MAX_COMPARED, Pace, RuleCell, RuleRow, VerdictDiff};
 pub use document::SaveError;
 pub use episode::{Episode, EpisodeRef};
 pub use export::{ExportRequest, Selected, UNIFIED_FEATURES};

@@ -4,17 +4,21 @@
 #![warn(clippy::unwrap_used)]
 
 pub mod chunking_view;
+pub mod compare_view;
 pub mod coverage_view;
 pub mod deep_link;
 pub mod egui_raster;
 pub mod episode_list;
 pub mod episode_view;
 pub mod heatmap;
+pub mod layout;
 pub mod morphology_view;
+pub mod panes;
 pub mod plots;
 pub mod qc_panel;
 pub mod review_panel;
 pub mod scene3d;
+pub mod series;
 pub mod sources_panel;
 pub mod style;
 pub mod timeline;

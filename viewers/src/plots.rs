@@ -3,7 +3,9 @@
 
 use acego_core::action::{ACTION_DIM, channel_name};
 use acego_core::reliability::smooth_window3;
-use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
+use egui_plot::{Legend, Line, Plot, PlotPoints, PlotUi, VLine};
+
+use crate::series::min_max_points;
 
 use acego_session::Episode;
 
@@ -43,12 +45,12 @@ pub fn show(ui: &mut egui::Ui, data: &Episode, frame: usize, sel: &mut PlotSelec
         ui,
         |plot| {
             for j in (0..ACTION_DIM).filter(|j| sel.channels[*j]) {
-                let raw: PlotPoints =
-                    actions.iter().enumerate().map(|(t, a)| [t as f64 / fps, a.0[j]]).collect();
-                plot.line(Line::new(channel_name(j), raw).width(1.5));
+                let raw: Vec<f64> = actions.iter().map(|a| a.0[j]).collect();
+                let pts = aggregated(plot, &raw, 0.0, 1.0 / fps);
+                plot.line(Line::new(channel_name(j), pts).width(1.5));
                 if let Some(s) = &smoothed {
-                    let pts: PlotPoints =
-                        s.iter().enumerate().map(|(t, a)| [t as f64 / fps, a.0[j]]).collect();
+                    let y: Vec<f64> = s.iter().map(|a| a.0[j]).collect();
+                    let pts = aggregated(plot, &y, 0.0, 1.0 / fps);
                     plot.line(Line::new(format!("{} (smoothed)", channel_name(j)), pts).width(1.0));
                 }
             }
@@ -76,11 +78,25 @@ fn raw_columns(ui: &mut egui::Ui, data: &Episode, frame: usize, sel: &mut PlotSe
         ui,
         |plot| {
             for d in 0..width.min(32) {
-                let pts: PlotPoints =
-                    values.chunks(width).enumerate().map(|(t, row)| [t as f64 / fps, row[d]]).collect();
-                plot.line(Line::new(format!("{current}[{d}]"), pts));
+                let y: Vec<f64> = values.chunks(width).map(|row| row[d]).collect();
+                plot.line(Line::new(format!("{current}[{d}]"), aggregated(plot, &y, 0.0, 1.0 / fps)));
             }
             plot.vline(VLine::new("playhead", frame as f64 / fps));
         },
     );
+}
+
+/// A uniformly sampled series (`y[k]` at `x0 + k·dx`) as the points this plot draws: min
+/// and max per pixel column of the visible range. While the plot fits its bounds to the
+/// data, the whole series is the view (the bounds are not known before the data).
+pub fn aggregated(plot: &PlotUi<'_>, y: &[f64], x0: f64, dx: f64) -> PlotPoints<'static> {
+    let transform = plot.transform();
+    let view = if plot.auto_bounds().x {
+        [f64::NAN; 2]
+    } else {
+        let b = transform.bounds();
+        [b.min()[0], b.max()[0]]
+    };
+    let columns = transform.frame().width().max(1.0).ceil() as usize;
+    PlotPoints::from(min_max_points(y, x0, dx, view, columns))
 }

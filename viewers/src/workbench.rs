@@ -11,15 +11,18 @@ use egui::RichText;
 
 use acego_session::{Episode, EpisodeRef, Session};
 
-use crate::deep_link::{BottomTab, DeepLink};
+use crate::compare_view::{self, CompareAction, CompareState};
+use crate::deep_link::DeepLink;
 use crate::episode_list::{self, ListFilter};
-use crate::episode_view::{self, ImageView};
+use crate::episode_view::ImageView;
+use crate::layout::{Layouts, Preset, View};
+use crate::panes::Panes;
 use crate::plots::PlotSelection;
 use crate::qc_panel::{self, QcAction, QcScope};
 use crate::review_panel::{self, ReviewAction, ReviewUi};
 use crate::scene3d::panel::ScenePanel;
+use crate::sources_panel;
 use crate::timeline::{self, Playback};
-use crate::{coverage_view, heatmap, morphology_view, plots, sources_panel};
 
 /// What the native window and the browser do differently.
 pub trait Platform {
@@ -57,6 +60,17 @@ pub trait Platform {
     ) -> Result<(), String>;
 }
 
+/// The UI state kept between runs (the window's storage, the browser's local storage):
+/// layout choices, not data.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UiState {
+    pub layouts: Layouts,
+    pub preset: Option<Preset>,
+    pub all_cameras: bool,
+    pub speed: f32,
+    pub smoothed: bool,
+}
+
 /// The inspector's UI state.
 pub struct Workbench {
     pub session: Option<Session>,
@@ -75,13 +89,20 @@ pub struct Workbench {
     wanted_frame: usize,
     pub playback: Playback,
     view: ImageView,
-    /// Decoded frame per camera, with the episode and step it shows.
-    frame_textures: HashMap<String, (EpisodeRef, usize, egui::TextureHandle)>,
+    /// Decoded frame per (episode, camera), with the step it shows.
+    frame_textures: HashMap<(EpisodeRef, String), (usize, egui::TextureHandle)>,
     heatmap_texture: Option<egui::TextureHandle>,
     qc_scope: QcScope,
     /// Review mode: the reviewer, the bookmark being made, the help overlay.
     pub review: ReviewUi,
-    pub bottom_tab: BottomTab,
+    /// The views' arrangement per preset, as the user left it.
+    pub layouts: Layouts,
+    /// The preset the user chose; `None` follows the episode (compare, robot or human).
+    pub preset: Option<Preset>,
+    /// The view a link or the user last brought to the front.
+    focus: Option<View>,
+    /// The pinned episodes and their shared clock.
+    pub compare: CompareState,
     pub plot_selection: PlotSelection,
     /// Show every camera stream side by side (in sync) instead of the overlay camera only.
     pub all_cameras: bool,
@@ -95,7 +116,7 @@ impl std::fmt::Debug for Workbench {
         f.debug_struct("Workbench")
             .field("selected", &self.selected)
             .field("playback", &self.playback)
-            .field("bottom_tab", &self.bottom_tab)
+            .field("preset", &self.active_preset())
             .finish_non_exhaustive()
     }
 }
@@ -119,7 +140,10 @@ impl Default for Workbench {
             heatmap_texture: None,
             qc_scope: QcScope::default(),
             review: ReviewUi::new("reviewer".to_owned()),
-            bottom_tab: BottomTab::Heatmap,
+            layouts: Layouts::default(),
+            preset: None,
+            focus: None,
+            compare: CompareState::default(),
             plot_selection: PlotSelection::default(),
             all_cameras: false,
             render_state: None,
@@ -129,6 +153,25 @@ impl Default for Workbench {
 }
 
 impl Workbench {
+    /// What is kept between runs.
+    pub fn ui_state(&self) -> UiState {
+        UiState {
+            layouts: self.layouts.clone(),
+            preset: self.preset,
+            all_cameras: self.all_cameras,
+            speed: self.playback.speed,
+            smoothed: self.plot_selection.smoothed,
+        }
+    }
+
+    pub fn restore_ui_state(&mut self, s: UiState) {
+        self.layouts = s.layouts;
+        self.preset = s.preset;
+        self.all_cameras = s.all_cameras;
+        self.playback.speed = s.speed;
+        self.plot_selection.smoothed = s.smoothed;
+    }
+
     /// Show a freshly opened mixture: its notices go to the messages, its first episode
     /// is selected.
     pub fn install(&mut self, session: Session) {
@@ -153,6 +196,7 @@ impl Workbench {
         self.episode = None;
         self.selected = None;
         self.rows.clear();
+        self.compare = CompareState::default();
     }
 
     /// Report an error in the messages panel.
@@ -203,79 +247,201 @@ impl Workbench {
         }
     }
 
+    /// Load pinned episodes not loaded yet (again on later frames while bytes are fetching);
+    /// re-derive loaded ones whose thresholds changed.
+    fn load_pinned(&mut self, platform: &mut dyn Platform) {
+        let Some(session) = &self.session else { return };
+        let mut failed = Vec::new();
+        for p in &mut self.compare.pinned {
+            match &mut p.episode {
+                Some(ep) => {
+                    session.refresh(ep);
+                }
+                None => {
+                    platform.begin_reads();
+                    let loaded = session.load_episode(p.reference);
+                    if platform.reads_pending() {
+                        continue;
+                    }
+                    match loaded {
+                        Ok(ep) => p.episode = Some(ep),
+                        Err(e) => failed.push((p.reference, e.to_string())),
+                    }
+                }
+            }
+        }
+        let failed: Vec<(EpisodeRef, String, String)> =
+            failed.into_iter().map(|(e, err)| (e, session.source_name(e.source).to_owned(), err)).collect();
+        for (e, name, err) in failed {
+            self.compare.unpin(e);
+            self.error(format!("compare: {name} episode {}: {err}", e.position));
+        }
+    }
+
+    /// The preset in force: the user's choice, else compare mode, else the selected
+    /// episode's kind.
+    pub fn active_preset(&self) -> Preset {
+        if let Some(p) = self.preset {
+            return p;
+        }
+        if self.compare.is_active() {
+            return Preset::Compare;
+        }
+        let robot = self.session.as_ref().zip(self.selected).is_some_and(|(s, e)| {
+            s.mixture().sources[e.source].config.kind == acego_loaders::config::SourceKind::Robot
+        });
+        if robot { Preset::Robot } else { Preset::Human }
+    }
+
+    /// Bring a view to the front of the layout in force (adding it back if it was closed).
+    pub fn show_view(&mut self, view: View) {
+        let preset = self.active_preset();
+        self.layouts.show(preset, view);
+        self.focus = Some(view);
+    }
+
+    /// Pin or unpin an episode for comparing; the clock starts over when the set changes.
+    pub fn toggle_pin(&mut self, e: EpisodeRef) {
+        if self.compare.is_pinned(e) {
+            self.compare.unpin(e);
+        } else if !self.compare.pin(e) {
+            self.error(format!("compare: at most {} episodes", acego_session::MAX_COMPARED));
+        }
+    }
+
     /// Where the view is, as a deep link.
     pub fn link(&self) -> DeepLink {
         let Some(session) = &self.session else { return DeepLink::default() };
-        let Some(e) = self.selected else {
-            return DeepLink { view: Some(self.bottom_tab), ..Default::default() };
+        let preset = self.active_preset();
+        let visible = self.layouts.visible(preset);
+        let view = self.focus.filter(|v| visible.contains(v)).or_else(|| visible.last().copied());
+        let compare: Vec<(String, usize)> = self
+            .compare
+            .pinned
+            .iter()
+            .map(|p| {
+                let e = p.reference;
+                (session.source_name(e.source).to_owned(), session.table().episode_index[e.row] as usize)
+            })
+            .collect();
+        let active = !compare.is_empty();
+        let mut link = DeepLink {
+            view,
+            layout: self.preset,
+            align: active.then_some(self.compare.alignment),
+            at: active.then_some(self.compare.clock),
+            compare,
+            ..Default::default()
         };
-        DeepLink {
-            source: Some(session.source_name(e.source).to_owned()),
-            episode: Some(session.table().episode_index[e.row] as usize),
-            frame: Some(if self.episode.is_some() { self.playback.frame } else { self.wanted_frame }),
-            view: Some(self.bottom_tab),
+        if let Some(e) = self.selected {
+            link.source = Some(session.source_name(e.source).to_owned());
+            link.episode = Some(session.table().episode_index[e.row] as usize);
+            link.frame = Some(if self.episode.is_some() { self.playback.frame } else { self.wanted_frame });
         }
+        link
+    }
+
+    /// The episode a link names by source name and `episode_index`.
+    fn find(&self, source: Option<&str>, index: usize) -> Result<EpisodeRef, String> {
+        let Some(session) = &self.session else { return Err("nothing open".into()) };
+        let source = match source {
+            Some(name) => match session.mixture().sources.iter().position(|s| s.config.name == name) {
+                Some(s) => Some(s),
+                None => return Err(format!("link: no source `{name}` in this mixture")),
+            },
+            None => None,
+        };
+        session
+            .episodes()
+            .iter()
+            .copied()
+            .find(|e| {
+                source.is_none_or(|s| e.source == s) && session.table().episode_index[e.row] as usize == index
+            })
+            .ok_or_else(|| {
+                format!(
+                    "link: no episode {index} in {}",
+                    source.map_or("the mixture", |s| session.source_name(s))
+                )
+            })
     }
 
     /// Go where a deep link says; what it names and this mixture lacks is reported.
     pub fn follow(&mut self, link: &DeepLink) {
-        if let Some(v) = link.view {
-            self.bottom_tab = v;
+        if self.session.is_none() {
+            return;
         }
-        let Some(session) = &self.session else { return };
-        let source = match &link.source {
-            Some(name) => match session.mixture().sources.iter().position(|s| &s.config.name == name) {
-                Some(s) => Some(s),
-                None => return self.error(format!("link: no source `{name}` in this mixture")),
-            },
-            None => None,
-        };
-        let Some(index) = link.episode else { return };
-        let found = session.episodes().iter().copied().find(|e| {
-            source.is_none_or(|s| e.source == s) && session.table().episode_index[e.row] as usize == index
-        });
-        let Some(e) = found else {
-            return self.error(format!(
-                "link: no episode {index} in {}",
-                link.source.as_deref().unwrap_or("the mixture")
-            ));
-        };
-        let frame = link.frame.unwrap_or(0);
-        if self.selected == Some(e) && self.episode.is_some() {
-            let len = self.episode.as_ref().map_or(1, Episode::len);
-            self.playback.frame = frame.min(len.saturating_sub(1));
-        } else {
-            self.selected = Some(e);
-            self.reset_episode_view(frame);
+        if link.layout.is_some() {
+            self.preset = link.layout;
+        }
+        if !link.compare.is_empty() {
+            let mut set =
+                CompareState { alignment: link.align.unwrap_or_default(), ..CompareState::default() };
+            for (name, index) in &link.compare {
+                match self.find(Some(name), *index) {
+                    Ok(e) => {
+                        set.pin(e);
+                    }
+                    Err(m) => self.error(m),
+                }
+            }
+            set.clock = link.at.unwrap_or(0.0);
+            set.channel = self.compare.channel;
+            self.compare = set;
+        } else if let Some(a) = link.align {
+            self.compare.set_alignment(a);
+        }
+        if let Some(at) = link.at.filter(|_| link.compare.is_empty()) {
+            self.compare.clock = at;
+        }
+        if let Some(index) = link.episode {
+            match self.find(link.source.as_deref(), index) {
+                Err(m) => self.error(m),
+                Ok(e) => {
+                    let frame = link.frame.unwrap_or(0);
+                    if self.selected == Some(e) && self.episode.is_some() {
+                        let len = self.episode.as_ref().map_or(1, Episode::len);
+                        self.playback.frame = frame.min(len.saturating_sub(1));
+                    } else {
+                        self.selected = Some(e);
+                        self.reset_episode_view(frame);
+                    }
+                }
+            }
+        }
+        if let Some(v) = link.view {
+            self.show_view(v);
         }
     }
 
-    /// The frame of `camera` at the playhead, decoded once per step.
-    fn frame_texture(
+    /// The frame of `camera` of `episode` at `step`, decoded once per step.
+    fn texture_of(
         &mut self,
         ctx: &egui::Context,
         platform: &mut dyn Platform,
+        episode: &Episode,
         camera: &str,
+        step: usize,
     ) -> Option<egui::TextureHandle> {
-        let (session, episode) = (self.session.as_ref()?, self.episode.as_ref()?);
-        let frame = self.playback.frame.min(episode.len().saturating_sub(1));
-        let cached = self.frame_textures.get(camera);
-        if let Some((e, f, tex)) = cached
-            && *e == episode.reference
-            && *f == frame
+        let session = self.session.as_ref()?;
+        let key = (episode.reference, camera.to_owned());
+        let cached = self.frame_textures.get(&key);
+        if let Some((f, tex)) = cached
+            && *f == step
         {
             return Some(tex.clone());
         }
         let source = &session.mixture().sources[episode.reference.source];
-        match platform.frame(source, &episode.loaded, camera, frame) {
+        match platform.frame(source, &episode.loaded, camera, step) {
             Ok(Some(f)) => {
                 let image = egui::ColorImage::from_rgb([f.width as usize, f.height as usize], &f.rgb);
-                let tex = ctx.load_texture(format!("camera-{camera}"), image, egui::TextureOptions::LINEAR);
-                self.frame_textures.insert(camera.to_owned(), (episode.reference, frame, tex.clone()));
+                let name = format!("camera-{}-{}-{camera}", episode.reference.source, episode.reference.row);
+                let tex = ctx.load_texture(name, image, egui::TextureOptions::LINEAR);
+                self.frame_textures.insert(key, (step, tex.clone()));
                 Some(tex)
             }
             // Still decoding: keep showing the last picture of this episode meanwhile.
-            Ok(None) => cached.filter(|(e, _, _)| *e == episode.reference).map(|(_, _, t)| t.clone()),
+            Ok(None) => cached.map(|(_, t)| t.clone()),
             Err(msg) => {
                 if !self.messages.contains(&msg) {
                     self.messages.push(msg);
@@ -285,10 +451,58 @@ impl Workbench {
         }
     }
 
+    /// The selected episode's cameras (the overlay camera only, unless all are asked for)
+    /// with their pictures at the playhead.
+    fn camera_textures(
+        &mut self,
+        ctx: &egui::Context,
+        platform: &mut dyn Platform,
+    ) -> Vec<(String, Option<egui::TextureHandle>)> {
+        let Some(ep) = self.episode.take() else { return Vec::new() };
+        let main = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned());
+        let names: Vec<String> =
+            if self.all_cameras { ep.cameras.clone() } else { main.into_iter().collect() };
+        let step = self.playback.frame.min(ep.len().saturating_sub(1));
+        let out = names
+            .into_iter()
+            .map(|c| {
+                let t = self.texture_of(ctx, platform, &ep, &c, step);
+                (c, t)
+            })
+            .collect();
+        self.episode = Some(ep);
+        out
+    }
+
+    /// Each pinned episode's main camera at the step the compare clock gives it.
+    fn compare_textures(
+        &mut self,
+        ctx: &egui::Context,
+        platform: &mut dyn Platform,
+    ) -> Vec<Option<egui::TextureHandle>> {
+        let steps = self.compare.steps();
+        let mut pinned = std::mem::take(&mut self.compare.pinned);
+        let out = pinned
+            .iter_mut()
+            .zip(steps)
+            .map(|(p, step)| {
+                let (ep, step) = (p.episode.as_ref()?, step?);
+                let camera = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned())?;
+                self.texture_of(ctx, platform, ep, &camera, step)
+            })
+            .collect();
+        self.compare.pinned = pinned;
+        // Pictures of episodes no longer shown are dropped.
+        let (selected, pins) = (self.selected, self.compare.references());
+        self.frame_textures.retain(|(e, _), _| Some(*e) == selected || pins.contains(e));
+        out
+    }
+
     /// Draw one frame of the whole UI into the root `Ui`.
     pub fn ui(&mut self, root: &mut egui::Ui, platform: &mut dyn Platform) {
         let ctx = &root.ctx().clone();
         self.load_selected(platform);
+        self.load_pinned(platform);
         self.shortcuts(ctx);
         if let Some(session) = &self.session
             && let Some(a) = review_panel::keys(
@@ -311,20 +525,33 @@ impl Workbench {
             self.heatmap_texture = None;
         }
         let dt = f64::from(ctx.input(|i| i.stable_dt));
-        if let Some(ep) = &self.episode {
+        let comparing = self.active_preset() == Preset::Compare && self.compare.is_active();
+        if comparing {
+            self.compare.keys(ctx);
+            self.compare.tick(dt);
+            if self.compare.playing {
+                ctx.request_repaint();
+            }
+        } else if let Some(ep) = &self.episode {
             self.playback.keys(ctx, ep.len());
             self.playback.tick(dt, ep.fps_hz, ep.len());
             if self.playback.playing {
                 ctx.request_repaint();
             }
         }
-        let (next, prev) = ctx.input(|i| (i.key_pressed(egui::Key::N), i.key_pressed(egui::Key::P)));
-        if (next || prev)
-            && !ctx.egui_wants_keyboard_input()
-            && let Some(session) = &self.session
-            && let Some(e) = episode_list::next_flagged(session, &self.rows, self.selected, next)
-        {
-            self.select(e);
+        let (next, prev, pin) = ctx.input(|i| {
+            (i.key_pressed(egui::Key::N), i.key_pressed(egui::Key::P), i.key_pressed(egui::Key::C))
+        });
+        if !ctx.egui_wants_keyboard_input() {
+            if (next || prev)
+                && let Some(session) = &self.session
+                && let Some(e) = episode_list::next_flagged(session, &self.rows, self.selected, next)
+            {
+                self.select(e);
+            }
+            if pin && let Some(e) = self.selected {
+                self.toggle_pin(e);
+            }
         }
         self.menu_and_status(root, platform);
         if self.session.is_none() {
@@ -337,41 +564,45 @@ impl Workbench {
         }
         self.left_panel(root);
         self.right_panel(root, platform);
-        self.bottom_panel(root);
-        let cameras: Vec<String> = self.episode.as_ref().map_or_else(Vec::new, |ep| {
-            let main = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned());
-            if self.all_cameras { ep.cameras.clone() } else { main.into_iter().collect() }
-        });
-        let textures: Vec<Option<egui::TextureHandle>> =
-            cameras.iter().map(|c| self.frame_texture(ctx, platform, c)).collect();
-        egui::CentralPanel::default().show(root, |ui| {
-            let Some(ep) = &self.episode else {
-                ui.label(if self.selected.is_some() {
-                    "loading the episode…"
-                } else {
-                    "select an episode"
-                });
-                return;
-            };
-            if ep.cameras.len() > 1 {
-                ui.checkbox(&mut self.all_cameras, format!("all {} cameras side by side", ep.cameras.len()));
-            }
-            if textures.len() <= 1 {
-                let tex = textures.first().and_then(Option::as_ref);
-                episode_view::show(ui, ep, self.playback.frame, tex, &mut self.view);
-                return;
-            }
-            ui.columns(textures.len(), |cols| {
-                for ((col, tex), name) in cols.iter_mut().zip(&textures).zip(&cameras) {
-                    col.label(name);
-                    if Some(name) == ep.main_camera.as_ref() {
-                        episode_view::show(col, ep, self.playback.frame, tex.as_ref(), &mut self.view);
-                    } else if let Some(t) = tex {
-                        col.add(egui::Image::new(t).shrink_to_fit());
-                    }
+        self.timeline_panel(root, comparing);
+        let cameras = self.camera_textures(ctx, platform);
+        let compare_textures = self.compare_textures(ctx, platform);
+        let preset = self.active_preset();
+        let Some(session) = &self.session else { return };
+        let mut panes = Panes {
+            session,
+            episode: self.episode.as_ref(),
+            frame: self.playback.frame,
+            cameras: &cameras,
+            all_cameras: &mut self.all_cameras,
+            image_view: &mut self.view,
+            heatmap_texture: &mut self.heatmap_texture,
+            plot_selection: &mut self.plot_selection,
+            render_state: self.render_state.as_ref(),
+            scene: &mut self.scene,
+            compare: &mut self.compare,
+            compare_textures: &compare_textures,
+            actions: Vec::new(),
+            closed: false,
+        };
+        let tree = self.layouts.tree_mut(preset);
+        egui::CentralPanel::default().show(root, |ui| tree.ui(&mut panes, ui));
+        let actions = std::mem::take(&mut panes.actions);
+        for a in actions {
+            self.apply_compare(a);
+        }
+    }
+
+    fn apply_compare(&mut self, action: CompareAction) {
+        match action {
+            CompareAction::Pin(e) => {
+                if !self.compare.pin(e) {
+                    self.error(format!("compare: at most {} episodes", acego_session::MAX_COMPARED));
                 }
-            });
-        });
+            }
+            CompareAction::Unpin(e) => self.compare.unpin(e),
+            CompareAction::Select(e) => self.select(e),
+        }
     }
 
     /// A review edit of the selected episode (kept by the platform), or a selection.
@@ -409,6 +640,7 @@ impl Workbench {
         egui::Panel::top("menu").show(root, |ui| {
             egui::MenuBar::new().ui(ui, |ui| {
                 platform.menu_bar(ui, self);
+                self.layout_menu(ui);
                 ui.toggle_value(&mut self.show_messages, format!("messages ({})", self.messages.len()));
             });
         });
@@ -448,7 +680,7 @@ impl Workbench {
             if episode_list::filter_bar(ui, session, &mut self.filter) {
                 self.rows = episode_list::filtered(session, &self.filter);
             }
-            ui.label("N / P: next / previous flagged episode");
+            ui.label("N / P: next / previous flagged episode · C: pin for compare");
             clicked = episode_list::list(ui, session, &self.rows, self.selected);
         });
         if let Some(e) = clicked {
@@ -456,9 +688,38 @@ impl Workbench {
         }
     }
 
+    /// Layout: the preset in force, reset, and which views the layout holds.
+    fn layout_menu(&mut self, ui: &mut egui::Ui) {
+        ui.menu_button("Layout", |ui| {
+            let mut preset = self.preset;
+            ui.radio_value(&mut preset, None, "automatic (by source kind, compare when pinned)");
+            for p in Preset::ALL {
+                ui.radio_value(&mut preset, Some(p), format!("{} layout", p.key()));
+            }
+            self.preset = preset;
+            ui.separator();
+            let active = self.active_preset();
+            if ui.button(format!("reset the {} layout", active.key())).clicked() {
+                self.layouts.reset(active);
+            }
+            ui.separator();
+            for v in View::ALL {
+                let mut shown = self.layouts.contains(active, v);
+                if ui.checkbox(&mut shown, v.label()).changed() {
+                    if shown {
+                        self.show_view(v);
+                    } else {
+                        self.layouts.close(active, v);
+                    }
+                }
+            }
+        });
+    }
+
     fn right_panel(&mut self, root: &mut egui::Ui, platform: &mut dyn Platform) {
         let mut action = None;
         let mut review = None;
+        let mut compare = None;
         egui::Panel::right("qc").default_size(330.0).show(root, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 let Some(session) = &mut self.session else { return };
@@ -476,6 +737,10 @@ impl Workbench {
                 if let Some(e) = self.selected {
                     ui.separator();
                     selected_reasons(ui, session, e);
+                    ui.separator();
+                    egui::CollapsingHeader::new("compare with…").default_open(false).show(ui, |ui| {
+                        compare = compare_view::suggestions(ui, session, &self.compare, e);
+                    });
                 }
             });
         });
@@ -489,6 +754,13 @@ impl Workbench {
         if let Some(edit) = review {
             self.apply_review(ReviewAction::Edit(edit), platform);
         }
+        // "compare" beside a suggestion pins the selected episode and the suggestion.
+        if let (Some(CompareAction::Pin(o)), Some(e)) = (compare, self.selected) {
+            if !self.compare.is_pinned(e) {
+                self.compare.pin(e);
+            }
+            self.apply_compare(CompareAction::Pin(o));
+        }
         let Some(session) = &mut self.session else { return };
         let result = match action {
             Some(QcAction::Save) => platform.save_config(session).inspect(|_| session.mark_saved()),
@@ -498,48 +770,26 @@ impl Workbench {
         self.messages.push(result.unwrap_or_else(|e| e));
     }
 
-    fn bottom_panel(&mut self, root: &mut egui::Ui) {
-        let (Some(session), Some(ep)) = (&self.session, &self.episode) else { return };
-        egui::Panel::bottom("timeline").resizable(true).default_size(300.0).show(root, |ui| {
-            timeline::show(ui, ep, &mut self.playback);
-            ui.horizontal(|ui| {
-                for tab in BottomTab::ALL {
-                    ui.selectable_value(&mut self.bottom_tab, tab, tab.label());
-                }
-            });
-            match self.bottom_tab {
-                BottomTab::Heatmap => {
-                    let w_data = session.summary().sources[ep.reference.source]
-                        .reliability
-                        .as_ref()
-                        .map_or([1.0; 2], |r| r.w_data);
-                    let params = &session.mixture().config.reliability;
-                    heatmap::show(ui, ep, self.playback.frame, &mut self.heatmap_texture, w_data, params);
-                }
-                BottomTab::Plots => plots::show(ui, ep, self.playback.frame, &mut self.plot_selection),
-                BottomTab::Coverage => coverage_view::show(ui, session),
-                BottomTab::Scene3d => match &self.render_state {
-                    Some(rs) => {
-                        let scene = self.scene.get_or_insert_with(|| ScenePanel::new(&rs.device));
-                        scene.show(ui, rs, session, ep, self.playback.frame);
-                    }
-                    None => {
-                        ui.label("the 3D view needs the window's wgpu renderer");
-                    }
-                },
-                BottomTab::Morphology => {
-                    let s = ep.reference.source;
-                    let name = session.source_name(s);
-                    match session.robot(s) {
-                        Some(Ok(robot)) => morphology_view::show(ui, name, Some(&robot.graph)),
-                        Some(Err(e)) => {
-                            ui.label(format!("robot of `{name}` did not load: {e}"));
-                        }
-                        None => morphology_view::show(ui, name, None),
-                    }
-                }
+    /// The timeline under the views: the selected episode's, or the compare clock.
+    fn timeline_panel(&mut self, root: &mut egui::Ui, comparing: bool) {
+        let Some(session) = &self.session else { return };
+        let mut action = None;
+        egui::Panel::bottom("timeline").show(root, |ui| {
+            if comparing {
+                action = compare_view::timeline(ui, session, &mut self.compare);
+            } else if let Some(ep) = &self.episode {
+                timeline::show(ui, ep, &mut self.playback);
+            } else {
+                ui.label(if self.selected.is_some() {
+                    "loading the episode…"
+                } else {
+                    "select an episode"
+                });
             }
         });
+        if let Some(a) = action {
+            self.apply_compare(a);
+        }
     }
 }
 

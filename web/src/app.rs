@@ -57,6 +57,10 @@ impl WebApp {
         let (search, href, hash) = page::address();
         let mut bench = Workbench::default();
         bench.render_state = cc.wgpu_render_state.clone();
+        // The layout this browser kept (its local storage); a deep link's preset wins later.
+        if let Some(state) = cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY)) {
+            bench.restore_ui_state(state);
+        }
         let mut browser = Browser::new(cc.egui_ctx.clone());
         let opening = match target(&search, &href) {
             Ok(t) => Some(t),
@@ -206,6 +210,13 @@ impl WebApp {
             "fragment": self.written,
             "episode_loaded": b.episode.is_some(),
             "frame": b.episode.as_ref().map(|_| b.playback.frame),
+            "layout": b.active_preset().key(),
+            "visible_views": b.layouts.visible(b.active_preset()).iter().map(|v| v.key()).collect::<Vec<_>>(),
+            "compare": b.compare.pinned.iter().zip(b.compare.steps()).map(|(p, step)| serde_json::json!({
+                "source": b.session.as_ref().map(|s| s.source_name(p.reference.source)),
+                "episode_index": b.session.as_ref().map(|s| s.table().episode_index[p.reference.row]),
+                "step": step,
+            })).collect::<Vec<_>>(),
             "shown": self.browser.shown,
             "episodes": b.session.as_ref().map(|s| s.episodes().len()),
             "reviews": b.session.as_ref().map(|s| s.reviews().labelled()),
@@ -231,5 +242,9 @@ impl eframe::App for WebApp {
         self.sync_address();
         self.bench.ui(ui, &mut self.browser);
         self.publish(frame.info().cpu_usage);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, eframe::APP_KEY, &self.bench.ui_state());
     }
 }

@@ -14,7 +14,9 @@ use acego_loaders::frames::FrameReader;
 use acego_loaders::manifest;
 use acego_loaders::output::TreeWriter;
 use acego_loaders::scan::ScanOptions;
+use acego_session::Alignment;
 use acego_session::{Episode, EpisodeRef, Session, TOOL_VERSION};
+use acego_viewers::compare_view;
 use acego_viewers::episode_view::{self, ImageView};
 use acego_viewers::scene3d::{OrbitCamera, Primitives};
 use acego_viewers::{chunking_view, coverage_view, heatmap, qc_panel};
@@ -132,6 +134,72 @@ fn contact_sheet(
         image::imageops::overlay(&mut sheet, tile, i64::from(x), i64::from(y));
     }
     Ok(sheet)
+}
+
+/// Phases of the compare strip.
+const STRIP_PHASES: [f64; 3] = [0.2, 0.5, 0.8];
+
+/// A flagged episode beside `partner` (its nearest kept episode of the same task), both at
+/// the same phases φ: the compare view of the GUI, once per phase, side by side.
+fn compare_strip<'a>(
+    off: &mut Offscreen<'a>,
+    session: &'a Session,
+    flagged: &Rc<Episode>,
+    partner: &Rc<Episode>,
+    frames: &mut FrameReader,
+) -> Result<RgbaImage, String> {
+    let size = [620.0, 300.0];
+    let mut tiles = Vec::new();
+    for phase in STRIP_PHASES {
+        let pair = [Rc::clone(flagged), Rc::clone(partner)];
+        let images: Vec<Option<egui::ColorImage>> = pair
+            .iter()
+            .map(|ep| {
+                let camera = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned())?;
+                let step = ep.pace().step_at(Alignment::Phase, phase);
+                let source = &session.mixture().sources[ep.reference.source];
+                let f = frames.frame(source, &ep.loaded, &camera, step).ok()?;
+                Some(egui::ColorImage::from_rgb(
+                    [f.image.width as usize, f.image.height as usize],
+                    &f.image.rgb,
+                ))
+            })
+            .collect();
+        let mut textures: Option<Vec<Option<egui::TextureHandle>>> = None;
+        let tile = off.render(size, move |ui| {
+            let t = textures.get_or_insert_with(|| {
+                images
+                    .iter()
+                    .map(|i| {
+                        i.clone().map(|i| ui.ctx().load_texture("compare", i, egui::TextureOptions::LINEAR))
+                    })
+                    .collect()
+            });
+            ui.label(format!("φ = {phase:.1}"));
+            ui.columns(2, |cols| {
+                for (k, (col, ep)) in cols.iter_mut().zip(&pair).enumerate() {
+                    let shown = Some((&**ep, ep.pace().step_at(Alignment::Phase, phase)));
+                    let texture = t[k].as_ref();
+                    compare_view::camera_column(
+                        col,
+                        session,
+                        k,
+                        ep.reference,
+                        shown,
+                        texture,
+                        &mut ImageView::default(),
+                    );
+                }
+            });
+        })?;
+        tiles.push(tile);
+    }
+    let (w, h) = (size[0] as u32, size[1] as u32);
+    let mut strip = RgbaImage::from_pixel(w * tiles.len() as u32, h, image::Rgba([20, 20, 20, 255]));
+    for (k, tile) in tiles.iter().enumerate() {
+        image::imageops::overlay(&mut strip, tile, i64::from(k as u32 * w), 0);
+    }
+    Ok(strip)
 }
 
 fn heatmap_png(off: &mut Offscreen<'_>, session: &Session, data: &Rc<Episode>) -> Result<RgbaImage, String> {
@@ -279,9 +347,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// The PNGs and the HTML section of one episode (an error is shown in its place).
-fn episode_section(
-    off: &mut Offscreen<'_>,
-    session: &Session,
+fn episode_section<'a>(
+    off: &mut Offscreen<'a>,
+    session: &'a Session,
     e: EpisodeRef,
     row: &manifest::ManifestRow,
     frames: &mut FrameReader,
@@ -323,7 +391,25 @@ fn episode_section(
             let data = Rc::new(data);
             let sheet = contact_sheet(off, session, &data, frames);
             let heat = heatmap_png(off, session, &data);
-            for (suffix, image) in [("sheet", sheet), ("heatmap", heat)] {
+            let mut images = vec![("sheet", sheet), ("heatmap", heat)];
+            // A flagged episode is shown beside the kept episode it is best compared with.
+            let partner = (session.verdict(&e) != Verdict::Keep)
+                .then(|| session.nearest_kept_same_task(e))
+                .flatten()
+                .and_then(|p| session.load_episode(p).ok());
+            if let Some(partner) = partner {
+                let p = partner.reference;
+                write!(
+                    html,
+                    "<p>compared with {} episode {} (kept, same task, nearest in the coverage plane), at φ = {}</p>",
+                    esc(session.source_name(p.source)),
+                    session.table().episode_index[p.row],
+                    STRIP_PHASES.map(|f| f.to_string()).join(", ")
+                )
+                .ok();
+                images.push(("compare", compare_strip(off, session, &data, &Rc::new(partner), frames)));
+            }
+            for (suffix, image) in images {
                 match image {
                     Ok(img) => {
                         let file = format!("{stem}_{suffix}.png");

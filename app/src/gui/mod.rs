@@ -12,9 +12,9 @@ use acego_loaders::mixture::{LoadedEpisode, Source};
 use acego_loaders::output::write_file_atomic;
 use acego_loaders::scan::ScanOptions;
 use acego_session::{Session, TOOL_VERSION};
-use acego_viewers::workbench::{Platform, Workbench};
+use acego_viewers::workbench::{Platform, UiState, Workbench};
 
-pub use acego_viewers::deep_link::BottomTab;
+pub use acego_viewers::layout::{Layouts, Preset, View};
 
 /// A scanned session with what was opened and the review-file problems.
 type Loaded = Result<(Session, PathBuf, Vec<String>), String>;
@@ -205,32 +205,16 @@ impl GuiApp {
     }
 }
 
-/// The UI state kept between runs (eframe storage): layout choices, not data.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-struct Persisted {
-    bottom_tab: BottomTab,
-    all_cameras: bool,
-    speed: f32,
-    smoothed: bool,
-}
-
 impl GuiApp {
-    fn persisted(&self) -> Persisted {
-        let b = &self.bench;
-        Persisted {
-            bottom_tab: b.bottom_tab,
-            all_cameras: b.all_cameras,
-            speed: b.playback.speed,
-            smoothed: b.plot_selection.smoothed,
-        }
+    fn persisted(&self) -> UiState {
+        self.bench.ui_state()
     }
 
-    fn restore(&mut self, p: Persisted) {
-        let b = &mut self.bench;
-        b.bottom_tab = p.bottom_tab;
-        b.all_cameras = p.all_cameras;
-        b.playback.speed = p.speed;
-        b.plot_selection.smoothed = p.smoothed;
+    /// The UI state a previous run saved (nothing when absent or unreadable).
+    pub fn load_ui_state(&mut self, storage: &dyn eframe::Storage) {
+        if let Some(p) = eframe::get_value::<UiState>(storage, eframe::APP_KEY) {
+            self.bench.restore_ui_state(p);
+        }
     }
 }
 
@@ -268,8 +252,8 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
         options,
         Box::new(move |cc| {
             let mut app = GuiApp::new(path);
-            if let Some(p) = cc.storage.and_then(|s| eframe::get_value::<Persisted>(s, eframe::APP_KEY)) {
-                app.restore(p);
+            if let Some(storage) = cc.storage {
+                app.load_ui_state(storage);
             }
             Ok(Box::new(app))
         }),
@@ -298,17 +282,22 @@ mod tests {
         fn flush(&mut self) {}
     }
 
+    /// A view closed and a preset chosen come back after a restart (eframe's storage, as
+    /// the window saves it); app/tests/gui.rs drags a split the same way.
     #[test]
     fn ui_state_survives_a_restart() {
         let mut app = GuiApp::new_empty();
-        app.bench.bottom_tab = BottomTab::Coverage;
+        app.bench.layouts.close(Preset::Robot, View::Morphology);
+        app.bench.preset = Some(Preset::Human);
         app.bench.all_cameras = true;
         app.bench.playback.speed = 2.0;
         let mut storage = MemoryStorage::default();
         eframe::App::save(&mut app, &mut storage);
         let mut fresh = GuiApp::new_empty();
-        fresh.restore(eframe::get_value(&storage, eframe::APP_KEY).expect("saved"));
+        assert_ne!(fresh.persisted(), app.persisted());
+        fresh.load_ui_state(&storage);
         assert_eq!(fresh.persisted(), app.persisted());
-        assert_eq!(fresh.bench.bottom_tab, BottomTab::Coverage);
+        assert!(!fresh.bench.layouts.contains(Preset::Robot, View::Morphology));
+        assert_eq!(fresh.bench.preset, Some(Preset::Human));
     }
 }
