@@ -72,6 +72,25 @@ fn report_on_the_demo() {
     for png in ["coverage.png", "chunking.png", "robot_robot_demo.png"] {
         assert!(variance(&out.join(png)) > 10.0, "{png} is blank");
     }
+    // Flagged episodes whose task a kept episode also does get a compare strip: in the demo,
+    // "pick up the red cube" (kept: ego #0, robot #0) and "fold the towel" (kept: ego #2).
+    let strips: Vec<String> = std::fs::read_dir(out.join("episodes"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with("_compare.png"))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let want =
+        ["ego_demo_000003", "ego_demo_000006", "ego_demo_000008", "ego_demo_000009", "robot_demo_000002"];
+    assert_eq!(strips, want.map(|s| format!("{s}_compare.png")));
+    for s in &strips {
+        assert!(variance(&out.join("episodes").join(s)) > 50.0, "{s} is blank");
+        assert!(html.contains(&format!("episodes/{s}")));
+    }
+    assert!(
+        html.contains("compared with ego_demo episode 2 (kept, same task, nearest in the coverage plane)")
+    );
     assert!(html.contains("robot_robot_demo.png") && html.contains("chunking.png"));
     let sarif: serde_json::Value = serde_json::from_slice(&std::fs::read(&sarif).unwrap()).unwrap();
     assert_eq!(sarif["version"], "2.1.0");

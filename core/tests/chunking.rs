@@ -64,7 +64,7 @@ fn step_at_phase_is_the_nearest_step() {
     use acego_core::chunking::{phase, step_at_phase};
     for (len, h) in [(1usize, 0usize), (7, 0), (50, 10), (97, 31), (300, 60)] {
         for k in 0..=200 {
-            let target = k as f64 / 200.0;
+            let target = f64::from(k) / 200.0;
             let t = step_at_phase(target, h, len);
             let best = (0..len).map(|s| (phase(s, h, len) - target).abs()).fold(f64::INFINITY, f64::min);
             assert!(

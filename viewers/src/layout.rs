@@ -166,18 +166,30 @@ impl Layouts {
         self.tree(preset).tiles.find_pane(&view).is_some()
     }
 
-    /// Bring `view` to the front (the active tab of its group), adding it as a new tab
-    /// beside the root when the user had closed it.
+    /// Bring `view` to the front (the active tab of its group); a view the user had closed
+    /// comes back as a tab of the last tab group (the data views under the main row).
     pub fn show(&mut self, preset: Preset, view: View) {
         let tree = self.tree_mut(preset);
         if tree.tiles.find_pane(&view).is_none() {
             let pane = tree.tiles.insert_pane(view);
-            match tree.root {
-                Some(root) => {
-                    let tabs = tree.tiles.insert_tab_tile(vec![root, pane]);
-                    tree.root = Some(tabs);
+            let group = tree
+                .tiles
+                .iter()
+                .filter(|(_, t)| matches!(t, Tile::Container(Container::Tabs(_))))
+                .map(|(id, _)| *id)
+                .filter(|id| tree.tiles.is_visible(*id))
+                // The lowest, then rightmost, drawn group; by id before anything is drawn.
+                .max_by_key(|id| {
+                    (tree.tiles.rect(*id).map_or(0, |r| (r.bottom() * 4.0 + r.right()) as i64), id.0)
+                });
+            match (group, tree.root) {
+                (Some(g), _) => {
+                    if let Some(Tile::Container(c)) = tree.tiles.get_mut(g) {
+                        c.add_child(pane);
+                    }
                 }
-                None => tree.root = Some(pane),
+                (None, Some(root)) => tree.root = Some(tree.tiles.insert_tab_tile(vec![root, pane])),
+                (None, None) => tree.root = Some(pane),
             }
         }
         tree.make_active(|_, tile| matches!(tile, Tile::Pane(v) if *v == view));
@@ -247,6 +259,7 @@ mod tests {
         assert!(!l.contains(Preset::Robot, View::Scene3d));
         l.show(Preset::Robot, View::Scene3d);
         assert!(l.visible(Preset::Robot).contains(&View::Scene3d));
+        assert!(l.visible(Preset::Robot).contains(&View::Camera), "back as a tab, the rest stays in view");
         l.show(Preset::Robot, View::Coverage);
         assert!(l.visible(Preset::Robot).contains(&View::Coverage), "a tab made active");
         l.reset(Preset::Robot);

@@ -29,8 +29,6 @@ pub struct Panes<'a> {
     /// Per pinned episode, its main camera's picture at the step the clock gives it.
     pub compare_textures: &'a [Option<egui::TextureHandle>],
     pub actions: Vec<CompareAction>,
-    /// A view's tab was closed.
-    pub closed: bool,
 }
 
 impl std::fmt::Debug for Panes<'_> {
@@ -106,7 +104,7 @@ impl Panes<'_> {
 
     fn compare_view(&mut self, ui: &mut egui::Ui, view: View) {
         if !self.compare.is_active() {
-            ui.label("pin two to four episodes to compare them (C pins the selected one, or \"compare\" beside a suggestion)");
+            ui.label("pin two to four episodes to compare them (V pins the selected one, or \"compare\" beside a suggestion)");
             return;
         }
         let action = match view {
@@ -133,7 +131,7 @@ impl egui_tiles::Behavior<View> for Panes<'_> {
         match *view {
             View::Coverage => coverage_view::show(&mut ui, self.session),
             View::Compare | View::CompareTrajectories | View::CompareDiff => {
-                self.compare_view(&mut ui, *view)
+                self.compare_view(&mut ui, *view);
             }
             v => self.episode_view(&mut ui, v),
         }
@@ -145,11 +143,6 @@ impl egui_tiles::Behavior<View> for Panes<'_> {
     }
 
     fn is_tab_closable(&self, _tiles: &Tiles<View>, _tile_id: TileId) -> bool {
-        true
-    }
-
-    fn on_tab_close(&mut self, _tiles: &mut Tiles<View>, _tile_id: TileId) -> bool {
-        self.closed = true;
         true
     }
 

@@ -183,6 +183,8 @@ impl Workbench {
         }
         self.progress = None;
         self.episode = None;
+        // Pins name rows of the previous mixture.
+        self.compare = CompareState::default();
         self.rows = episode_list::filtered(&session, &self.filter);
         self.selected = self.rows.first().copied();
         self.rows_generation = session.generation();
@@ -540,7 +542,7 @@ impl Workbench {
             }
         }
         let (next, prev, pin) = ctx.input(|i| {
-            (i.key_pressed(egui::Key::N), i.key_pressed(egui::Key::P), i.key_pressed(egui::Key::C))
+            (i.key_pressed(egui::Key::N), i.key_pressed(egui::Key::P), i.key_pressed(egui::Key::V))
         });
         if !ctx.egui_wants_keyboard_input() {
             if (next || prev)
@@ -583,7 +585,6 @@ impl Workbench {
             compare: &mut self.compare,
             compare_textures: &compare_textures,
             actions: Vec::new(),
-            closed: false,
         };
         let tree = self.layouts.tree_mut(preset);
         egui::CentralPanel::default().show(root, |ui| tree.ui(&mut panes, ui));
@@ -680,7 +681,7 @@ impl Workbench {
             if episode_list::filter_bar(ui, session, &mut self.filter) {
                 self.rows = episode_list::filtered(session, &self.filter);
             }
-            ui.label("N / P: next / previous flagged episode · C: pin for compare");
+            ui.label("N / P: next / previous flagged episode · V: pin for compare");
             clicked = episode_list::list(ui, session, &self.rows, self.selected);
         });
         if let Some(e) = clicked {

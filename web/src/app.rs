@@ -211,7 +211,11 @@ impl WebApp {
             "episode_loaded": b.episode.is_some(),
             "frame": b.episode.as_ref().map(|_| b.playback.frame),
             "layout": b.active_preset().key(),
-            "visible_views": b.layouts.visible(b.active_preset()).iter().map(|v| v.key()).collect::<Vec<_>>(),
+            "views": b.layouts.visible(b.active_preset()).iter().map(|v| {
+                let r = b.layouts.rect(b.active_preset(), *v);
+                let rect = r.map(|r| [r.min.x, r.min.y, r.width(), r.height()].map(f32::round));
+                (v.key().to_owned(), serde_json::json!(rect))
+            }).collect::<serde_json::Map<_, _>>(),
             "compare": b.compare.pinned.iter().zip(b.compare.steps()).map(|(p, step)| serde_json::json!({
                 "source": b.session.as_ref().map(|s| s.source_name(p.reference.source)),
                 "episode_index": b.session.as_ref().map(|s| s.table().episode_index[p.reference.row]),
@@ -242,6 +246,12 @@ impl eframe::App for WebApp {
         self.sync_address();
         self.bench.ui(ui, &mut self.browser);
         self.publish(frame.info().cpu_usage);
+    }
+
+    /// The layout lands in the browser's storage within seconds of a change (eframe's default
+    /// is every 30 s, and it does not save when the page is closed).
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(2)
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

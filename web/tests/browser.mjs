@@ -94,10 +94,20 @@ async function colourPixels(file, rgb, tol = 14) {
   return countPixels(page, png, `Math.abs(r - ${r}) <= ${tol} && Math.abs(g - ${g}) <= ${tol} && Math.abs(b - ${b}) <= ${tol}`);
 }
 
-/** Grey pixels (the robot's meshes) of the 3D panel, bottom of the central column. */
+/** Where the layout drew `view` (the page publishes each visible view's rectangle). */
+async function viewClip(p, view) {
+  const s = await p.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
+  const r = s && s.views && s.views[view];
+  return r ? { x: r[0], y: r[1], width: r[2], height: r[3] } : { x: 0, y: 0, width: 1, height: 1 };
+}
+
+/** Grey pixels (the robot's meshes) of the 3D view, and their fraction of the view (pages
+ *  may lay the view out at different sizes: egui keeps panel widths per browser). */
 async function scenePixels(p, file) {
-  const png = await p.screenshot({ path: path.join(outDir, file), clip: { x: 480, y: 700, width: 570, height: 190 } });
-  return (await countPixels(p, png, "Math.abs(r - g) < 10 && Math.abs(g - b) < 10 && r > 70 && r < 210")).n;
+  const clip = await viewClip(p, "3d");
+  const png = await p.screenshot({ path: path.join(outDir, file), clip });
+  const n = (await countPixels(p, png, "Math.abs(r - g) < 10 && Math.abs(g - b) < 10 && r > 70 && r < 210")).n;
+  return { n, fraction: n / (clip.width * clip.height) };
 }
 
 /** Frame `n` of a video decoded by ffmpeg (the reference decoder), box-averaged into the
@@ -262,7 +272,7 @@ try {
   s = await shows("robot_demo", 0, 10);
   await page.waitForTimeout(500);
   const webglGrey = await scenePixels(page, "scene3d_webgl.png");
-  check(s && s.renderer === "Gl" && webglGrey > 2000, `3D view on WebGL2: the robot is drawn (${webglGrey} grey pixels; backend ${s && s.renderer})`);
+  check(s && s.renderer === "Gl" && webglGrey.n > 2000, `3D view on WebGL2: the robot is drawn (${webglGrey.n} grey pixels; backend ${s && s.renderer})`);
   const gpuBrowser = await launch(WEBGPU);
   try {
     const gpuPage = await gpuBrowser.newPage({ viewport: { width: 1480, height: 920 } });
@@ -274,11 +284,40 @@ try {
     }
     await gpuPage.waitForTimeout(500);
     const gpuGrey = await scenePixels(gpuPage, "scene3d_webgpu.png");
-    check(g && g.renderer === "BrowserWebGpu" && g.shown.row === 10 && Math.abs(gpuGrey - webglGrey) < 0.1 * webglGrey,
-      `3D view on WebGPU: the same scene (${gpuGrey} grey pixels vs ${webglGrey}; backend ${g && g.renderer})`);
+    check(g && g.renderer === "BrowserWebGpu" && g.shown.row === 10 && Math.abs(gpuGrey.fraction - webglGrey.fraction) < 0.1 * webglGrey.fraction,
+      `3D view on WebGPU: the same scene (${(100 * gpuGrey.fraction).toFixed(1)}% grey pixels vs ${(100 * webglGrey.fraction).toFixed(1)}%; backend ${g && g.renderer})`);
   } finally {
     await gpuBrowser.close();
   }
+
+  // 7. Compare: a deep link with a compare set, an alignment, a clock and a layout preset
+  //    opens as linked (a human and a robot episode of the same task, both at φ = 0.5); the
+  //    layout is kept in the browser's storage for the next visit.
+  await page.goto(`${base}/index.html#view=compare&layout=compare&compare=ego_demo:0,robot_demo:0&align=phase&at=0.5`);
+  let cmp = null;
+  for (let t0 = Date.now(); Date.now() - t0 < 120000; await page.waitForTimeout(200)) {
+    cmp = await state();
+    if (cmp && cmp.compare && cmp.compare.length === 2 && cmp.compare.every((c) => c.step !== null) && cmp.views && cmp.views.compare) break;
+  }
+  const steps = cmp && cmp.compare ? cmp.compare.map((c) => `${c.source}#${c.episode_index}@${c.step}`).join(" ") : "";
+  // φ = 0.5 → t = round(φ·L − H_d/2): 150 steps, H_d 60 → 45; 120 steps, H_d 40 → 40.
+  check(cmp && cmp.layout === "compare" && steps === "ego_demo#0@45 robot_demo#0@40", `a compare link opens both episodes at φ = 0.5 (${steps}; layout ${cmp && cmp.layout})`);
+  const linked = await page.evaluate(() => location.hash);
+  check(linked.includes("layout=compare") && linked.includes("compare=ego_demo:0,robot_demo:0") && linked.includes("align=phase") && linked.includes("at=0.5"),
+    `the address keeps the compare set (${linked})`);
+  await page.waitForTimeout(1500);
+  const clip = await viewClip(page, "compare");
+  const half = { ...clip, width: Math.floor(clip.width / 2) };
+  const blue = "Math.abs(r - 60) <= 20 && Math.abs(g - 140) <= 20 && Math.abs(b - 255) <= 20";
+  const leftPane = await countPixels(page, await page.screenshot({ path: path.join(outDir, "compare.png"), clip }), blue);
+  const robotPane = await countPixels(page, await page.screenshot({ clip: { ...half, x: clip.x + half.width } }), blue);
+  const humanPane = await countPixels(page, await page.screenshot({ clip: half }), blue);
+  check(humanPane.n > 200 && robotPane.n > 200, `both panes draw their episode's left hand / arm (${humanPane.n} and ${robotPane.n} blue pixels of ${leftPane.n})`);
+  await page.waitForTimeout(2500);
+  await page.goto(`${base}/index.html#frame=0`);
+  let kept = null;
+  for (let t0 = Date.now(); Date.now() - t0 < 60000 && !(kept && kept.episodes); await page.waitForTimeout(200)) kept = await state();
+  check(kept && kept.layout === "compare", `the chosen layout is kept in the browser for the next visit (${kept && kept.layout})`);
 } finally {
   fs.rmSync(zips, { recursive: true, force: true });
   fs.rmSync(mix, { recursive: true, force: true });
