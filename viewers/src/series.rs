@@ -23,31 +23,47 @@ pub fn min_max_points(y: &[f64], x0: f64, dx: f64, view: [f64; 2], columns: usiz
         return (lo..=hi).filter(|k| y[*k].is_finite()).map(|k| [x_of(k), y[k]]).collect();
     }
     let col_w = (view[1] - view[0]) / columns as f64;
-    let column = |k: usize| ((x_of(k) - view[0]) / col_w).floor() as i64;
     let mut out = Vec::with_capacity(2 * columns + 4);
+    // Column by column: each is the index range of the samples left of its right edge, so
+    // the inner loop is a plain scan of a slice.
+    let mut column = ((x_of(lo) - view[0]) / col_w).floor();
     let mut k = lo;
     while k <= hi {
-        let c = column(k);
-        let (mut min, mut max): (Option<usize>, Option<usize>) = (None, None);
-        while k <= hi && column(k) == c {
-            if y[k].is_finite() {
-                if min.is_none_or(|m| y[k] < y[m]) {
-                    min = Some(k);
-                }
-                if max.is_none_or(|m| y[k] > y[m]) {
-                    max = Some(k);
-                }
+        let edge = view[0] + (column + 1.0) * col_w;
+        let end = (((edge - x0) / dx).ceil().max(0.0) as usize).clamp(k + 1, hi + 1);
+        if let Some((a, b)) = extremes(&y[k..end]) {
+            let (first, second) = if a <= b { (k + a, k + b) } else { (k + b, k + a) };
+            out.push([x_of(first), y[first]]);
+            if second != first {
+                out.push([x_of(second), y[second]]);
             }
-            k += 1;
         }
-        let (Some(a), Some(b)) = (min, max) else { continue };
-        let (first, second) = if a <= b { (a, b) } else { (b, a) };
-        out.push([x_of(first), y[first]]);
-        if second != first {
-            out.push([x_of(second), y[second]]);
-        }
+        k = end;
+        column += 1.0;
     }
     out
+}
+
+/// Indices of the minimum and the maximum finite value (the first of equals).
+fn extremes(y: &[f64]) -> Option<(usize, usize)> {
+    let (mut min, mut max) = (None::<usize>, None::<usize>);
+    for (i, v) in y.iter().enumerate() {
+        if !v.is_finite() {
+            continue;
+        }
+        match (min, max) {
+            (Some(a), Some(b)) => {
+                if *v < y[a] {
+                    min = Some(i);
+                }
+                if *v > y[b] {
+                    max = Some(i);
+                }
+            }
+            _ => (min, max) = (Some(i), Some(i)),
+        }
+    }
+    min.zip(max)
 }
 
 #[cfg(test)]
