@@ -430,7 +430,8 @@ impl eframe::Storage for MemoryStorage {
 }
 
 /// Dragging the divider between the main row and the data views moves the split; the
-/// window's saved state brings it back in a fresh app, and "reset layout" undoes it.
+/// window's saved state brings it back in a fresh app — with a view the user closed, the
+/// preset chosen and the playback settings — and "reset layout" undoes it.
 #[test]
 fn a_dragged_split_persists_across_a_restart() {
     let mut h = harness(demo_app());
@@ -454,12 +455,20 @@ fn a_dragged_split_persists_across_a_restart() {
     h.run();
     let after = h.state().bench.layouts.root_share(Preset::Robot).unwrap();
     assert!(after > before + 0.05, "the split moved down: {before} → {after} ({rects:?}, {divider:?})");
+    let b = &mut h.state_mut().bench;
+    b.layouts.close(Preset::Human, View::Plots);
+    b.preset = Some(Preset::Robot);
+    b.all_cameras = true;
+    b.playback.speed = 2.0;
     let mut storage = MemoryStorage::default();
     eframe::App::save(h.state_mut(), &mut storage);
     let mut fresh = demo_app();
     assert!((fresh.bench.layouts.root_share(Preset::Robot).unwrap() - before).abs() < 1e-6);
+    assert_ne!(fresh.bench.ui_state(), h.state().bench.ui_state());
     fresh.load_ui_state(&storage);
-    assert_eq!(fresh.bench.layouts, h.state().bench.layouts, "the whole layout came back");
+    assert_eq!(fresh.bench.ui_state(), h.state().bench.ui_state(), "the whole UI state came back");
+    assert!(!fresh.bench.layouts.contains(Preset::Human, View::Plots));
+    assert_eq!((fresh.bench.preset, fresh.bench.playback.speed), (Some(Preset::Robot), 2.0));
     let mut h2 = harness(fresh);
     select(&mut h2, 1, 0, 30);
     let restored = h2.state().bench.layouts.root_share(Preset::Robot).unwrap();
@@ -469,17 +478,24 @@ fn a_dragged_split_persists_across_a_restart() {
     assert!((h2.state().bench.layouts.root_share(Preset::Robot).unwrap() - before).abs() < 1e-6);
 }
 
+/// The demo app with two episodes, given as (source, position), pinned for compare.
+fn comparing(pins: [(usize, usize); 2]) -> (Harness<'static, GuiApp>, [EpisodeRef; 2]) {
+    let mut h = harness(demo_app());
+    h.run();
+    let pinned = pins.map(|(source, position)| episode(&h, source, position));
+    for e in pinned {
+        h.state_mut().bench.toggle_pin(e);
+    }
+    h.run();
+    (h, pinned)
+}
+
 /// Two episodes of different sources and rates on one clock: each alignment puts each
 /// pane at the step worked out here, and a step of the first moves the second with it.
 #[test]
 fn compare_mode_steps_two_episodes_together_in_each_alignment() {
-    let mut h = harness(demo_app());
-    h.run();
     // ego_demo #0: 30 Hz, 150 steps, H_d = 60; robot_demo #0: 20 Hz, 120 steps, H_d = 40.
-    let (ego, robot) = (episode(&h, 0, 0), episode(&h, 1, 0));
-    h.state_mut().bench.toggle_pin(ego);
-    h.state_mut().bench.toggle_pin(robot);
-    h.run();
+    let (mut h, _) = comparing([(0, 0), (1, 0)]);
     assert_eq!(h.state().bench.active_preset(), Preset::Compare);
     let cases = [
         // frame: the same step; after → both 31.
@@ -511,12 +527,7 @@ fn compare_mode_steps_two_episodes_together_in_each_alignment() {
 /// The verdicts table marks the rules the compared episodes disagree on, with each value.
 #[test]
 fn compare_verdict_table_shows_the_differences() {
-    let mut h = harness(demo_app());
-    h.run();
-    let (spike, kept) = (episode(&h, 0, 7), episode(&h, 0, 0));
-    h.state_mut().bench.toggle_pin(spike);
-    h.state_mut().bench.toggle_pin(kept);
-    h.run();
+    let (h, [spike, kept]) = comparing([(0, 7), (0, 0)]);
     let diff = h.state().bench.session.as_ref().unwrap().verdict_diff(&[spike, kept]);
     let spike_row = diff.rows.iter().find(|r| r.rule == Rule::Spike).unwrap();
     assert!(h.query_by_label("spike (differs)").is_some(), "the spike row is marked as differing");

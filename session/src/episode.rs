@@ -42,6 +42,11 @@ impl Episode {
         self.len() == 0
     }
 
+    /// The camera the trajectories are projected into: the main camera, else the first.
+    pub fn overlay_camera(&self) -> Option<&str> {
+        self.main_camera.as_deref().or_else(|| self.cameras.first().map(String::as_str))
+    }
+
     /// What a shared compare clock needs of this episode.
     pub fn pace(&self) -> crate::Pace {
         crate::Pace { len: self.len(), fps_hz: self.fps_hz, horizon_steps: self.horizon_steps }

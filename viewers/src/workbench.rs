@@ -253,6 +253,7 @@ impl Workbench {
     /// re-derive loaded ones whose thresholds changed.
     fn load_pinned(&mut self, platform: &mut dyn Platform) {
         let Some(session) = &self.session else { return };
+        // (episode, source name, error) of pins that cannot load.
         let mut failed = Vec::new();
         for p in &mut self.compare.pinned {
             match &mut p.episode {
@@ -267,13 +268,14 @@ impl Workbench {
                     }
                     match loaded {
                         Ok(ep) => p.episode = Some(ep),
-                        Err(e) => failed.push((p.reference, e.to_string())),
+                        Err(e) => {
+                            let name = session.source_name(p.reference.source).to_owned();
+                            failed.push((p.reference, name, e.to_string()));
+                        }
                     }
                 }
             }
         }
-        let failed: Vec<(EpisodeRef, String, String)> =
-            failed.into_iter().map(|(e, err)| (e, session.source_name(e.source).to_owned(), err)).collect();
         for (e, name, err) in failed {
             self.compare.unpin(e);
             self.error(format!("compare: {name} episode {}: {err}", e.position));
@@ -302,13 +304,10 @@ impl Workbench {
         self.focus = Some(view);
     }
 
-    /// Pin or unpin an episode for comparing; the clock starts over when the set changes.
+    /// Pin an episode for comparing, or unpin it if it is pinned.
     pub fn toggle_pin(&mut self, e: EpisodeRef) {
-        if self.compare.is_pinned(e) {
-            self.compare.unpin(e);
-        } else if !self.compare.pin(e) {
-            self.error(format!("compare: at most {} episodes", acego_session::MAX_COMPARED));
-        }
+        let action = if self.compare.is_pinned(e) { CompareAction::Unpin(e) } else { CompareAction::Pin(e) };
+        self.apply_compare(action);
     }
 
     /// Where the view is, as a deep link.
@@ -387,13 +386,12 @@ impl Workbench {
                     Err(m) => self.error(m),
                 }
             }
-            set.clock = link.at.unwrap_or(0.0);
             set.channel = self.compare.channel;
             self.compare = set;
         } else if let Some(a) = link.align {
             self.compare.set_alignment(a);
         }
-        if let Some(at) = link.at.filter(|_| link.compare.is_empty()) {
+        if let Some(at) = link.at {
             self.compare.clock = at;
         }
         if let Some(index) = link.episode {
@@ -461,9 +459,11 @@ impl Workbench {
         platform: &mut dyn Platform,
     ) -> Vec<(String, Option<egui::TextureHandle>)> {
         let Some(ep) = self.episode.take() else { return Vec::new() };
-        let main = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned());
-        let names: Vec<String> =
-            if self.all_cameras { ep.cameras.clone() } else { main.into_iter().collect() };
+        let names: Vec<String> = if self.all_cameras {
+            ep.cameras.clone()
+        } else {
+            ep.overlay_camera().map(str::to_owned).into_iter().collect()
+        };
         let step = self.playback.frame.min(ep.len().saturating_sub(1));
         let out = names
             .into_iter()
@@ -489,8 +489,7 @@ impl Workbench {
             .zip(steps)
             .map(|(p, step)| {
                 let (ep, step) = (p.episode.as_ref()?, step?);
-                let camera = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned())?;
-                self.texture_of(ctx, platform, ep, &camera, step)
+                self.texture_of(ctx, platform, ep, ep.overlay_camera()?, step)
             })
             .collect();
         self.compare.pinned = pinned;
@@ -757,9 +756,7 @@ impl Workbench {
         }
         // "compare" beside a suggestion pins the selected episode and the suggestion.
         if let (Some(CompareAction::Pin(o)), Some(e)) = (compare, self.selected) {
-            if !self.compare.is_pinned(e) {
-                self.compare.pin(e);
-            }
+            self.compare.pin(e);
             self.apply_compare(CompareAction::Pin(o));
         }
         let Some(session) = &mut self.session else { return };

@@ -125,8 +125,8 @@ fn write(
                 "time",
                 timestamps.as_ref().and_then(|v| v.get(t).copied()).unwrap_or(t as f64 / data.fps_hz),
             );
-            if let Some(camera) = data.main_camera.clone().or_else(|| data.cameras.first().cloned()) {
-                log_frame(&rec, &format!("{base}/camera/image"), &mut videos, src, &data, &camera, t)?;
+            if let Some(camera) = data.overlay_camera() {
+                log_frame(&rec, &format!("{base}/camera/image"), &mut videos, src, &data, camera, t)?;
             }
             if let Some(actions) = data.actions() {
                 let a = &actions[t];

@@ -106,10 +106,10 @@ fn contact_sheet(
     frames: &mut FrameReader,
 ) -> Result<RgbaImage, String> {
     let source = &session.mixture().sources[data.reference.source];
-    let camera = data.main_camera.clone().or_else(|| data.cameras.first().cloned());
+    let camera = data.overlay_camera();
     let mut tiles = Vec::new();
     for t in sheet_steps(data) {
-        let frame = camera.as_ref().and_then(|c| frames.frame(source, &data.loaded, c, t).ok());
+        let frame = camera.and_then(|c| frames.frame(source, &data.loaded, c, t).ok());
         let image = frame.map(|f| {
             egui::ColorImage::from_rgb([f.image.width as usize, f.image.height as usize], &f.image.rgb)
         });
@@ -155,10 +155,10 @@ fn compare_strip<'a>(
         let images: Vec<Option<egui::ColorImage>> = pair
             .iter()
             .map(|ep| {
-                let camera = ep.main_camera.clone().or_else(|| ep.cameras.first().cloned())?;
+                let camera = ep.overlay_camera()?;
                 let step = ep.pace().step_at(Alignment::Phase, phase);
                 let source = &session.mixture().sources[ep.reference.source];
-                let f = frames.frame(source, &ep.loaded, &camera, step).ok()?;
+                let f = frames.frame(source, &ep.loaded, camera, step).ok()?;
                 Some(egui::ColorImage::from_rgb(
                     [f.image.width as usize, f.image.height as usize],
                     &f.image.rgb,

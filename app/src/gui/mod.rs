@@ -206,10 +206,6 @@ impl GuiApp {
 }
 
 impl GuiApp {
-    fn persisted(&self) -> UiState {
-        self.bench.ui_state()
-    }
-
     /// The UI state a previous run saved (nothing when absent or unreadable).
     pub fn load_ui_state(&mut self, storage: &dyn eframe::Storage) {
         if let Some(p) = eframe::get_value::<UiState>(storage, eframe::APP_KEY) {
@@ -236,7 +232,7 @@ impl eframe::App for GuiApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, eframe::APP_KEY, &self.persisted());
+        eframe::set_value(storage, eframe::APP_KEY, &self.bench.ui_state());
     }
 }
 
@@ -260,44 +256,4 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
     )
     .map_err(|e| anyhow::anyhow!("cannot start the GUI: {e}"))?;
     Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[derive(Default)]
-    struct MemoryStorage(std::collections::HashMap<String, String>);
-
-    impl eframe::Storage for MemoryStorage {
-        fn get_string(&self, key: &str) -> Option<String> {
-            self.0.get(key).cloned()
-        }
-        fn set_string(&mut self, key: &str, value: String) {
-            self.0.insert(key.to_owned(), value);
-        }
-        fn remove_string(&mut self, key: &str) {
-            self.0.remove(key);
-        }
-        fn flush(&mut self) {}
-    }
-
-    /// A view closed and a preset chosen come back after a restart (eframe's storage, as
-    /// the window saves it); app/tests/gui.rs drags a split the same way.
-    #[test]
-    fn ui_state_survives_a_restart() {
-        let mut app = GuiApp::new_empty();
-        app.bench.layouts.close(Preset::Robot, View::Morphology);
-        app.bench.preset = Some(Preset::Human);
-        app.bench.all_cameras = true;
-        app.bench.playback.speed = 2.0;
-        let mut storage = MemoryStorage::default();
-        eframe::App::save(&mut app, &mut storage);
-        let mut fresh = GuiApp::new_empty();
-        assert_ne!(fresh.persisted(), app.persisted());
-        fresh.load_ui_state(&storage);
-        assert_eq!(fresh.persisted(), app.persisted());
-        assert!(!fresh.bench.layouts.contains(Preset::Robot, View::Morphology));
-        assert_eq!(fresh.bench.preset, Some(Preset::Human));
-    }
 }
