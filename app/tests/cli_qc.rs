@@ -2,6 +2,8 @@
 
 use std::process::{Command, Output};
 
+mod common;
+
 fn qc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_acego-view"))
         .arg("qc")
@@ -186,4 +188,42 @@ fn qc_demo(dir: &std::path::Path) -> bool {
         .status()
         .unwrap()
         .success()
+}
+
+/// Datasets written by the LeRobot library with broken video windows (tests/lerobot/windows.py
+/// makes them): `sync.window` names exactly the episodes and cameras of each case, and the
+/// library's own v2.1 → v3.0 conversion and the untouched datasets pass it.
+#[test]
+fn sync_window_names_every_broken_window_of_lerobot_datasets() {
+    let Some(python) = common::lerobot_python() else { return };
+    let Some(v30) = acego_testkit::shared_dataset("synthetic_bimanual_v30") else { return };
+    let shared = v30.parent().unwrap();
+    let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("windows");
+    std::fs::remove_dir_all(&out).ok();
+    std::fs::create_dir_all(&out).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/lerobot/windows.py");
+    let made = Command::new(&python).args([script]).arg(shared).arg(&out).output().unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let cases: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("cases.json")).unwrap()).unwrap();
+    let mut datasets: Vec<(String, std::path::PathBuf)> =
+        cases.as_object().unwrap().keys().map(|k| (k.clone(), out.join(k))).collect();
+    datasets.push(("untouched v3.0".into(), v30.clone()));
+    datasets.push(("untouched v2.1".into(), shared.join("synthetic_bimanual_v21")));
+    for (case, dir) in datasets {
+        let run = qc(&[dir.to_str().unwrap(), "--json"]);
+        let v: serde_json::Value = serde_json::from_slice(&run.stdout)
+            .unwrap_or_else(|e| panic!("{case}: {e}: {}", String::from_utf8_lossy(&run.stderr)));
+        let mut named = Vec::new();
+        for e in v["episodes"].as_array().unwrap() {
+            for r in e["reasons"].as_array().unwrap().iter().filter(|r| r["rule"] == "sync.window") {
+                let detail = r["detail"].as_str().unwrap();
+                assert!(r["value"].as_f64().unwrap() >= 1.0, "{case}: {r}");
+                let camera = detail.split(':').next().unwrap();
+                named.push(serde_json::json!([e["episode_index"], camera]));
+            }
+        }
+        let expected = cases.get(&case).cloned().unwrap_or(serde_json::json!([]));
+        assert_eq!(serde_json::Value::Array(named), expected, "{case}");
+    }
 }

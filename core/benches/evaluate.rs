@@ -34,6 +34,7 @@ fn main() {
             gripper_spread_m: next() * 0.05,
             projection_fraction: next(),
             sync_offset_s: next() * 0.03,
+            window_error_frames: f64::NAN,
             face_conf_max: next(),
             task: (i % 3) as u32,
             task_cluster: (i % 3) as u32,

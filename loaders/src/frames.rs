@@ -126,7 +126,11 @@ impl FrameReader {
     }
 
     #[cfg(feature = "native")]
-    fn stream(&mut self, source: &Source, path: &str) -> Result<&mut crate::video::VideoStream, LoadError> {
+    pub(crate) fn stream(
+        &mut self,
+        source: &Source,
+        path: &str,
+    ) -> Result<&mut crate::video::VideoStream, LoadError> {
         let ds = source.dataset.as_ref().map_err(Clone::clone)?;
         let key = (Arc::as_ptr(ds.source()).cast::<()>() as usize, path.to_owned());
         let entry = match self.streams.iter().position(|(k, _)| *k == key) {

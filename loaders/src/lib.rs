@@ -26,6 +26,7 @@ pub mod robot;
 pub mod scan;
 #[cfg(feature = "native")]
 pub mod video;
+pub mod window;
 pub mod zip;
 
 pub use bytes_source::{ByteError, ByteSource, MemorySource};

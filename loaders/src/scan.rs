@@ -8,6 +8,7 @@ use crate::columns::Column;
 use crate::config::SourceKind;
 use crate::frames::FrameReader;
 use crate::mixture::{LoadedEpisode, Mixture, Source};
+use crate::window;
 
 /// Options of a scan.
 #[derive(Debug, Clone, Copy)]
@@ -49,6 +50,8 @@ pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(u
             }
         };
         let mut frames = FrameReader::new();
+        let neighbours = window::Neighbours::of(&dataset.episodes);
+        let mut checks = WindowChecks::default();
         for pos in 0..count(source) {
             let meta = &dataset.episodes[pos];
             match source.load_episode(pos) {
@@ -62,12 +65,27 @@ pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(u
                 Ok(ep) => {
                     let task = table.task_id(meta.tasks.first().map_or("", String::as_str));
                     let cluster = task_cluster(source, &ep).unwrap_or(task);
-                    let sync =
-                        if options.video_sync { video_sync(&mut frames, source, &ep) } else { Ok(None) };
-                    match sync {
-                        Ok(sync) => {
-                            let stats = episode_stats(source, &ep, fps, is_human, [task, cluster], sync);
+                    let video = if options.video_sync {
+                        video_sync(&mut frames, source, &ep).and_then(|sync| {
+                            let found = checks.run(&mut frames, source, pos, &ep, fps)?;
+                            Ok((sync, found))
+                        })
+                    } else {
+                        Ok((None, Vec::new()))
+                    };
+                    match video {
+                        Ok((sync, mut found)) => {
+                            found.splice(
+                                0..0,
+                                window::metadata_findings(&dataset.episodes, pos, fps, &neighbours),
+                            );
+                            let window = window::summarize(&ep.meta, &found);
+                            let mut stats = episode_stats(source, &ep, fps, is_human, [task, cluster], sync);
+                            stats.window_error_frames = window.as_ref().map_or(f64::NAN, |w| w.0);
                             table.push(si16, meta.episode_index as u32, &stats);
+                            if let Some((_, Some(text))) = window {
+                                table.window_findings.insert((table.len() - 1) as u32, text);
+                            }
                         }
                         // Rows without their frames are no training sample: the episode is
                         // unreadable, with the video's error as the reason.
@@ -108,6 +126,43 @@ fn video_sync(frames: &mut FrameReader, source: &Source, ep: &LoadedEpisode) -> 
         }
     }
     Ok(worst)
+}
+
+/// The window checks that read the video (native only; elsewhere the metadata checks run alone).
+#[cfg(feature = "native")]
+#[derive(Debug, Default)]
+struct WindowChecks(window::FrameChecks);
+
+#[cfg(feature = "native")]
+impl WindowChecks {
+    fn run(
+        &mut self,
+        frames: &mut FrameReader,
+        source: &Source,
+        pos: usize,
+        ep: &LoadedEpisode,
+        fps: f64,
+    ) -> Result<Vec<window::WindowFinding>, String> {
+        self.0.run(frames, source, pos, ep, fps).map_err(|e| format!("video window: {e}"))
+    }
+}
+
+#[cfg(not(feature = "native"))]
+#[derive(Debug, Default)]
+struct WindowChecks;
+
+#[cfg(not(feature = "native"))]
+impl WindowChecks {
+    fn run(
+        &mut self,
+        _: &mut FrameReader,
+        _: &Source,
+        _: usize,
+        _: &LoadedEpisode,
+        _: f64,
+    ) -> Result<Vec<window::WindowFinding>, String> {
+        Ok(Vec::new())
+    }
 }
 
 #[cfg(not(feature = "native"))]
@@ -151,6 +206,7 @@ pub fn episode_stats(
         camera: ep.camera.as_ref(),
         other_nonfinite,
         sync_offset_s: sync,
+        window_error_frames: None,
         face_conf_max: numeric("face_conf").map(|v| v.iter().copied().fold(f64::NAN, f64::max)),
         task,
         task_cluster,

@@ -211,3 +211,25 @@ fn bad_data_files_fail_only_their_episode() {
     let e = gone.read_episode(2, None).unwrap_err().to_string();
     assert!(e.contains("episode_000002.parquet") && e.contains("not found"), "{e}");
 }
+
+/// `sync.window` runs on every video episode of the LeRobot-written datasets and finds them
+/// frame-exact: each window holds its `length` frames, back to back with its neighbours in
+/// v3.0's shared file.
+#[test]
+fn lerobot_windows_are_frame_exact() {
+    use acego_loaders::mixture::open_path;
+    use acego_loaders::scan::{ScanOptions, scan};
+    for name in ["synthetic_bimanual_v30", "synthetic_bimanual_v21"] {
+        let Some(dir) = shared(name) else { return };
+        let m = open_path(&dir).unwrap();
+        let table = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+        assert_eq!(table.len(), 3, "{name}");
+        assert_eq!(table.window_error_frames, vec![0.0; 3], "{name}: {:?}", table.window_findings);
+        assert!(table.window_findings.is_empty(), "{name}");
+        let metas = &m.sources[0].dataset.as_ref().unwrap().episodes;
+        let neighbours = acego_loaders::window::Neighbours::of(metas);
+        let camera = "observation.images.cam_high";
+        let expect = if name.ends_with("v30") { [None, Some(1)] } else { [None, None] };
+        assert_eq!(neighbours.of_episode(camera, 0), expect, "{name}");
+    }
+}

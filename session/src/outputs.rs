@@ -27,7 +27,7 @@ impl Session {
                 rule: r.rule.id(),
                 value: r.value,
                 threshold: r.threshold,
-                detail: table.error(i).map_or_else(|| r.detail.to_owned(), str::to_owned),
+                detail: table.detail(i, r.rule).map_or_else(|| r.detail.to_owned(), str::to_owned),
             })
             .collect();
         let e = self.episodes()[i];

@@ -69,6 +69,7 @@ fn keys_of(rule: Rule) -> &'static [&'static str] {
         Rule::GripperDegenerate => &["gripper_spread_min_m"],
         Rule::Projection => &["projection_min_fraction"],
         Rule::Sync => &["sync_max_offset_frac"],
+        Rule::SyncWindow => &["sync_window_max_frames"],
         Rule::FaceConf => &["face_conf_max"],
         Rule::Unreadable | Rule::CompleteFinite | Rule::Caption => &[],
     }
@@ -90,6 +91,7 @@ fn statistic(table: &StatsTable, i: usize, key: &str, t: &QcThresholds) -> f64 {
         "gripper_spread_min_m" => table.gripper_spread_m[i],
         "projection_min_fraction" => table.projection_fraction[i],
         "sync_max_offset_frac" => table.sync_offset_s[i] * fps,
+        "sync_window_max_frames" => table.window_error_frames[i],
         "face_conf_max" => table.face_conf_max[i],
         _ => f64::NAN,
     }

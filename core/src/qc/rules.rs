@@ -18,12 +18,13 @@ pub enum Rule {
     GripperDegenerate,
     Projection,
     Sync,
+    SyncWindow,
     Caption,
     FaceConf,
 }
 
 impl Rule {
-    pub const ALL: [Rule; 13] = [
+    pub const ALL: [Rule; 14] = [
         Rule::Unreadable,
         Rule::Duration,
         Rule::CompleteFinite,
@@ -35,6 +36,7 @@ impl Rule {
         Rule::GripperDegenerate,
         Rule::Projection,
         Rule::Sync,
+        Rule::SyncWindow,
         Rule::Caption,
         Rule::FaceConf,
     ];
@@ -53,6 +55,7 @@ impl Rule {
             Rule::GripperDegenerate => "gripper_degenerate",
             Rule::Projection => "projection",
             Rule::Sync => "sync",
+            Rule::SyncWindow => "sync.window",
             Rule::Caption => "caption",
             Rule::FaceConf => "face_conf",
         }
@@ -98,6 +101,9 @@ impl Rule {
             Rule::GripperDegenerate => "gripper spread d90 − d10 at least τ_grip (else made neutral)",
             Rule::Projection => "fraction of active steps projecting into the image at least τ_proj",
             Rule::Sync => "video presentation times within 1/(2f) of the row timestamps",
+            Rule::SyncWindow => {
+                "each video window holds exactly its frames: no missing, overlapping or repeated frames"
+            }
             Rule::Caption => "narration has a manipulation verb and an object noun",
             Rule::FaceConf => "face-detection confidence at most the threshold",
         }
@@ -311,6 +317,12 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
             let max = t.sync_max_offset_frac / fps;
             judge(table.sync_offset_s[i], max, f64::gt, "largest |PTS − timestamp| (s)")
         }
+        Rule::SyncWindow => judge(
+            table.window_error_frames[i],
+            t.sync_window_max_frames,
+            f64::gt,
+            "video window off its metadata (frames)",
+        ),
         Rule::Caption => {
             if !t.caption_required {
                 return Check::NotApplicable;
@@ -345,8 +357,8 @@ pub struct SourceCounts {
     pub kept_hours: f64,
     pub rejected_hours: f64,
     /// Episodes on which each rule fired, by `Rule as usize`.
-    pub per_rule: [usize; 13],
-    pub per_rule_hours: [f64; 13],
+    pub per_rule: [usize; 14],
+    pub per_rule_hours: [f64; 14],
 }
 
 /// Verdicts of every row plus per-source counts.
@@ -419,11 +431,11 @@ fn run_rules(table: &StatsTable, thresholds: &[QcThresholds], rules: u16, bits: 
     macro_rules! passes {
         ($($r:literal)*) => { $( if rules & (1 << $r) != 0 { pass::<$r>(table, thresholds, &captions, bits); } )* };
     }
-    passes!(0 1 2 3 4 5 6 7 8 9 10 11 12);
+    passes!(0 1 2 3 4 5 6 7 8 9 10 11 12 13);
 }
 
 /// Verdicts and per-source counts from the rule bits. Rows are counted per (source,
-/// fired-bit pattern) — at most 2^13 patterns, a table that stays in cache — and the
+/// fired-bit pattern) — at most 2^14 patterns, a table that stays in cache — and the
 /// patterns are expanded into per-rule counts once at the end.
 fn tally(table: &StatsTable, sources_len: usize, bits: &Bits) -> Evaluation {
     const PATTERNS: usize = 1 << Rule::ALL.len();

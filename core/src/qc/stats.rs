@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 
+use super::rules::Rule;
 use crate::action::{Arm, UnifiedAction};
 use crate::camera::CameraModel;
 use crate::coverage;
@@ -51,6 +52,8 @@ pub struct EpisodeInput<'a> {
     pub other_nonfinite: usize,
     /// Largest |PTS − timestamp| over the episode's video cameras.
     pub sync_offset_s: Option<f64>,
+    /// Largest disagreement, in frames, of a video window with the metadata (`sync.window`).
+    pub window_error_frames: Option<f64>,
     /// Largest value of a `face_conf` column.
     pub face_conf_max: Option<f64>,
     /// Index of the episode's narration in the table's task list.
@@ -184,6 +187,7 @@ pub struct EpisodeStats {
     pub gripper_spread_m: f64,
     pub projection_fraction: f64,
     pub sync_offset_s: f64,
+    pub window_error_frames: f64,
     pub face_conf_max: f64,
     pub task: u32,
     pub task_cluster: u32,
@@ -232,6 +236,7 @@ impl EpisodeStats {
                 .fold(f64::NAN, |a, b| if a.is_nan() || b < a { b } else { a }),
             projection_fraction: f64::NAN,
             sync_offset_s: input.sync_offset_s.unwrap_or(f64::NAN),
+            window_error_frames: input.window_error_frames.unwrap_or(f64::NAN),
             face_conf_max: input.face_conf_max.unwrap_or(f64::NAN),
             task: input.task,
             task_cluster: input.task_cluster,
@@ -447,6 +452,9 @@ pub struct StatsTable {
     pub gripper_spread_m: Vec<f64>,
     pub projection_fraction: Vec<f64>,
     pub sync_offset_s: Vec<f64>,
+    pub window_error_frames: Vec<f64>,
+    /// Row → what the window check found, per camera (sparse: only disagreeing windows).
+    pub window_findings: std::collections::BTreeMap<u32, String>,
     pub face_conf_max: Vec<f64>,
     pub task: Vec<u32>,
     pub task_cluster: Vec<u32>,
@@ -503,6 +511,7 @@ impl StatsTable {
         self.gripper_spread_m.push(s.gripper_spread_m);
         self.projection_fraction.push(s.projection_fraction);
         self.sync_offset_s.push(s.sync_offset_s);
+        self.window_error_frames.push(s.window_error_frames);
         self.face_conf_max.push(s.face_conf_max);
         self.task.push(s.task);
         self.task_cluster.push(s.task_cluster);
@@ -600,6 +609,16 @@ impl StatsTable {
     /// Why row `i` could not be read.
     pub fn error(&self, i: usize) -> Option<&str> {
         self.errors.get(&(i as u32)).map(String::as_str)
+    }
+
+    /// What stands behind `rule`'s value on row `i`, in words (the read error, the window
+    /// findings), when the table keeps one.
+    pub fn detail(&self, i: usize, rule: Rule) -> Option<&str> {
+        let map = match rule {
+            Rule::SyncWindow => &self.window_findings,
+            _ => &self.errors,
+        };
+        map.get(&(i as u32)).map(String::as_str)
     }
 
     /// The spike statistic of row `i`, hand `h`.

@@ -328,6 +328,8 @@ thresholds! {
     projection_min_fraction: f64 = 0.5, rule Projection, unit "", range 0.0 ..= 1.0;
     /// largest accepted |PTS − timestamp|, as a fraction of 1/f
     sync_max_offset_frac: f64 = 0.5, rule Sync, unit "× 1/f", range 0.0 ..= 1e3;
+    /// largest accepted disagreement of a video window with its metadata (frames missing, overlapping a neighbour or repeated)
+    sync_window_max_frames: f64 = 0.5, rule SyncWindow, unit "frames", range 0.0 ..= 1e6;
     /// whether the caption rule runs
     caption_required: bool = true, rule Caption, unit "", range 0.0 ..= 0.0;
     /// manipulation verbs (lowercase words)
