@@ -12,15 +12,20 @@ pub enum CameraConvention {
     #[default]
     OpenCv,
     OpenGl,
+    /// ROS body frame (REP 103 `camera_link`): x forward, y left, z up. ROS's optical frame
+    /// is OpenCV's.
+    RosBody,
 }
 
 impl CameraConvention {
     /// `R_opencv←this`: diag(1, −1, −1) for OpenGL (a half turn about x, so it is a rotation
-    /// and keeps handedness), the identity for OpenCV.
+    /// and keeps handedness), the identity for OpenCV; for the ROS body frame OpenCV's right
+    /// is −y, down is −z and forward is x.
     pub fn opencv_from_this(self) -> Matrix3<f64> {
         match self {
             CameraConvention::OpenCv => Matrix3::identity(),
             CameraConvention::OpenGl => Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0)),
+            CameraConvention::RosBody => Matrix3::new(0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0),
         }
     }
 
@@ -50,6 +55,12 @@ impl Intrinsics {
     /// From the `[fx, fy, cx, cy, width, height]` layout of `intrinsics_column`.
     pub fn from_array(a: [f64; 6]) -> Self {
         Self { fx: a[0], fy: a[1], cx: a[2], cy: a[3], width: a[4], height: a[5] }
+    }
+
+    /// The focal lengths and principal point scaled by `s` (intrinsics given for an image `s`
+    /// times the size of this one), the image size kept.
+    pub fn scaled(self, s: f64) -> Self {
+        Self { fx: self.fx * s, fy: self.fy * s, cx: self.cx * s, cy: self.cy * s, ..self }
     }
 }
 

@@ -8,6 +8,7 @@ pub mod action;
 pub mod camera;
 pub mod chunking;
 pub mod coverage;
+pub mod doctor;
 pub mod morphology;
 pub mod qc;
 pub mod reliability;

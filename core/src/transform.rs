@@ -28,6 +28,12 @@ impl CameraFromSource {
         self.rotation * r_s
     }
 
+    /// `T_s←cam`: the same transform the other way round (`Rᵀ`, `−Rᵀt`).
+    pub fn inverse(&self) -> Self {
+        let rotation = self.rotation.transpose();
+        Self { rotation, translation: -(rotation * self.translation) }
+    }
+
     /// Deployment inverse `p_s = Rᵀ(p_cam − t)`.
     pub fn position_to_source(&self, p_cam: &Vector3<f64>) -> Vector3<f64> {
         self.rotation.transpose() * (p_cam - self.translation)

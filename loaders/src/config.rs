@@ -383,6 +383,41 @@ pub struct SourceConfig {
     /// Integer column holding the task cluster c_task (default: the task string's index).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub task_cluster_column: Option<String>,
+    /// Unit of the positions in the dataset's columns (default metres); the extrinsic's
+    /// translation in this file is in metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_unit: Option<PositionUnit>,
+}
+
+/// `position_unit`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PositionUnit {
+    #[default]
+    M,
+    Cm,
+    Mm,
+}
+
+impl PositionUnit {
+    pub const ALL: [PositionUnit; 3] = [PositionUnit::M, PositionUnit::Cm, PositionUnit::Mm];
+
+    /// Metres per stored unit.
+    pub fn metres(self) -> f64 {
+        match self {
+            PositionUnit::M => 1.0,
+            PositionUnit::Cm => 0.01,
+            PositionUnit::Mm => 0.001,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PositionUnit::M => "m",
+            PositionUnit::Cm => "cm",
+            PositionUnit::Mm => "mm",
+        }
+    }
 }
 
 fn one() -> f64 {
@@ -422,6 +457,14 @@ impl CameraConfig {
                 in_range(v, -1e7, 1e7).map_err(|m| (key, m))?;
             }
         }
+        if let Some(s) = self.intrinsics_scale {
+            in_range(s, 1e-3, 1e3).map_err(|m| ("intrinsics_scale", m))?;
+        }
+        if let Some(k) = self.frame_offset
+            && k.unsigned_abs() > 10_000
+        {
+            return Err(("frame_offset", format!("{k} is more than 10000 steps")));
+        }
         if let Some(d) = &self.distortion {
             let n = match d.model {
                 DistortionModel::BrownConrady => 5,
@@ -452,10 +495,12 @@ impl ExtrinsicConfig {
         if let Some(r) = &self.rpy {
             finite("rpy", r)?;
         }
-        if let Some(q) = &self.quat_xyzw {
-            finite("quat_xyzw", q)?;
-            if q.iter().map(|x| x * x).sum::<f64>() < 1e-12 {
-                return Err(("quat_xyzw", "is zero: not a rotation".into()));
+        for (key, q) in [("quat_xyzw", &self.quat_xyzw), ("quat_wxyz", &self.quat_wxyz)] {
+            if let Some(q) = q {
+                finite(key, q)?;
+                if q.iter().map(|x| x * x).sum::<f64>() < 1e-12 {
+                    return Err((key, "is zero: not a rotation".into()));
+                }
             }
         }
         if let Some(r) = &self.rotation {
@@ -500,14 +545,39 @@ pub struct CameraConfig {
     pub intrinsics_column: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distortion: Option<DistortionConfig>,
+    /// The intrinsics (static or per episode) were given for an image this many times the
+    /// stream's size: fx, fy, cx, cy are multiplied by it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intrinsics_scale: Option<f64>,
+    /// The stream runs this many steps behind the data: step t is shown with the frame of
+    /// row t + frame_offset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_offset: Option<i32>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConventionName {
+    /// Also ROS's optical frame.
     #[default]
+    #[serde(alias = "ros_optical")]
     Opencv,
     Opengl,
+    /// ROS body frame (REP 103): x forward, y left, z up.
+    Ros,
+}
+
+impl ConventionName {
+    pub const ALL: [ConventionName; 3] =
+        [ConventionName::Opencv, ConventionName::Opengl, ConventionName::Ros];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ConventionName::Opencv => "opencv",
+            ConventionName::Opengl => "opengl",
+            ConventionName::Ros => "ros",
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -558,9 +628,17 @@ pub struct ExtrinsicConfig {
     pub rotation: Option<[f64; 9]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quat_xyzw: Option<[f64; 4]>,
-    /// URDF-style roll, pitch, yaw (extrinsic xyz).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat_wxyz: Option<[f64; 4]>,
+    /// Roll, pitch, yaw (URDF's extrinsic xyz unless `euler` says otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rpy: Option<[f64; 3]>,
+    /// Euler convention of `rpy`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler: Option<EulerConfig>,
+    /// The transform given (static or per frame) is T_s←cam, not T_cam←s.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub invert: bool,
     #[serde(default)]
     pub translation: [f64; 3],
     /// Per-frame column of 12 (3×4) or 16 (4×4) row-major values.

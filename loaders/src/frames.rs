@@ -66,7 +66,9 @@ pub enum FrameLocation {
     },
 }
 
-/// Find the frame of `camera` for row `row` of an episode.
+/// Find the frame of `camera` shown with row `row` of an episode: the frame of row
+/// `row + camera.frame_offset` for the source's overlay camera (a time that far past the
+/// episode's ends for video), of `row` itself for any other camera.
 pub fn locate(
     source: &Source,
     episode: &LoadedEpisode,
@@ -77,12 +79,16 @@ pub fn locate(
         .dataset
         .as_ref()
         .map_or_else(|_| String::new(), |d| d.source().describe(&episode.meta.data_path));
+    let offset = source.camera.as_ref().filter(|c| c.key == camera).map_or(0, |c| i64::from(c.frame_offset));
+    let wanted = row as i64 + offset;
+    let last = episode.columns.len.saturating_sub(1) as i64;
+    let shown = wanted.clamp(0, last.max(0)) as usize;
     if let Some(Column::Image { bytes }) = episode.columns.get(camera) {
-        let b = bytes.get(row).and_then(Option::as_ref).ok_or_else(|| {
+        let b = bytes.get(shown).and_then(Option::as_ref).ok_or_else(|| {
             LoadError::field(
                 &file,
                 camera,
-                format!("row {row} has no image (episode has {} rows)", bytes.len()),
+                format!("row {shown} has no image (episode has {} rows)", bytes.len()),
             )
         })?;
         return Ok(FrameLocation::Image(CameraFrame {
@@ -95,9 +101,11 @@ pub fn locate(
         .videos
         .get(camera)
         .ok_or_else(|| LoadError::field(&file, camera, "not a camera of this episode"))?;
+    let beyond_s =
+        (wanted - shown as i64) as f64 / source.dataset.as_ref().map_or(1.0, crate::lerobot::Dataset::fps);
     Ok(FrameLocation::Video {
         path: window.path.clone(),
-        time_s: window.from_timestamp_s + row_timestamp(episode, row),
+        time_s: window.from_timestamp_s + row_timestamp(episode, shown) + beyond_s,
     })
 }
 

@@ -94,6 +94,10 @@ pub struct Layout {
     /// The source camera's axis convention: what the layout reads is converted from it to
     /// OpenCV, so the unified action is in the same frame for every source.
     pub convention: CameraConvention,
+    /// The configured extrinsic is T_s←cam and is inverted before use.
+    pub extrinsic_inverted: bool,
+    /// Metres per unit of the stored positions.
+    pub metres_per_unit: f64,
 }
 
 /// The camera extrinsic of an `eef_pose` source.
@@ -140,8 +144,11 @@ impl Layout {
             hand: config.hand.unwrap_or_default(),
             convention: match config.camera.as_ref().map(|c| c.convention) {
                 Some(ConventionName::Opengl) => CameraConvention::OpenGl,
+                Some(ConventionName::Ros) => CameraConvention::RosBody,
                 _ => CameraConvention::OpenCv,
             },
+            extrinsic_inverted: config.extrinsic.as_ref().is_some_and(|e| e.invert),
+            metres_per_unit: config.position_unit.unwrap_or_default().metres(),
         })
     }
 
@@ -171,15 +178,29 @@ impl Layout {
         match self.name {
             LayoutName::Ace16 => {
                 let rows = self.fixed::<16>(data, "action")?;
-                Ok(EpisodeActions::plain(rows.iter().map(|r| action::from_ace16(r, &self.euler)).collect()))
+                let actions = rows.iter().map(|r| action::from_ace16(r, &self.euler));
+                Ok(EpisodeActions::plain(actions.map(|a| self.in_metres(a)).collect()))
             }
             LayoutName::Arx20 => {
                 let rows = self.fixed::<20>(data, "actions")?;
-                Ok(EpisodeActions::plain(rows.iter().map(action::from_arx20).collect()))
+                Ok(EpisodeActions::plain(
+                    rows.iter().map(|r| self.in_metres(action::from_arx20(r))).collect(),
+                ))
             }
             LayoutName::HandPose => self.convert_hands(data),
             LayoutName::EefCam | LayoutName::EefPose => self.convert_arms(data),
         }
+    }
+
+    /// A camera-frame action with its positions turned from the stored unit into metres.
+    fn in_metres(&self, mut a: UnifiedAction) -> UnifiedAction {
+        if self.metres_per_unit != 1.0 {
+            for arm in Arm::BOTH {
+                let o = arm.offset();
+                a.0[o..o + 3].iter_mut().for_each(|v| *v *= self.metres_per_unit);
+            }
+        }
+        a
     }
 
     fn column<'a>(&self, data: &'a EpisodeColumns, role: &str) -> Option<(&'a str, &'a [f64], usize)> {
@@ -221,7 +242,8 @@ impl Layout {
             let presence = self.require(data, &format!("{h}_presence"), 1)?;
             tracks.push(joints.map(|j| {
                 let presence: Vec<f64> = presence.map_or_else(|| vec![1.0; len], <[f64]>::to_vec);
-                (hand::hand_track(j, &presence, arm, &self.hand), j.to_vec())
+                let j: Vec<f64> = j.iter().map(|v| v * self.metres_per_unit).collect();
+                (hand::hand_track(&j, &presence, arm, &self.hand), j)
             }));
         }
         if tracks.iter().all(Option::is_none) {
@@ -273,11 +295,12 @@ impl Layout {
                 Some((values, width))
             }
         };
-        let extrinsic_at = |t: usize| match (&self.extrinsic, extrinsic_rows) {
+        let given = |t: usize| match (&self.extrinsic, extrinsic_rows) {
             (Extrinsic::Static(e), _) => *e,
             (_, Some((v, w))) => extrinsic_from_row(&v[t * w..t * w + 12]),
             _ => CameraFromSource::default(),
         };
+        let extrinsic_at = |t: usize| if self.extrinsic_inverted { given(t).inverse() } else { given(t) };
         let orientation_width = match self.orientation {
             OrientationFormat::QuatXyzw | OrientationFormat::QuatWxyz => 4,
             OrientationFormat::Rot6d => 6,
@@ -302,7 +325,7 @@ impl Layout {
             let rot = rot.ok_or_else(|| missing(&self.columns[&rot_role]))?;
             let blocks = (0..len)
                 .map(|t| {
-                    let p: [f64; 3] = pos[3 * t..3 * t + 3].try_into().expect("width 3");
+                    let p = [0, 1, 2].map(|c| pos[3 * t + c] * self.metres_per_unit);
                     let g = grip.map_or(1.0, |g| self.gripper.openness(g[t]));
                     if self.name == LayoutName::EefCam {
                         let r6: [f64; 6] = rot[6 * t..6 * t + 6].try_into().expect("width 6");
@@ -371,8 +394,9 @@ fn parse_extrinsic(e: &ExtrinsicConfig) -> Result<Extrinsic, String> {
     if let Some(c) = &e.column {
         return Ok(Extrinsic::Column(c.clone()));
     }
-    let rotation = match (e.rotation, e.quat_xyzw, e.rpy) {
-        (Some(r), None, None) => {
+    let euler = e.euler.as_ref().map(parse_euler).transpose()?.unwrap_or_default();
+    let rotation = match (e.rotation, e.quat_xyzw, e.quat_wxyz, e.rpy) {
+        (Some(r), None, None, None) => {
             let m = rotation::matrix_from_row_major(&r);
             let err = rotation::matrix_orthonormality_error(&m);
             if err > 1e-6 {
@@ -380,12 +404,15 @@ fn parse_extrinsic(e: &ExtrinsicConfig) -> Result<Extrinsic, String> {
             }
             m
         }
-        (None, Some(q), None) => {
+        (None, Some(q), None, None) => {
             rotation::matrix_from_quat(q, QuatOrder::Xyzw).ok_or("extrinsic.quat_xyzw: zero quaternion")?
         }
-        (None, None, Some(rpy)) => EulerConvention::default().to_matrix(rpy),
-        (None, None, None) => Matrix3::identity(),
-        _ => return Err("extrinsic: give one of rotation, quat_xyzw, rpy".to_owned()),
+        (None, None, Some(q), None) => {
+            rotation::matrix_from_quat(q, QuatOrder::Wxyz).ok_or("extrinsic.quat_wxyz: zero quaternion")?
+        }
+        (None, None, None, Some(rpy)) => euler.to_matrix(rpy),
+        (None, None, None, None) => Matrix3::identity(),
+        _ => return Err("extrinsic: give one of rotation, quat_xyzw, quat_wxyz, rpy".to_owned()),
     };
     Ok(Extrinsic::Static(CameraFromSource { rotation, translation: Vector3::from(e.translation) }))
 }

@@ -54,12 +54,16 @@ pub struct SourceCamera {
     pub intrinsics: Option<Intrinsics>,
     pub intrinsics_column: Option<String>,
     pub distortion: Distortion,
+    /// `camera.intrinsics_scale` (1 when not set).
+    pub intrinsics_scale: f64,
+    /// `camera.frame_offset`: step t shows the frame of row t + this.
+    pub frame_offset: i32,
 }
 
 impl SourceCamera {
     /// The model for an episode: static intrinsics, else the episode's own.
     pub fn model(&self, episode: Option<Intrinsics>) -> Option<CameraModel> {
-        let mut k = self.intrinsics.or(episode)?;
+        let mut k = self.intrinsics.or(episode)?.scaled(self.intrinsics_scale);
         if let Some((w, h)) = self.image_size
             && (k.width <= 0.0 || k.height <= 0.0)
         {
@@ -222,6 +226,7 @@ impl Mixture {
             hand: None,
             w_data: None,
             task_cluster_column: None,
+            position_unit: None,
         };
         let source = Source::with_dataset(Ok(dataset), sc);
         let config = MixtureConfig { sources: vec![source.config.clone()], ..Default::default() };
@@ -248,23 +253,30 @@ impl Source {
 
     fn with_dataset(dataset: Result<Dataset, LoadError>, config: SourceConfig) -> Self {
         let mut notices = Vec::new();
-        let mut layout = None;
-        let mut camera = None;
+        let (mut layout, mut camera) = (None, None);
         if let Ok(ds) = &dataset {
             notices.extend(ds.problems.iter().map(ToString::to_string));
-            let name = config.layout.or_else(|| layout::detect_layout(&ds.info));
-            match name.map(|n| Layout::resolve(n, &config)) {
-                Some(Ok(l)) => layout = Some(l),
-                Some(Err(m)) => notices.push(format!("source `{}`: {m}", config.name)),
-                None => notices.push(layout::no_layout_notice(&config.name)),
-            }
-            camera = resolve_camera(ds, config.camera.as_ref(), layout.as_ref(), &config.name, &mut notices);
+            (layout, camera) = resolve(ds, &config, &mut notices);
         }
         Self { config, dataset, layout, camera, notices }
     }
 
     pub fn kind(&self) -> SourceKind {
         self.config.kind
+    }
+
+    /// The same dataset under another source config (layout and camera resolved again).
+    pub fn reconfigured(&self, config: SourceConfig) -> Self {
+        Self::with_dataset(self.dataset.clone(), config)
+    }
+
+    /// The layout and camera another config of this source would give (`None`s when the
+    /// dataset did not open), without copying the dataset.
+    pub fn resolve_config(&self, config: &SourceConfig) -> (Option<Layout>, Option<SourceCamera>) {
+        match &self.dataset {
+            Ok(ds) => resolve(ds, config, &mut Vec::new()),
+            Err(_) => (None, None),
+        }
     }
 
     /// Read and convert the episode at `position` of the dataset's episode index.
@@ -274,21 +286,55 @@ impl Source {
             LoadError::file(ds.source().describe(ds.root()), format!("no episode at position {position}"))
         })?;
         let columns = ds.read_episode(position, None)?;
-        let file = ds.source().describe(&meta.data_path);
-        let actions = match &self.layout {
-            None => None,
-            Some(l) => Some(l.convert(&columns).map_err(|(field, m)| LoadError::field(&file, field, m))?),
-        };
-        let episode_intrinsics = self
-            .camera
-            .as_ref()
-            .and_then(|c| c.intrinsics_column.as_deref())
-            .and_then(|col| columns.numeric(col))
-            .and_then(|(v, w)| (w == 6).then(|| Intrinsics::from_array(v[0..6].try_into().expect("width 6"))))
-            .or_else(|| actions.as_ref().and_then(|a| a.intrinsics));
-        let camera = self.camera.as_ref().and_then(|c| c.model(episode_intrinsics));
+        self.convert(meta, columns)
+    }
+
+    /// Convert an episode's columns under this source's layout and camera.
+    pub fn convert(&self, meta: EpisodeMeta, columns: EpisodeColumns) -> Result<LoadedEpisode, LoadError> {
+        let (actions, camera) = convert_columns(self.layout.as_ref(), self.camera.as_ref(), &columns)
+            .map_err(|(field, m)| {
+                let file = self
+                    .dataset
+                    .as_ref()
+                    .map_or_else(|_| meta.data_path.clone(), |d| d.source().describe(&meta.data_path));
+                LoadError::field(&file, field, m)
+            })?;
         Ok(LoadedEpisode { meta, columns, actions, camera })
     }
+}
+
+/// An episode's unified actions under `layout` and the camera model `camera` gives it (static
+/// intrinsics, else the episode's own); `Err((column, message))` as [`Layout::convert`].
+pub fn convert_columns(
+    layout: Option<&Layout>,
+    camera: Option<&SourceCamera>,
+    columns: &EpisodeColumns,
+) -> Result<(Option<EpisodeActions>, Option<CameraModel>), (String, String)> {
+    let actions = layout.map(|l| l.convert(columns)).transpose()?;
+    let episode_intrinsics = camera
+        .and_then(|c| c.intrinsics_column.as_deref())
+        .and_then(|col| columns.numeric(col))
+        .and_then(|(v, w)| (w == 6).then(|| Intrinsics::from_array(v[0..6].try_into().expect("width 6"))))
+        .or_else(|| actions.as_ref().and_then(|a| a.intrinsics));
+    Ok((actions, camera.and_then(|c| c.model(episode_intrinsics))))
+}
+
+/// A source config's layout and camera on an opened dataset; what the user should know goes
+/// to `notices`.
+fn resolve(
+    ds: &Dataset,
+    config: &SourceConfig,
+    notices: &mut Vec<String>,
+) -> (Option<Layout>, Option<SourceCamera>) {
+    let mut layout = None;
+    let name = config.layout.or_else(|| layout::detect_layout(&ds.info));
+    match name.map(|n| Layout::resolve(n, config)) {
+        Some(Ok(l)) => layout = Some(l),
+        Some(Err(m)) => notices.push(format!("source `{}`: {m}", config.name)),
+        None => notices.push(layout::no_layout_notice(&config.name)),
+    }
+    let camera = resolve_camera(ds, config.camera.as_ref(), layout.as_ref(), &config.name, notices);
+    (layout, camera)
 }
 
 fn resolve_camera(
@@ -355,7 +401,15 @@ fn resolve_camera(
             }
         },
     };
-    Some(SourceCamera { key, image_size, intrinsics, intrinsics_column, distortion })
+    Some(SourceCamera {
+        key,
+        image_size,
+        intrinsics,
+        intrinsics_column,
+        distortion,
+        intrinsics_scale: c.intrinsics_scale.unwrap_or(1.0),
+        frame_offset: c.frame_offset.unwrap_or(0),
+    })
 }
 
 /// Open what a user points at: a mixture TOML file, or a LeRobot folder (local files).

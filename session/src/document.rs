@@ -105,3 +105,84 @@ fn to_value(v: &ThresholdValue) -> Value {
         ThresholdValue::Words(w) => Value::Array(w.iter().map(String::as_str).collect()),
     }
 }
+
+/// One key of a `[[source]]` table set (or removed, `None`), by its dotted path below it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyEdit {
+    pub path: Vec<String>,
+    pub value: Option<toml::Value>,
+}
+
+impl KeyEdit {
+    /// `camera.convention = "opengl"`, or `extrinsic.quat_xyzw` removed.
+    pub fn display(&self) -> String {
+        match &self.value {
+            Some(v) => format!("{} = {v}", self.path.join(".")),
+            None => format!("{} removed", self.path.join(".")),
+        }
+    }
+}
+
+/// The keys that differ between two configs of one source, leaf by leaf.
+pub fn source_edits(
+    before: &acego_loaders::config::SourceConfig,
+    after: &acego_loaders::config::SourceConfig,
+) -> Vec<KeyEdit> {
+    let table = |c| toml::Value::try_from(c).ok().and_then(|v| v.as_table().cloned()).unwrap_or_default();
+    let mut out = Vec::new();
+    diff_tables(&table(before), &table(after), &mut Vec::new(), &mut out);
+    out
+}
+
+fn diff_tables(a: &toml::Table, b: &toml::Table, at: &mut Vec<String>, out: &mut Vec<KeyEdit>) {
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    for key in keys {
+        at.push(key.clone());
+        match (a.get(key), b.get(key)) {
+            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => diff_tables(x, y, at, out),
+            (Some(x), Some(y)) if x == y => {}
+            (_, Some(toml::Value::Table(y))) => diff_tables(&toml::Table::new(), y, at, out),
+            (_, y) => out.push(KeyEdit { path: at.clone(), value: y.cloned() }),
+        }
+        at.pop();
+    }
+}
+
+/// `text` with the edits made in the `[[source]]` named `name`, parsed back before it is
+/// returned (as [`apply_edits`]).
+pub fn apply_source_edits(text: &str, name: &str, edits: &[KeyEdit]) -> Result<String, SaveError> {
+    let mut doc: DocumentMut =
+        text.parse().map_err(|e: toml_edit::TomlError| SaveError::Parse(e.to_string()))?;
+    let sources = doc
+        .get_mut("source")
+        .and_then(Item::as_array_of_tables_mut)
+        .ok_or_else(|| SaveError::NotATable("source".into()))?;
+    let source = sources
+        .iter_mut()
+        .find(|t| t.get("name").and_then(Item::as_str) == Some(name))
+        .ok_or_else(|| SaveError::NotATable(format!("source `{name}`")))?;
+    for edit in edits {
+        let Some((key, parents)) = edit.path.split_last() else { continue };
+        let parents: Vec<&str> = parents.iter().map(String::as_str).collect();
+        let table = table_at(source, &parents)?;
+        match &edit.value {
+            None => {
+                table.remove(key);
+            }
+            Some(v) => {
+                let mut new: Value = v
+                    .to_string()
+                    .parse()
+                    .map_err(|e: toml_edit::TomlError| SaveError::Roundtrip(e.to_string()))?;
+                if let Some(old) = table.get(key).and_then(Item::as_value) {
+                    *new.decor_mut() = old.decor().clone();
+                }
+                table.insert(key, Item::Value(new));
+            }
+        }
+    }
+    let out = doc.to_string();
+    acego_loaders::config::MixtureConfig::parse("saved config", &out)
+        .map_err(|e| SaveError::Roundtrip(e.to_string()))?;
+    Ok(out)
+}

@@ -10,6 +10,7 @@
 
 mod calibration;
 mod compare;
+mod doctor;
 mod document;
 mod episode;
 mod export;
@@ -32,7 +33,8 @@ use acego_loaders::scan::{ScanOptions, scan};
 
 pub use calibration::{OverFlagging, RuleCalibration};
 pub use compare::{Alignment, MAX_COMPARED, Pace, RuleCell, RuleRow, VerdictDiff};
-pub use document::SaveError;
+pub use doctor::{Candidate, Diagnosis, Fix};
+pub use document::{KeyEdit, SaveError, source_edits};
 pub use episode::{Episode, EpisodeRef};
 pub use export::{ExportRequest, Selected, UNIFIED_FEATURES};
 pub use review::{EpisodeReview, Reviews, fingerprint_hex};
@@ -83,6 +85,12 @@ pub struct Session {
     robots: Vec<Option<Result<LoadedRobot, String>>>,
     episodes: Vec<EpisodeRef>,
     generation: u64,
+    /// How the table was scanned (a config change rescans the same way).
+    options: ScanOptions,
+    /// Source-config changes since the last save, in words (`source.key = value`).
+    config_edits: Vec<String>,
+    /// Bumped when a source's config changes: loaded episodes must be read again.
+    config_generation: u64,
 }
 
 /// Load the robot a source names, through the mixture's registry.
@@ -116,7 +124,7 @@ impl Session {
     /// Scan a mixture and open a session on it; `progress(done, total)` after each episode.
     pub fn open(mixture: Mixture, options: &ScanOptions, progress: &mut dyn FnMut(usize, usize)) -> Self {
         let table = scan(&mixture, options, progress);
-        Self::new(mixture, table)
+        Self { options: *options, ..Self::new(mixture, table) }
     }
 
     /// A session over a mixture and its statistics table.
@@ -175,6 +183,9 @@ impl Session {
             robots,
             episodes,
             generation: 0,
+            options: ScanOptions::default(),
+            config_edits: Vec::new(),
+            config_generation: 0,
             infos,
             mixture,
             table,
@@ -418,6 +429,64 @@ impl Session {
     /// The edits are on disk now (after a successful save).
     pub fn mark_saved(&mut self) {
         self.saved = self.state.clone();
+        self.config_edits.clear();
+    }
+
+    /// Source-config changes not saved yet, in words.
+    pub fn config_edits(&self) -> &[String] {
+        &self.config_edits
+    }
+
+    /// Changes with every source-config change: an [`Episode`] read before must be read again.
+    pub fn config_generation(&self) -> u64 {
+        self.config_generation
+    }
+
+    /// Replace source `s`'s config (a doctor's fix, say): its layout and camera are resolved
+    /// again, the mixture is rescanned as it was opened, and every verdict and summary
+    /// follows; thresholds, their history and the reviews stay. The config text gets the
+    /// changed keys in place for the next save. Returns the changed keys in words.
+    pub fn apply_source_config(
+        &mut self,
+        s: usize,
+        config: acego_loaders::config::SourceConfig,
+    ) -> Result<Vec<String>, String> {
+        let before = self.mixture.sources.get(s).ok_or_else(|| format!("no source {s}"))?.config.clone();
+        if config.name != before.name {
+            return Err("a source keeps its name".into());
+        }
+        let edits = source_edits(&before, &config);
+        let mut mixture = self.mixture.clone();
+        mixture.config.sources[s] = config.clone();
+        mixture.config.validate().map_err(|(key, why)| {
+            let key: Vec<String> = key.iter().map(ToString::to_string).collect();
+            format!("{}: {why}", key.join("."))
+        })?;
+        if let Some(text) = &mixture.config_text {
+            let text = document::apply_source_edits(text, &before.name, &edits).map_err(|e| e.to_string())?;
+            mixture.config_text = Some(text);
+        }
+        mixture.sources[s] = mixture.sources[s].reconfigured(config);
+        let table = scan(&mixture, &self.options, &mut |_, _| {});
+        let mut next = Session::new(mixture, table);
+        next.reviews = Reviews::new(self.reviews.lines().to_vec(), &next.table, &next.names());
+        next.state = self.state.clone();
+        next.saved = self.saved.clone();
+        next.undo = std::mem::take(&mut self.undo);
+        next.redo = std::mem::take(&mut self.redo);
+        next.options = self.options;
+        next.generation = self.generation;
+        next.config_generation = self.config_generation + 1;
+        let shown: Vec<String> = edits.iter().map(|e| format!("{}.{}", before.name, e.display())).collect();
+        next.config_edits = std::mem::take(&mut self.config_edits);
+        next.config_edits.extend(shown.iter().cloned());
+        *self = next;
+        self.rederive();
+        Ok(shown)
+    }
+
+    fn names(&self) -> Vec<String> {
+        self.mixture.sources.iter().map(|s| s.config.name.clone()).collect()
     }
 
     /// Read an episode and derive it under the thresholds in force.

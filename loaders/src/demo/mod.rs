@@ -4,6 +4,7 @@
 //! Some episodes carry one known, injected defect each (see [`DEFECTS`]); the others are clean,
 //! including one whose right hand is legitimately undetected for a while.
 
+pub mod alignment;
 mod human;
 pub mod raster;
 mod robot;
@@ -98,7 +99,51 @@ fn push_f32(rows: &mut EpisodeRows, name: &str, values: impl IntoIterator<Item =
     rows.floats.entry(name.to_owned()).or_default().extend(values.into_iter().map(|v| v as f32));
 }
 
+/// How a generated source's files depart from the truth its frames show (the alignment
+/// demo's injected mistakes; the main demo uses [`Variant::TRUE`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Variant {
+    /// Stored positions (and hand joints) are `axes · p · units` of the true camera-frame `p`.
+    pub axes: nalgebra::Matrix3<f64>,
+    pub units: f64,
+    /// Row t holds the frame of step t − lag (the video runs behind the data).
+    pub lag: usize,
+    /// Robots: positions and orientations stored in a base frame s, T_cam←s given.
+    pub base: Option<acego_core::transform::CameraFromSource>,
+}
+
+impl Variant {
+    pub const TRUE: Variant = Variant {
+        axes: nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        units: 1.0,
+        lag: 0,
+        base: None,
+    };
+
+    fn store(&self, p: [f64; 3]) -> [f64; 3] {
+        let v = self.axes * nalgebra::Vector3::from(p) * self.units;
+        [v.x, v.y, v.z]
+    }
+
+    /// Frames of `items` with the variant's lag.
+    fn frames<T: Sync>(
+        &self,
+        items: &[T],
+        frame: impl Fn(&T) -> raster::Canvas + Sync,
+    ) -> (Vec<Vec<u8>>, crate::lerobot::stats::FeatureStats) {
+        let shown: Vec<&T> = (0..items.len()).map(|t| &items[t.saturating_sub(self.lag)]).collect();
+        raster::encode_frames(&shown, |i| frame(i))
+    }
+}
+
 fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
+    human_spec(&HUMAN_EPISODES, &Variant::TRUE)
+}
+
+fn human_spec(
+    list: &[(&'static str, &'static str, f64, HumanDefect)],
+    variant: &Variant,
+) -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
     let params = HandParams::default();
     let mut features = crate::lerobot::writer::hand_pose_features();
     let camera_names = ["fx", "fy", "cx", "cy", "width", "height"].map(str::to_owned).to_vec();
@@ -114,7 +159,7 @@ fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
     });
     let mut episodes = Vec::new();
     let mut demo = Vec::new();
-    for (i, (name, task, seconds, defect)) in HUMAN_EPISODES.into_iter().enumerate() {
+    for (i, &(name, task, seconds, defect)) in list.iter().enumerate() {
         let len = (seconds * human::FPS).round() as usize;
         let steps: Vec<[human::HandPose; 2]> =
             (0..len).map(|k| human::hands_at(k, defect, 0.7 * i as f64)).collect();
@@ -125,7 +170,12 @@ fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
             push_f32(
                 &mut rows,
                 &format!("action.hand_pose.{h}.joints_cam"),
-                hands().flat_map(|p| p.joints(side)),
+                hands().flat_map(|p| {
+                    p.joints(side)
+                        .chunks_exact(3)
+                        .flat_map(|j| variant.store([j[0], j[1], j[2]]))
+                        .collect::<Vec<_>>()
+                }),
             );
             push_f32(&mut rows, &format!("action.hand_pose.{h}.presence"), hands().map(|p| p.presence));
             push_f32(
@@ -135,7 +185,7 @@ fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
             );
         }
         push_f32(&mut rows, "action.hand_pose.camera", steps.iter().flat_map(|_| human::camera_row()));
-        let (frames, stats) = raster::encode_frames(&steps, human::render);
+        let (frames, stats) = variant.frames(&steps, human::render);
         rows.images.insert(HUMAN_CAMERA.into(), frames);
         rows.camera_stats.insert(HUMAN_CAMERA.into(), stats);
         let degenerate = defect == HumanDefect::ClosedFist;
@@ -152,19 +202,28 @@ fn human_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
 }
 
 fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
+    robot_spec(&ROBOT_EPISODES, &Variant::TRUE)
+}
+
+/// Column names of a robot arm's position and orientation: camera frame (`eef_cam`), or a
+/// base frame with quaternions (`eef_pose`).
+fn robot_columns(h: &str, variant: &Variant) -> [(String, usize); 2] {
+    match variant.base {
+        None => [(format!("action.{h}_eef_pos_cam"), 3), (format!("action.{h}_eef_rot6d_cam"), 6)],
+        Some(_) => [(format!("action.{h}_eef_pos"), 3), (format!("action.{h}_eef_quat"), 4)],
+    }
+}
+
+fn robot_spec(
+    list: &[(&'static str, &'static str, RobotDefect)],
+    variant: &Variant,
+) -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
     let g = robot::graph();
     let mut features = Vec::new();
     for h in ["left", "right"] {
-        features.push(FeatureDef {
-            name: format!("action.{h}_eef_pos_cam"),
-            kind: FeatureKind::Float32(3),
-            names: None,
-        });
-        features.push(FeatureDef {
-            name: format!("action.{h}_eef_rot6d_cam"),
-            kind: FeatureKind::Float32(6),
-            names: None,
-        });
+        for (name, width) in robot_columns(h, variant) {
+            features.push(FeatureDef { name, kind: FeatureKind::Float32(width), names: None });
+        }
         features.push(FeatureDef {
             name: format!("action.{h}_gripper"),
             kind: FeatureKind::Float32(1),
@@ -185,7 +244,7 @@ fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
     let len = (ROBOT_SECONDS * robot::FPS).round() as usize;
     let mut episodes = Vec::new();
     let mut demo = Vec::new();
-    for (i, (name, task, defect)) in ROBOT_EPISODES.into_iter().enumerate() {
+    for (i, &(name, task, defect)) in list.iter().enumerate() {
         let mut rows = EpisodeRows { task: task.to_owned(), length: len, ..Default::default() };
         let mut intended = Vec::with_capacity(len);
         let mut all_poses = Vec::with_capacity(len);
@@ -206,23 +265,30 @@ fn robot_source() -> Result<(DatasetSpec, Vec<DemoEpisode>), String> {
         }
         for arm in acego_core::action::Arm::BOTH {
             let h = arm.name();
-            push_f32(
-                &mut rows,
-                &format!("action.{h}_eef_pos_cam"),
-                intended.iter().flat_map(|a| a.arm(arm).position),
-            );
-            push_f32(
-                &mut rows,
-                &format!("action.{h}_eef_rot6d_cam"),
-                intended.iter().flat_map(|a| a.arm(arm).rot6d),
-            );
+            let [(position, _), (orientation, _)] = robot_columns(h, variant);
+            let stored = |a: &UnifiedAction| -> ([f64; 3], Vec<f64>) {
+                let block = a.arm(arm);
+                let Some(t) = variant.base else {
+                    return (variant.store(block.position), block.rot6d.to_vec());
+                };
+                let p_s = t.position_to_source(&nalgebra::Vector3::from(block.position));
+                let r = acego_core::rotation::matrix_from_rot6d(&block.rot6d)
+                    .unwrap_or_else(nalgebra::Matrix3::identity);
+                let q = acego_core::rotation::quat_from_matrix(
+                    &t.rotation_to_source(&r),
+                    acego_core::rotation::QuatOrder::Xyzw,
+                );
+                (variant.store([p_s.x, p_s.y, p_s.z]), q.to_vec())
+            };
+            push_f32(&mut rows, &position, intended.iter().flat_map(|a| stored(a).0));
+            push_f32(&mut rows, &orientation, intended.iter().flat_map(|a| stored(a).1));
             push_f32(&mut rows, &format!("action.{h}_gripper"), intended.iter().map(|a| a.gripper(arm)));
         }
         if defect == RobotDefect::TimeJump {
             let ts = (0..len).map(|k| k as f64 / robot::FPS + if k >= 60 { 0.25 } else { 0.0 });
             rows.timestamps = Some(ts.map(|t| t as f32).collect());
         }
-        let (frames, stats) = raster::encode_frames(&all_poses, robot::render);
+        let (frames, stats) = variant.frames(&all_poses, robot::render);
         rows.images.insert(ROBOT_CAMERA.into(), frames);
         rows.camera_stats.insert(ROBOT_CAMERA.into(), stats);
         demo.push(DemoEpisode {

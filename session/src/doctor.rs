@@ -1,0 +1,474 @@
+//! The projection doctor: when a source's trail does not land on the arm, search the likely
+//! calibration mistakes and rank them by what the episodes show.
+//!
+//! A candidate is the source's config with a set of fixes applied; it is judged by reading
+//! the same columns through the same layout and camera code every view uses
+//! ([`acego_loaders::mixture::convert_columns`]), so the candidate that wins is exactly what
+//! applying it shows. The search is bounded and deterministic:
+//! - geometric readings: the product of the camera axis conventions, the extrinsic's
+//!   direction, quaternion order and Euler convention (where the config gives them), the
+//!   position units and the intrinsics' scale and principal point, each scored on at most
+//!   [`EPISODES`] episodes without frames (at most 3 · 2 · 2 · 6 · 3 · 3 · 2 = 1296);
+//! - frames: the best [`MOTION_CANDIDATES`] readings, each at frame offsets −[`MAX_OFFSET`]
+//!   ..= [`MAX_OFFSET`], scored by block matching at [`SAMPLES`] steps per episode and arm,
+//!   on frames decoded once (at most `EPISODES · SAMPLES · (gap + 2·MAX_OFFSET + 1)`).
+
+use std::collections::BTreeMap;
+
+use acego_core::Vector3;
+use acego_core::action::{Arm, UnifiedAction};
+use acego_core::camera::CameraModel;
+use acego_core::doctor::{Evidence, Grey, Tally, motion_agreement, motion_score};
+use acego_core::qc::Rule;
+use acego_core::rotation::{Axis, EulerConvention};
+use acego_loaders::columns::EpisodeColumns;
+use acego_loaders::config::{ConventionName, EulerConfig, LayoutName, PositionUnit, SourceConfig};
+use acego_loaders::frames::FrameReader;
+use acego_loaders::lerobot::EpisodeMeta;
+use acego_loaders::mixture::{LoadedEpisode, Source, convert_columns};
+
+use crate::Session;
+
+/// Episodes of a source the doctor reads.
+pub const EPISODES: usize = 3;
+/// Steps per episode at which the image motion is checked.
+pub const SAMPLES: usize = 12;
+/// Motion is judged between rows this far apart: 1/GAP_PER_S s. Long enough that the
+/// motion's speed and direction change within it, which is what tells a frame offset apart:
+/// over a stretch of uniform motion, frames a few steps off move the same way.
+pub const GAP_PER_S: f64 = 3.0;
+/// Frame offsets searched: −MAX_OFFSET ..= MAX_OFFSET steps.
+pub const MAX_OFFSET: i32 = 5;
+/// Geometric readings that go on to the frame-offset search.
+pub const MOTION_CANDIDATES: usize = 6;
+/// Candidates a diagnosis lists.
+pub const LISTED: usize = 5;
+/// Each fix must buy this much score: between near-equal readings the simpler one wins, and
+/// a correct source's answer is "no change".
+pub const FIX_COST: f64 = 0.02;
+
+/// One change to a source's config.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Fix {
+    /// `camera.convention`.
+    Convention(ConventionName),
+    /// `extrinsic.invert` flipped: the given transform is T_s←cam.
+    InvertExtrinsic,
+    /// The extrinsic quaternion's order is the other one (`quat_xyzw` ↔ `quat_wxyz`).
+    SwapQuatOrder,
+    /// `extrinsic.euler`: the rpy angles follow another Euler convention.
+    ExtrinsicEuler { axes: String, extrinsic: bool },
+    /// `position_unit`.
+    Unit(PositionUnit),
+    /// `camera.intrinsics_scale` multiplied by this.
+    ScaleIntrinsics(f64),
+    /// `camera.cx`, `camera.cy` at the image centre.
+    CentrePrincipalPoint { cx: f64, cy: f64 },
+    /// `camera.frame_offset` moved by this many steps.
+    FrameOffset(i32),
+}
+
+impl Fix {
+    /// In words, for the panel, the CLI and the report.
+    pub fn describe(&self) -> String {
+        match self {
+            Fix::Convention(c) => format!("camera axes are {}", c.as_str()),
+            Fix::InvertExtrinsic => "the extrinsic is T_s←cam (inverted)".into(),
+            Fix::SwapQuatOrder => "the extrinsic quaternion is in the other order (xyzw ↔ wxyz)".into(),
+            Fix::ExtrinsicEuler { axes, extrinsic } => {
+                format!("rpy is {} {axes}", if *extrinsic { "extrinsic" } else { "intrinsic" })
+            }
+            Fix::Unit(u) => format!("positions are in {}", u.as_str()),
+            Fix::ScaleIntrinsics(s) => format!("intrinsics are for an image {:.3}× this size", 1.0 / s),
+            Fix::CentrePrincipalPoint { cx, cy } => {
+                format!("principal point at the image centre ({cx}, {cy})")
+            }
+            Fix::FrameOffset(k) => format!("video runs {k:+} steps off the data"),
+        }
+    }
+
+    fn apply(&self, c: &mut SourceConfig) {
+        match self {
+            Fix::Convention(name) => c.camera.get_or_insert_default().convention = *name,
+            Fix::InvertExtrinsic => {
+                let e = c.extrinsic.get_or_insert_default();
+                e.invert = !e.invert;
+            }
+            Fix::SwapQuatOrder => {
+                let e = c.extrinsic.get_or_insert_default();
+                std::mem::swap(&mut e.quat_xyzw, &mut e.quat_wxyz);
+            }
+            Fix::ExtrinsicEuler { axes, extrinsic } => {
+                c.extrinsic.get_or_insert_default().euler =
+                    Some(EulerConfig { axes: axes.clone(), extrinsic: *extrinsic });
+            }
+            Fix::Unit(u) => c.position_unit = Some(*u),
+            Fix::ScaleIntrinsics(s) => {
+                let camera = c.camera.get_or_insert_default();
+                camera.intrinsics_scale = Some(camera.intrinsics_scale.unwrap_or(1.0) * s);
+            }
+            Fix::CentrePrincipalPoint { cx, cy } => {
+                let camera = c.camera.get_or_insert_default();
+                (camera.cx, camera.cy) = (Some(*cx), Some(*cy));
+            }
+            Fix::FrameOffset(k) => {
+                let camera = c.camera.get_or_insert_default();
+                camera.frame_offset = Some(camera.frame_offset.unwrap_or(0) + k);
+            }
+        }
+    }
+}
+
+/// One reading of the source and what it scored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Empty: the config as it is.
+    pub fixes: Vec<Fix>,
+    /// The source config with the fixes applied.
+    pub config: SourceConfig,
+    pub evidence: Evidence,
+    /// `evidence.score()` less [`FIX_COST`] per fix: what the ranking sorts by.
+    pub rank: f64,
+}
+
+impl Candidate {
+    pub fn is_no_change(&self) -> bool {
+        self.fixes.is_empty()
+    }
+
+    /// "no change", or the fixes in words.
+    pub fn describe(&self) -> String {
+        if self.fixes.is_empty() {
+            return "no change".into();
+        }
+        self.fixes.iter().map(Fix::describe).collect::<Vec<_>>().join("; ")
+    }
+}
+
+/// The doctor's answer for one source.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnosis {
+    pub source: usize,
+    /// Positions of the episodes read.
+    pub episodes: Vec<usize>,
+    /// Best first, at most [`LISTED`]; the first is the doctor's answer.
+    pub candidates: Vec<Candidate>,
+    /// Readings scored (geometric plus offset variants).
+    pub evaluated: usize,
+    pub frames_decoded: usize,
+    /// Share of the source's episodes the `projection` rule rejects now.
+    pub projection_failing: f64,
+    /// What limited the search (no frames, no layout, unreadable episodes).
+    pub notes: Vec<String>,
+}
+
+impl Diagnosis {
+    pub fn best(&self) -> Option<&Candidate> {
+        self.candidates.first()
+    }
+}
+
+/// An episode read once: its columns, and frames by row as they are decoded.
+struct Sampled {
+    meta: EpisodeMeta,
+    columns: EpisodeColumns,
+    /// Sample steps `t` (motion between rows `t` and `t + gap`).
+    steps: Vec<usize>,
+    frames: BTreeMap<usize, Grey>,
+}
+
+/// Projected pixel positions per step and arm under one reading (`None`: invalid).
+type Trail = Vec<[Option<(f64, f64)>; 2]>;
+
+impl Session {
+    /// Diagnose source `s`'s projection (see the module docs for the search and its bounds).
+    pub fn doctor_projection(&self, s: usize) -> Result<Diagnosis, String> {
+        let source = self.mixture().sources.get(s).ok_or_else(|| format!("no source {s}"))?;
+        let name = &source.config.name;
+        let ds = source.dataset.as_ref().map_err(|e| format!("source `{name}`: {e}"))?;
+        let layout = source.layout.as_ref().ok_or_else(|| format!("source `{name}` has no action layout"))?;
+        let camera = source.camera.as_ref().ok_or_else(|| format!("source `{name}` has no camera model"))?;
+        let mut notes = Vec::new();
+        let n = ds.episodes.len();
+        let mut positions: Vec<usize> =
+            (0..EPISODES.min(n)).map(|i| i * (n - 1) / (EPISODES - 1).max(1)).collect();
+        positions.dedup();
+        let fps = ds.fps();
+        let gap = ((fps / GAP_PER_S).round() as usize).max(1);
+        let mut sampled = Vec::new();
+        for &p in &positions {
+            let meta = ds.episodes[p].clone();
+            match ds.read_episode(p, None) {
+                Ok(columns) => {
+                    let steps = sample_steps(columns.len, gap);
+                    sampled.push(Sampled { meta, columns, steps, frames: BTreeMap::new() });
+                }
+                Err(e) => notes.push(format!("episode {}: {e}", meta.episode_index)),
+            }
+        }
+        if sampled.is_empty() {
+            return Err(format!("source `{name}`: none of its episodes could be read"));
+        }
+
+        // Stage 1: every geometric reading, on the trajectories alone.
+        let mut scored: Vec<(Vec<Fix>, SourceConfig, Tally, Vec<Trail>)> = Vec::new();
+        for fixes in geometric_fixes(source, layout.name, &sampled) {
+            let mut config = source.config.clone();
+            fixes.iter().for_each(|f| f.apply(&mut config));
+            let Some((tally, trails)) = evaluate(source, &config, &sampled) else { continue };
+            scored.push((fixes, config, tally, trails));
+        }
+        let evaluated_geometric = scored.len();
+        let rank_of = |e: &Evidence, fixes: usize| e.score() - FIX_COST * fixes as f64;
+        scored.sort_by(|a, b| {
+            let (ea, eb) = (Evidence::of(&a.2, None), Evidence::of(&b.2, None));
+            rank_of(&eb, b.0.len()).total_cmp(&rank_of(&ea, a.0.len()))
+        });
+
+        // Stage 2: frame offsets for the best readings, judged by the image motion.
+        let offset0 = camera.frame_offset;
+        let frame_source = frame_source(source);
+        let mut reader = FrameReader::new();
+        let mut frames_decoded = 0;
+        let have_frames = !camera.key.is_empty() && ds.info.feature(&camera.key).is_some();
+        if have_frames {
+            for ep in &mut sampled {
+                frames_decoded +=
+                    decode_frames(&frame_source, &mut reader, &camera.key, ep, gap, offset0, &mut notes);
+            }
+        } else {
+            notes.push("no camera frames: ranked on the trajectories alone".into());
+        }
+        let mut candidates = Vec::new();
+        let mut evaluated = evaluated_geometric;
+        for (i, (fixes, config, tally, trails)) in scored.iter().enumerate() {
+            let offsets: Vec<i32> = if have_frames && i < MOTION_CANDIDATES {
+                (-MAX_OFFSET..=MAX_OFFSET).collect()
+            } else {
+                vec![0]
+            };
+            for k in offsets {
+                let motion =
+                    have_frames.then(|| motion_of(&sampled, trails, gap, offset0 + k).unwrap_or(0.5));
+                let mut fixes = fixes.clone();
+                let mut config = config.clone();
+                if k != 0 {
+                    let fix = Fix::FrameOffset(k);
+                    fix.apply(&mut config);
+                    fixes.push(fix);
+                    evaluated += 1;
+                }
+                let evidence = Evidence::of(tally, motion);
+                let rank = rank_of(&evidence, fixes.len());
+                candidates.push(Candidate { fixes, config, evidence, rank });
+            }
+        }
+        // Stable: equal ranks keep the enumeration order (fewer and earlier fixes first).
+        candidates.sort_by(|a, b| b.rank.total_cmp(&a.rank));
+        candidates.truncate(LISTED);
+
+        let rows: Vec<usize> = self.episodes().iter().filter(|e| e.source == s).map(|e| e.row).collect();
+        let failing = rows.iter().filter(|&&r| self.evaluation().rows[r].fired(Rule::Projection)).count();
+        Ok(Diagnosis {
+            source: s,
+            episodes: positions,
+            candidates,
+            evaluated,
+            frames_decoded,
+            projection_failing: failing as f64 / rows.len().max(1) as f64,
+            notes,
+        })
+    }
+}
+
+/// `SAMPLES` steps spread over an episode, leaving room for the offsets and the gap.
+fn sample_steps(len: usize, gap: usize) -> Vec<usize> {
+    let margin = MAX_OFFSET as usize;
+    let (lo, hi) = (margin, len.saturating_sub(gap + margin + 1));
+    if hi <= lo {
+        return Vec::new();
+    }
+    let mut v: Vec<usize> = (0..SAMPLES).map(|i| lo + i * (hi - lo) / (SAMPLES - 1)).collect();
+    v.dedup();
+    v
+}
+
+/// The alternatives of every dimension the source's config and layout make meaningful, as
+/// their product (the config as it is comes first).
+fn geometric_fixes(source: &Source, layout: LayoutName, sampled: &[Sampled]) -> Vec<Vec<Fix>> {
+    let c = &source.config;
+    let mut dims: Vec<Vec<Fix>> = Vec::new();
+    let convention = c.camera.as_ref().map(|k| k.convention).unwrap_or_default();
+    dims.push(ConventionName::ALL.into_iter().filter(|n| *n != convention).map(Fix::Convention).collect());
+    let extrinsic = c.extrinsic.clone().unwrap_or_default();
+    if layout == LayoutName::EefPose {
+        dims.push(vec![Fix::InvertExtrinsic]);
+        if extrinsic.quat_xyzw.is_some() || extrinsic.quat_wxyz.is_some() {
+            dims.push(vec![Fix::SwapQuatOrder]);
+        }
+        if let Some(rpy) = extrinsic.rpy {
+            dims.push(euler_alternatives(rpy, extrinsic.euler.as_ref()));
+        }
+    }
+    let unit = c.position_unit.unwrap_or_default();
+    dims.push(PositionUnit::ALL.into_iter().filter(|u| *u != unit).map(Fix::Unit).collect());
+    let mut scales = vec![0.5, 2.0];
+    if let Some(r) = decoded_scale(source, sampled).filter(|r| scales.iter().all(|s| (s - r).abs() > 1e-3)) {
+        scales.push(r);
+    }
+    dims.push(scales.into_iter().map(Fix::ScaleIntrinsics).collect());
+    if let Some(k) = source.camera.as_ref().and_then(|k| k.intrinsics)
+        && k.width > 0.0
+        && ((k.cx - k.width / 2.0).abs() > 2.0 || (k.cy - k.height / 2.0).abs() > 2.0)
+    {
+        dims.push(vec![Fix::CentrePrincipalPoint { cx: k.width / 2.0, cy: k.height / 2.0 }]);
+    }
+    let mut product: Vec<Vec<Fix>> = vec![Vec::new()];
+    for dim in dims {
+        let mut next = Vec::with_capacity(product.len() * (dim.len() + 1));
+        for base in &product {
+            next.push(base.clone());
+            for fix in &dim {
+                let mut v = base.clone();
+                v.push(fix.clone());
+                next.push(v);
+            }
+        }
+        product = next;
+    }
+    product.sort_by_key(Vec::len);
+    product
+}
+
+/// The Euler conventions that turn `rpy` into a rotation other than the configured one's.
+fn euler_alternatives(rpy: [f64; 3], configured: Option<&EulerConfig>) -> Vec<Fix> {
+    let axis = |c: char| match c {
+        'x' => Axis::X,
+        'y' => Axis::Y,
+        _ => Axis::Z,
+    };
+    let matrix = |axes: &str, extrinsic: bool| {
+        let a: Vec<Axis> = axes.chars().map(axis).collect();
+        EulerConvention { axes: [a[0], a[1], a[2]], extrinsic }.to_matrix(rpy)
+    };
+    let now = configured.map_or(("xyz".to_owned(), true), |e| (e.axes.to_lowercase(), e.extrinsic));
+    let mut seen = vec![matrix(&now.0, now.1)];
+    let mut out = Vec::new();
+    for axes in ["xyz", "xzy", "yxz", "yzx", "zxy", "zyx"] {
+        for extrinsic in [true, false] {
+            let m = matrix(axes, extrinsic);
+            if seen.iter().all(|s| (s - m).abs().max() > 1e-6) {
+                seen.push(m);
+                out.push(Fix::ExtrinsicEuler { axes: axes.into(), extrinsic });
+            }
+        }
+    }
+    out
+}
+
+/// Decoded image width over the width the intrinsics assume, when they differ.
+fn decoded_scale(source: &Source, sampled: &[Sampled]) -> Option<f64> {
+    let camera = source.camera.as_ref()?;
+    let ep = sampled.first()?;
+    let (_, model) = convert_columns(source.layout.as_ref(), Some(camera), &ep.columns).ok()?;
+    let assumed = model?.intrinsics.width;
+    let loaded =
+        LoadedEpisode { meta: ep.meta.clone(), columns: ep.columns.clone(), actions: None, camera: None };
+    let frame = FrameReader::new().frame(&frame_source(source), &loaded, &camera.key, 0).ok()?;
+    let r = f64::from(frame.image.width) / assumed;
+    (assumed > 0.0 && (r - 1.0).abs() > 1e-3).then_some(r)
+}
+
+/// The source with no frame offset, so frames come by row and the search adds its own.
+fn frame_source(source: &Source) -> Source {
+    let mut config = source.config.clone();
+    if let Some(c) = config.camera.as_mut() {
+        c.frame_offset = None;
+    }
+    source.reconfigured(config)
+}
+
+/// The trajectory tally and the projected trails of every sampled episode under `config`;
+/// `None` when the reading does not convert or has no camera model.
+fn evaluate(source: &Source, config: &SourceConfig, sampled: &[Sampled]) -> Option<(Tally, Vec<Trail>)> {
+    let (layout, camera) = source.resolve_config(config);
+    let mut tally = Tally::default();
+    let mut trails = Vec::new();
+    for ep in sampled {
+        let (actions, model) = convert_columns(layout.as_ref(), camera.as_ref(), &ep.columns).ok()?;
+        let (actions, model) = (actions?, model?);
+        trails.push(trail(&actions.actions, &model, &mut tally));
+    }
+    Some((tally, trails))
+}
+
+fn trail(actions: &[UnifiedAction], model: &CameraModel, tally: &mut Tally) -> Trail {
+    let mut out = vec![[None, None]; actions.len()];
+    for arm in Arm::BOTH {
+        let points: Vec<Option<Vector3<f64>>> = actions.iter().map(|a| a.active_position(arm)).collect();
+        tally.add(&points, model);
+        for (t, p) in points.iter().enumerate() {
+            out[t][arm.index()] = p.map(|p| model.project(p)).filter(|q| q.valid).map(|q| (q.u, q.v));
+        }
+    }
+    out
+}
+
+/// Decode (grey) every frame the offset search can ask for; returns how many.
+fn decode_frames(
+    source: &Source,
+    reader: &mut FrameReader,
+    camera: &str,
+    ep: &mut Sampled,
+    gap: usize,
+    offset0: i32,
+    notes: &mut Vec<String>,
+) -> usize {
+    let mut rows = std::collections::BTreeSet::new();
+    for &t in &ep.steps {
+        for k in -MAX_OFFSET..=MAX_OFFSET {
+            for base in [t, t + gap] {
+                let r = base as i64 + i64::from(offset0 + k);
+                if (0..ep.columns.len as i64).contains(&r) {
+                    rows.insert(r as usize);
+                }
+            }
+        }
+    }
+    let loaded =
+        LoadedEpisode { meta: ep.meta.clone(), columns: ep.columns.clone(), actions: None, camera: None };
+    for r in rows {
+        match reader.frame(source, &loaded, camera, r) {
+            Ok(f) => {
+                ep.frames
+                    .insert(r, Grey::from_rgb(f.image.width as usize, f.image.height as usize, &f.image.rgb));
+            }
+            Err(e) => {
+                notes.push(format!("episode {}: {e}", ep.meta.episode_index));
+                break;
+            }
+        }
+    }
+    ep.frames.len()
+}
+
+/// Block-matching agreement of a reading's trails with the frames at `offset`.
+fn motion_of(sampled: &[Sampled], trails: &[Trail], gap: usize, offset: i32) -> Option<f64> {
+    let mut agreements = Vec::new();
+    for (ep, trail) in sampled.iter().zip(trails) {
+        let frame = |t: usize| {
+            let r = t as i64 + i64::from(offset);
+            usize::try_from(r).ok().and_then(|r| ep.frames.get(&r))
+        };
+        for &t in &ep.steps {
+            let (Some(before), Some(after)) = (frame(t), frame(t + gap)) else { continue };
+            for arm in 0..2 {
+                let (Some(a), Some(b)) = (trail[t][arm], trail.get(t + gap).and_then(|x| x[arm])) else {
+                    continue;
+                };
+                agreements.extend(motion_agreement(before, after, a, b));
+            }
+        }
+    }
+    motion_score(&agreements)
+}
