@@ -37,6 +37,48 @@ pub enum Command {
     /// Write the selected episodes as new LeRobot datasets (no video re-encode), optionally
     /// with the unified action, its mask and its weights as columns.
     Export(ExportArgs),
+    /// Find why trajectories do not land (calibration search) and check video windows.
+    #[command(subcommand)]
+    Doctor(DoctorCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum DoctorCommand {
+    /// Search the likely calibration mistakes of sources whose `projection` rule fails (or
+    /// of the named ones) and rank them by what the episodes show. Exit 1 when a source
+    /// needs a change.
+    Projection(DoctorProjectionArgs),
+    /// List every episode whose video window disagrees with its metadata (`sync.window`).
+    /// Exit 1 when there is one.
+    Windows(DoctorWindowsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct DoctorProjectionArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// Diagnose these sources (default: those the projection rule rejects episodes of).
+    #[arg(long, value_name = "NAME")]
+    pub source: Vec<String>,
+    /// Diagnose every source.
+    #[arg(long)]
+    pub all: bool,
+    /// Print the diagnoses as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the mixture config with each diagnosed source's best change applied (atomically;
+    /// never inside a dataset). Its source paths are as written: put it beside the mixture.
+    #[arg(long, value_name = "FILE")]
+    pub write_config: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct DoctorWindowsArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// Print the findings as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -136,6 +178,10 @@ pub struct DemoArgs {
     /// Output folder (replaced if it holds an earlier acego-view output).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write the alignment demo instead: small sources with one calibration mistake each,
+    /// for `acego-view doctor projection`.
+    #[arg(long)]
+    pub alignment: bool,
 }
 
 #[derive(Debug, Args)]

@@ -190,8 +190,8 @@ impl Session {
         let camera = source.camera.as_ref().ok_or_else(|| format!("source `{name}` has no camera model"))?;
         let mut notes = Vec::new();
         let n = ds.episodes.len();
-        let mut positions: Vec<usize> =
-            (0..EPISODES.min(n)).map(|i| i * (n - 1) / (EPISODES - 1).max(1)).collect();
+        let k = EPISODES.min(n);
+        let mut positions: Vec<usize> = (0..k).map(|i| i * (n - 1) / (k - 1).max(1)).collect();
         positions.dedup();
         let fps = ds.fps();
         let gap = ((fps / GAP_PER_S).round() as usize).max(1);
@@ -471,4 +471,75 @@ fn motion_of(sampled: &[Sampled], trails: &[Trail], gap: usize, offset: i32) -> 
         }
     }
     motion_score(&agreements)
+}
+
+impl Candidate {
+    /// The config keys this candidate changes against `current`, in words.
+    pub fn edits(&self, current: &SourceConfig) -> Vec<String> {
+        crate::document::source_edits(current, &self.config).iter().map(crate::KeyEdit::display).collect()
+    }
+}
+
+impl Diagnosis {
+    /// The diagnosis as the CLI's `--json`, the report and the web build publish it.
+    pub fn to_json(&self, session: &Session) -> serde_json::Value {
+        let current = &session.mixture().sources[self.source].config;
+        let num = |v: f64| serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into);
+        let candidates: Vec<serde_json::Value> = self
+            .candidates
+            .iter()
+            .map(|c| {
+                let e = &c.evidence;
+                serde_json::json!({
+                    "change": c.describe(),
+                    "fixes": c.fixes.iter().map(Fix::describe).collect::<Vec<_>>(),
+                    "edits": c.edits(current),
+                    "rank": num(c.rank),
+                    "score": num(e.score()),
+                    "in_image": num(e.in_image),
+                    "plausible_depth": num(e.plausible_depth),
+                    "smooth": num(e.smooth),
+                    "moving": num(e.moving),
+                    "motion": e.motion.map_or(serde_json::Value::Null, num),
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "source": session.source_name(self.source),
+            "projection_failing": num(self.projection_failing),
+            "episodes": self.episodes,
+            "evaluated": self.evaluated,
+            "frames_decoded": self.frames_decoded,
+            "notes": self.notes,
+            "candidates": candidates,
+        })
+    }
+}
+
+/// One episode whose video windows disagree with its metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowFinding {
+    pub episode: crate::EpisodeRef,
+    pub episode_index: u32,
+    /// The worst disagreement (frames).
+    pub frames: f64,
+    /// Per camera, what was found.
+    pub what: String,
+}
+
+impl Session {
+    /// The episodes `sync.window` fires on, in table order, with what it found.
+    pub fn window_findings(&self) -> Vec<WindowFinding> {
+        let table = self.table();
+        self.episodes()
+            .iter()
+            .filter(|e| self.evaluation().rows[e.row].fired(Rule::SyncWindow))
+            .map(|e| WindowFinding {
+                episode: *e,
+                episode_index: table.episode_index[e.row],
+                frames: table.window_error_frames[e.row],
+                what: table.detail(e.row, Rule::SyncWindow).unwrap_or_default().to_owned(),
+            })
+            .collect()
+    }
 }

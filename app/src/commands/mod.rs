@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod demo;
+pub mod doctor;
 pub mod export;
 pub mod export_rrd;
 pub mod graph;

@@ -1,0 +1,94 @@
+//! `acego-view doctor` as a user runs it: the alignment demo's mistakes named, the fixed
+//! config written beside it and passing `projection`; the window check's exit status.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use acego_loaders::demo::alignment::CASES;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_acego-view"))
+        .args(args)
+        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+        .output()
+        .expect("run acego-view")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::remove_dir_all(&p).ok();
+    p
+}
+
+#[test]
+fn doctor_names_every_mistake_of_the_alignment_demo_and_writes_the_fixed_config() {
+    let dir = tmp("alignment");
+    let made = run(&["demo", "--alignment", "--out", dir.to_str().unwrap()]);
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let mixture = dir.join("mixture.toml");
+    let fixed = dir.join("fixed.toml");
+    let out = run(&[
+        "doctor",
+        "projection",
+        mixture.to_str().unwrap(),
+        "--all",
+        "--json",
+        "--write-config",
+        fixed.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a source needs a change: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sources = v["sources"].as_array().unwrap();
+    assert_eq!(sources.len(), CASES.len());
+    for (d, case) in sources.iter().zip(CASES) {
+        assert_eq!(d["source"], case.source);
+        let best = &d["candidates"][0];
+        let edits: Vec<&str> =
+            best["edits"].as_array().unwrap().iter().map(|e| e.as_str().unwrap()).collect();
+        match case.fix {
+            None => assert_eq!(best["change"], "no change", "{d}"),
+            Some(key) => assert!(
+                edits.iter().any(|e| e.starts_with(&format!("{key} ="))),
+                "{}: {edits:?}",
+                case.source
+            ),
+        }
+        assert!(d["candidates"].as_array().unwrap().len() > 1);
+        assert!(best["motion"].as_f64().unwrap() > 0.8, "the frames back the answer: {best}");
+    }
+    // The written config opens, and with it every source projects and the doctor is content.
+    let qc = run(&["qc", fixed.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&qc.stdout).unwrap();
+    for e in v["episodes"].as_array().unwrap() {
+        assert!(e["reasons"].as_array().unwrap().iter().all(|r| r["rule"] != "projection"), "{e}");
+    }
+    let again = run(&["doctor", "projection", fixed.to_str().unwrap(), "--all"]);
+    assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stdout));
+    // The dataset folders were not written to.
+    assert!(!dir.join("correct/mixture.toml").exists());
+}
+
+#[test]
+fn doctor_windows_passes_the_demo_and_refuses_outputs_inside_a_dataset() {
+    let out = run(&["doctor", "windows"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("every video window matches"));
+    let dir = tmp("alignment-inside");
+    assert!(run(&["demo", "--alignment", "--out", dir.to_str().unwrap()]).status.success());
+    let inside = dir.join("correct/meta/fixed.toml");
+    let refused = run(&[
+        "doctor",
+        "projection",
+        dir.join("mixture.toml").to_str().unwrap(),
+        "--all",
+        "--write-config",
+        inside.to_str().unwrap(),
+    ]);
+    assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
+    assert!(!inside.exists());
+}
