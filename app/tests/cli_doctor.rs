@@ -6,6 +6,9 @@ use std::process::{Command, Output};
 
 use acego_loaders::demo::alignment::CASES;
 
+mod common;
+use common::lerobot_python;
+
 fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_acego-view"))
         .args(args)
@@ -91,4 +94,28 @@ fn doctor_windows_passes_the_demo_and_refuses_outputs_inside_a_dataset() {
     ]);
     assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
     assert!(!inside.exists());
+}
+
+/// A hand-pose source with 640x480 AV1 video written by the LeRobot library, its video three
+/// steps behind the data: the doctor, decoding the AV1 frames, names the offset.
+#[test]
+fn doctor_finds_a_lagging_av1_video_written_by_lerobot() {
+    let Some(python) = lerobot_python() else { return };
+    let demo = tmp("doctor-demo");
+    assert!(run(&["demo", "--out", demo.to_str().unwrap()]).status.success());
+    let out = tmp("ego-av1-lag3");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/lerobot/video_source.py");
+    let made = Command::new(python)
+        .arg(script)
+        .arg(demo.join("ego_demo"))
+        .arg(&out)
+        .args(["2", "3"])
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let v = run(&["doctor", "projection", out.to_str().unwrap(), "--all", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+    let best = &v["sources"][0]["candidates"][0];
+    assert_eq!(best["edits"], serde_json::json!(["camera.frame_offset = 3"]), "{v}");
+    assert!(v["sources"][0]["frames_decoded"].as_u64().unwrap() > 100);
 }

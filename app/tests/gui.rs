@@ -572,3 +572,59 @@ fn a_deep_link_opens_a_compare_set_and_a_layout() {
     back.frame = None;
     assert_eq!(back, link);
 }
+
+/// The doctor tab on the alignment demo's OpenGL-as-OpenCV source: it diagnoses by itself,
+/// shows its best readings side by side on the frame, and Apply sets `camera.convention`
+/// through the session: the source's episodes project, and the reloaded episode shows it.
+#[test]
+fn the_doctor_tab_diagnoses_and_applies_a_fix() {
+    let mut files = acego_loaders::MemorySource::new();
+    for (path, bytes) in acego_loaders::demo::alignment::build().unwrap() {
+        files.insert(&path, bytes);
+    }
+    let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    let mut h = harness(GuiApp::with_session(Session::new(m, s)));
+    let source = 1;
+    assert_eq!(h.state().bench.session.as_ref().unwrap().source_name(source), "opengl_as_opencv");
+    select(&mut h, source, 0, 40);
+    h.state_mut().bench.show_view(View::Doctor);
+    for _ in 0..40 {
+        h.run();
+        if h.state().bench.doctor.diagnosis.is_some() {
+            break;
+        }
+    }
+    h.run();
+    let best = match &h.state().bench.doctor.diagnosis {
+        Some(Ok(d)) => d.best().unwrap().describe(),
+        other => panic!("no diagnosis: {other:?}"),
+    };
+    assert_eq!(best, "camera axes are opengl");
+    assert!(h.query_by_label_contains("camera axes are opengl").is_some());
+    common::snapshot(&mut h, "doctor_opengl_as_opencv");
+    let rejected = |h: &Harness<'_, GuiApp>| {
+        let s = h.state().bench.session.as_ref().unwrap();
+        s.episodes()
+            .iter()
+            .filter(|e| e.source == source && s.evaluation().rows[e.row].fired(Rule::Projection))
+            .count()
+    };
+    assert_eq!(rejected(&h), 2);
+    h.get_all_by_label("Apply").next().unwrap().click();
+    for _ in 0..40 {
+        h.run();
+        if h.state().bench.doctor.diagnosis.is_some() && h.state().bench.episode.is_some() {
+            break;
+        }
+    }
+    assert_eq!(rejected(&h), 0, "the fix went through the session");
+    let s = h.state().bench.session.as_ref().unwrap();
+    assert_eq!(s.config_edits(), ["opengl_as_opencv.camera.convention = \"opengl\""]);
+    assert!(h.query_by_label_contains("applied: opengl_as_opencv.camera.convention").is_some());
+    let after = match &h.state().bench.doctor.diagnosis {
+        Some(Ok(d)) => d.best().unwrap().describe(),
+        other => panic!("no diagnosis: {other:?}"),
+    };
+    assert_eq!(after, "no change");
+}

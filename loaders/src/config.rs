@@ -525,7 +525,7 @@ pub struct CameraConfig {
     /// Camera stream the trajectories are drawn on (default: the first camera feature).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub key: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "ConventionName::is_opencv")]
     pub convention: ConventionName,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fx: Option<f64>,
@@ -570,6 +570,10 @@ pub enum ConventionName {
 impl ConventionName {
     pub const ALL: [ConventionName; 3] =
         [ConventionName::Opencv, ConventionName::Opengl, ConventionName::Ros];
+
+    fn is_opencv(&self) -> bool {
+        *self == ConventionName::Opencv
+    }
 
     pub fn as_str(self) -> &'static str {
         match self {

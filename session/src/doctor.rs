@@ -21,10 +21,8 @@ use acego_core::camera::CameraModel;
 use acego_core::doctor::{Evidence, Grey, Tally, motion_agreement, motion_score};
 use acego_core::qc::Rule;
 use acego_core::rotation::{Axis, EulerConvention};
-use acego_loaders::columns::EpisodeColumns;
 use acego_loaders::config::{ConventionName, EulerConfig, LayoutName, PositionUnit, SourceConfig};
 use acego_loaders::frames::FrameReader;
-use acego_loaders::lerobot::EpisodeMeta;
 use acego_loaders::mixture::{LoadedEpisode, Source, convert_columns};
 
 use crate::Session;
@@ -168,40 +166,86 @@ impl Diagnosis {
     }
 }
 
-/// An episode read once: its columns, and frames by row as they are decoded.
+/// An episode read once, and its frames by row as they are decoded.
 struct Sampled {
-    meta: EpisodeMeta,
-    columns: EpisodeColumns,
+    loaded: LoadedEpisode,
     /// Sample steps `t` (motion between rows `t` and `t + gap`).
     steps: Vec<usize>,
+    /// Rows the offset search can ask for, and those decoded (grey).
+    wanted: Vec<usize>,
     frames: BTreeMap<usize, Grey>,
 }
 
 /// Projected pixel positions per step and arm under one reading (`None`: invalid).
 type Trail = Vec<[Option<(f64, f64)>; 2]>;
 
+/// Where the doctor's frames come from: the picture of `camera` at `row` of an episode of
+/// `source` (a copy of the source without frame offset, so rows are rows), `Ok(None)` while
+/// it is still being decoded (the browser's decoder answers later).
+pub type FrameSource<'a> = dyn FnMut(&Source, &LoadedEpisode, &str, usize) -> Result<Option<acego_loaders::frames::RgbImage>, String>
+    + 'a;
+
+/// A diagnosis under way: the episodes read, their frames arriving (all at once natively,
+/// over several UI frames in the browser), then [`DoctorJob::finish`] scores.
+pub struct DoctorJob {
+    source: usize,
+    positions: Vec<usize>,
+    sampled: Vec<Sampled>,
+    gap: usize,
+    /// The source without frame offset, for frames by row.
+    frame_source: Source,
+    camera: Option<String>,
+    notes: Vec<String>,
+}
+
+impl std::fmt::Debug for DoctorJob {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DoctorJob")
+            .field("source", &self.source)
+            .field("pending", &self.pending())
+            .finish_non_exhaustive()
+    }
+}
+
 impl Session {
-    /// Diagnose source `s`'s projection (see the module docs for the search and its bounds).
+    /// Diagnose source `s`'s projection (see the module docs for the search and its bounds),
+    /// decoding frames natively.
     pub fn doctor_projection(&self, s: usize) -> Result<Diagnosis, String> {
+        let mut job = self.doctor_job(s)?;
+        let mut reader = FrameReader::new();
+        job.fetch_frames(usize::MAX, &mut |source, ep, camera, row| {
+            reader.frame(source, ep, camera, row).map(|f| Some(f.image)).map_err(|e| e.to_string())
+        });
+        Ok(job.finish(self))
+    }
+
+    /// Start diagnosing source `s`: read its sampled episodes.
+    pub fn doctor_job(&self, s: usize) -> Result<DoctorJob, String> {
         let source = self.mixture().sources.get(s).ok_or_else(|| format!("no source {s}"))?;
         let name = &source.config.name;
         let ds = source.dataset.as_ref().map_err(|e| format!("source `{name}`: {e}"))?;
-        let layout = source.layout.as_ref().ok_or_else(|| format!("source `{name}` has no action layout"))?;
+        source.layout.as_ref().ok_or_else(|| format!("source `{name}` has no action layout"))?;
         let camera = source.camera.as_ref().ok_or_else(|| format!("source `{name}` has no camera model"))?;
         let mut notes = Vec::new();
         let n = ds.episodes.len();
         let k = EPISODES.min(n);
         let mut positions: Vec<usize> = (0..k).map(|i| i * (n - 1) / (k - 1).max(1)).collect();
         positions.dedup();
-        let fps = ds.fps();
-        let gap = ((fps / GAP_PER_S).round() as usize).max(1);
+        let gap = ((ds.fps() / GAP_PER_S).round() as usize).max(1);
+        let have_frames = !camera.key.is_empty() && ds.info.feature(&camera.key).is_some();
         let mut sampled = Vec::new();
         for &p in &positions {
             let meta = ds.episodes[p].clone();
             match ds.read_episode(p, None) {
                 Ok(columns) => {
                     let steps = sample_steps(columns.len, gap);
-                    sampled.push(Sampled { meta, columns, steps, frames: BTreeMap::new() });
+                    let wanted = if have_frames {
+                        wanted_rows(&steps, gap, camera.frame_offset, columns.len)
+                    } else {
+                        Vec::new()
+                    };
+                    let loaded = LoadedEpisode { meta, columns, actions: None, camera: None };
+                    sampled.push(Sampled { loaded, steps, wanted, frames: BTreeMap::new() });
                 }
                 Err(e) => notes.push(format!("episode {}: {e}", meta.episode_index)),
             }
@@ -209,16 +253,75 @@ impl Session {
         if sampled.is_empty() {
             return Err(format!("source `{name}`: none of its episodes could be read"));
         }
+        if !have_frames {
+            notes.push("no camera frames: ranked on the trajectories alone".into());
+        }
+        Ok(DoctorJob {
+            source: s,
+            positions,
+            sampled,
+            gap,
+            frame_source: frame_source(source),
+            camera: have_frames.then(|| camera.key.clone()),
+            notes,
+        })
+    }
+}
 
+impl DoctorJob {
+    /// Frames still to decode.
+    pub fn pending(&self) -> usize {
+        self.sampled.iter().map(|e| e.wanted.len() - e.frames.len()).sum()
+    }
+
+    /// Frames to decode in all.
+    pub fn wanted(&self) -> usize {
+        self.sampled.iter().map(|e| e.wanted.len()).sum()
+    }
+
+    /// Ask `frames` for up to `budget` missing frames; a frame that cannot be had drops the
+    /// episode's remaining ones (with a note), so the job always comes to an end.
+    pub fn fetch_frames(&mut self, budget: usize, frames: &mut FrameSource<'_>) {
+        let Some(camera) = self.camera.clone() else { return };
+        let mut asked = 0;
+        for ep in &mut self.sampled {
+            let missing: Vec<usize> =
+                ep.wanted.iter().copied().filter(|r| !ep.frames.contains_key(r)).collect();
+            for r in missing {
+                if asked >= budget {
+                    return;
+                }
+                asked += 1;
+                match frames(&self.frame_source, &ep.loaded, &camera, r) {
+                    Ok(Some(f)) => {
+                        ep.frames.insert(r, Grey::from_rgb(f.width as usize, f.height as usize, &f.rgb));
+                    }
+                    Ok(None) => return,
+                    Err(e) => {
+                        self.notes.push(format!("episode {}: {e}", ep.loaded.meta.episode_index));
+                        ep.wanted.retain(|w| ep.frames.contains_key(w));
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Score every reading on what has arrived (see the module docs).
+    pub fn finish(&self, session: &Session) -> Diagnosis {
+        let s = self.source;
+        let source = &session.mixture().sources[s];
+        let layout = source.layout.as_ref().map_or(LayoutName::HandPose, |l| l.name);
+        let sampled = &self.sampled;
         // Stage 1: every geometric reading, on the trajectories alone.
         let mut scored: Vec<(Vec<Fix>, SourceConfig, Tally, Vec<Trail>)> = Vec::new();
-        for fixes in geometric_fixes(source, layout.name, &sampled) {
+        for fixes in geometric_fixes(source, layout, sampled) {
             let mut config = source.config.clone();
             fixes.iter().for_each(|f| f.apply(&mut config));
-            let Some((tally, trails)) = evaluate(source, &config, &sampled) else { continue };
+            let Some((tally, trails)) = evaluate(source, &config, sampled) else { continue };
             scored.push((fixes, config, tally, trails));
         }
-        let evaluated_geometric = scored.len();
+        let mut evaluated = scored.len();
         let rank_of = |e: &Evidence, fixes: usize| e.score() - FIX_COST * fixes as f64;
         scored.sort_by(|a, b| {
             let (ea, eb) = (Evidence::of(&a.2, None), Evidence::of(&b.2, None));
@@ -226,21 +329,9 @@ impl Session {
         });
 
         // Stage 2: frame offsets for the best readings, judged by the image motion.
-        let offset0 = camera.frame_offset;
-        let frame_source = frame_source(source);
-        let mut reader = FrameReader::new();
-        let mut frames_decoded = 0;
-        let have_frames = !camera.key.is_empty() && ds.info.feature(&camera.key).is_some();
-        if have_frames {
-            for ep in &mut sampled {
-                frames_decoded +=
-                    decode_frames(&frame_source, &mut reader, &camera.key, ep, gap, offset0, &mut notes);
-            }
-        } else {
-            notes.push("no camera frames: ranked on the trajectories alone".into());
-        }
+        let offset0 = source.camera.as_ref().map_or(0, |c| c.frame_offset);
+        let have_frames = sampled.iter().any(|e| !e.frames.is_empty());
         let mut candidates = Vec::new();
-        let mut evaluated = evaluated_geometric;
         for (i, (fixes, config, tally, trails)) in scored.iter().enumerate() {
             let offsets: Vec<i32> = if have_frames && i < MOTION_CANDIDATES {
                 (-MAX_OFFSET..=MAX_OFFSET).collect()
@@ -249,7 +340,7 @@ impl Session {
             };
             for k in offsets {
                 let motion =
-                    have_frames.then(|| motion_of(&sampled, trails, gap, offset0 + k).unwrap_or(0.5));
+                    have_frames.then(|| motion_of(sampled, trails, self.gap, offset0 + k).unwrap_or(0.5));
                 let mut fixes = fixes.clone();
                 let mut config = config.clone();
                 if k != 0 {
@@ -267,18 +358,34 @@ impl Session {
         candidates.sort_by(|a, b| b.rank.total_cmp(&a.rank));
         candidates.truncate(LISTED);
 
-        let rows: Vec<usize> = self.episodes().iter().filter(|e| e.source == s).map(|e| e.row).collect();
-        let failing = rows.iter().filter(|&&r| self.evaluation().rows[r].fired(Rule::Projection)).count();
-        Ok(Diagnosis {
+        let rows: Vec<usize> = session.episodes().iter().filter(|e| e.source == s).map(|e| e.row).collect();
+        let failing = rows.iter().filter(|&&r| session.evaluation().rows[r].fired(Rule::Projection)).count();
+        Diagnosis {
             source: s,
-            episodes: positions,
+            episodes: self.positions.clone(),
             candidates,
             evaluated,
-            frames_decoded,
+            frames_decoded: sampled.iter().map(|e| e.frames.len()).sum(),
             projection_failing: failing as f64 / rows.len().max(1) as f64,
-            notes,
-        })
+            notes: self.notes.clone(),
+        }
     }
+}
+
+/// Every row the offset search can ask for around the sample steps.
+fn wanted_rows(steps: &[usize], gap: usize, offset0: i32, len: usize) -> Vec<usize> {
+    let mut rows = std::collections::BTreeSet::new();
+    for &t in steps {
+        for k in -MAX_OFFSET..=MAX_OFFSET {
+            for base in [t, t + gap] {
+                let r = base as i64 + i64::from(offset0 + k);
+                if (0..len as i64).contains(&r) {
+                    rows.insert(r as usize);
+                }
+            }
+        }
+    }
+    rows.into_iter().collect()
 }
 
 /// `SAMPLES` steps spread over an episode, leaving room for the offsets and the gap.
@@ -313,7 +420,8 @@ fn geometric_fixes(source: &Source, layout: LayoutName, sampled: &[Sampled]) -> 
     let unit = c.position_unit.unwrap_or_default();
     dims.push(PositionUnit::ALL.into_iter().filter(|u| *u != unit).map(Fix::Unit).collect());
     let mut scales = vec![0.5, 2.0];
-    if let Some(r) = decoded_scale(source, sampled).filter(|r| scales.iter().all(|s| (s - r).abs() > 1e-3)) {
+    let decoded = decoded_scale(source, sampled);
+    if let Some(r) = decoded.filter(|r| scales.iter().all(|s| (s - r).abs() > 1e-3)) {
         scales.push(r);
     }
     dims.push(scales.into_iter().map(Fix::ScaleIntrinsics).collect());
@@ -366,16 +474,15 @@ fn euler_alternatives(rpy: [f64; 3], configured: Option<&EulerConfig>) -> Vec<Fi
     out
 }
 
-/// Decoded image width over the width the intrinsics assume, when they differ.
+/// Decoded image width over the width the intrinsics assume, when they differ (from the
+/// first frame that arrived).
 fn decoded_scale(source: &Source, sampled: &[Sampled]) -> Option<f64> {
-    let camera = source.camera.as_ref()?;
-    let ep = sampled.first()?;
-    let (_, model) = convert_columns(source.layout.as_ref(), Some(camera), &ep.columns).ok()?;
+    let ep = sampled.iter().find(|e| !e.frames.is_empty())?;
+    let (_, model) =
+        convert_columns(source.layout.as_ref(), source.camera.as_ref(), &ep.loaded.columns).ok()?;
     let assumed = model?.intrinsics.width;
-    let loaded =
-        LoadedEpisode { meta: ep.meta.clone(), columns: ep.columns.clone(), actions: None, camera: None };
-    let frame = FrameReader::new().frame(&frame_source(source), &loaded, &camera.key, 0).ok()?;
-    let r = f64::from(frame.image.width) / assumed;
+    let width = ep.frames.values().next()?.width as f64;
+    let r = width / assumed;
     (assumed > 0.0 && (r - 1.0).abs() > 1e-3).then_some(r)
 }
 
@@ -395,7 +502,7 @@ fn evaluate(source: &Source, config: &SourceConfig, sampled: &[Sampled]) -> Opti
     let mut tally = Tally::default();
     let mut trails = Vec::new();
     for ep in sampled {
-        let (actions, model) = convert_columns(layout.as_ref(), camera.as_ref(), &ep.columns).ok()?;
+        let (actions, model) = convert_columns(layout.as_ref(), camera.as_ref(), &ep.loaded.columns).ok()?;
         let (actions, model) = (actions?, model?);
         trails.push(trail(&actions.actions, &model, &mut tally));
     }
@@ -412,44 +519,6 @@ fn trail(actions: &[UnifiedAction], model: &CameraModel, tally: &mut Tally) -> T
         }
     }
     out
-}
-
-/// Decode (grey) every frame the offset search can ask for; returns how many.
-fn decode_frames(
-    source: &Source,
-    reader: &mut FrameReader,
-    camera: &str,
-    ep: &mut Sampled,
-    gap: usize,
-    offset0: i32,
-    notes: &mut Vec<String>,
-) -> usize {
-    let mut rows = std::collections::BTreeSet::new();
-    for &t in &ep.steps {
-        for k in -MAX_OFFSET..=MAX_OFFSET {
-            for base in [t, t + gap] {
-                let r = base as i64 + i64::from(offset0 + k);
-                if (0..ep.columns.len as i64).contains(&r) {
-                    rows.insert(r as usize);
-                }
-            }
-        }
-    }
-    let loaded =
-        LoadedEpisode { meta: ep.meta.clone(), columns: ep.columns.clone(), actions: None, camera: None };
-    for r in rows {
-        match reader.frame(source, &loaded, camera, r) {
-            Ok(f) => {
-                ep.frames
-                    .insert(r, Grey::from_rgb(f.image.width as usize, f.image.height as usize, &f.image.rgb));
-            }
-            Err(e) => {
-                notes.push(format!("episode {}: {e}", ep.meta.episode_index));
-                break;
-            }
-        }
-    }
-    ep.frames.len()
 }
 
 /// Block-matching agreement of a reading's trails with the frames at `offset`.
@@ -541,5 +610,25 @@ impl Session {
                 what: table.detail(e.row, Rule::SyncWindow).unwrap_or_default().to_owned(),
             })
             .collect()
+    }
+}
+
+impl Session {
+    /// Where an episode of source `s` projects under another config of the source (a
+    /// doctor's candidate), per arm and step; `None` when that reading does not convert.
+    pub fn projections_under(
+        &self,
+        s: usize,
+        config: &SourceConfig,
+        loaded: &LoadedEpisode,
+    ) -> Option<[Vec<acego_core::camera::Projection>; 2]> {
+        let (layout, camera) = self.mixture().sources.get(s)?.resolve_config(config);
+        let (actions, model) = convert_columns(layout.as_ref(), camera.as_ref(), &loaded.columns).ok()?;
+        let (actions, model) = (actions?, model?);
+        Some(Arm::BOTH.map(|arm| {
+            let points: Vec<Option<Vector3<f64>>> =
+                actions.actions.iter().map(|a| a.active_position(arm)).collect();
+            model.project_trajectory(&points)
+        }))
     }
 }

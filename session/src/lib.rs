@@ -33,7 +33,7 @@ use acego_loaders::scan::{ScanOptions, scan};
 
 pub use calibration::{OverFlagging, RuleCalibration};
 pub use compare::{Alignment, MAX_COMPARED, Pace, RuleCell, RuleRow, VerdictDiff};
-pub use doctor::{Candidate, Diagnosis, Fix, WindowFinding};
+pub use doctor::{Candidate, Diagnosis, DoctorJob, Fix, FrameSource, WindowFinding};
 pub use document::{KeyEdit, SaveError, source_edits};
 pub use episode::{Episode, EpisodeRef};
 pub use export::{ExportRequest, Selected, UNIFIED_FEATURES};

@@ -20,10 +20,12 @@ pub enum View {
     CompareTrajectories,
     /// The compared episodes' QC verdicts rule by rule, and pairing suggestions.
     CompareDiff,
+    /// The projection doctor and the source's video-window findings.
+    Doctor,
 }
 
 impl View {
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::Camera,
         Self::Scene3d,
         Self::Heatmap,
@@ -33,6 +35,7 @@ impl View {
         Self::Compare,
         Self::CompareTrajectories,
         Self::CompareDiff,
+        Self::Doctor,
     ];
 
     /// The name in links.
@@ -47,6 +50,7 @@ impl View {
             Self::Compare => "compare",
             Self::CompareTrajectories => "compare-trajectories",
             Self::CompareDiff => "compare-diff",
+            Self::Doctor => "doctor",
         }
     }
 
@@ -62,6 +66,7 @@ impl View {
             Self::Compare => "compare: cameras",
             Self::CompareTrajectories => "compare: trajectories",
             Self::CompareDiff => "compare: verdicts",
+            Self::Doctor => "doctor",
         }
     }
 
@@ -100,8 +105,8 @@ impl Preset {
     pub fn default_tree(self) -> Tree<View> {
         use View::*;
         let (top, bottom, share): (&[View], &[View], f32) = match self {
-            Self::Robot => (&[Camera, Scene3d], &[Heatmap, Plots, Morphology, Coverage], 0.66),
-            Self::Human => (&[Camera, Heatmap], &[Plots, Coverage, Scene3d, Morphology], 0.66),
+            Self::Robot => (&[Camera, Scene3d], &[Heatmap, Plots, Morphology, Coverage, Doctor], 0.66),
+            Self::Human => (&[Camera, Heatmap], &[Plots, Coverage, Scene3d, Morphology, Doctor], 0.66),
             Self::Compare => (&[Compare], &[CompareTrajectories, CompareDiff], 0.55),
         };
         let mut tiles = Tiles::default();

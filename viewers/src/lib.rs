@@ -7,6 +7,7 @@ pub mod chunking_view;
 pub mod compare_view;
 pub mod coverage_view;
 pub mod deep_link;
+pub mod doctor_view;
 pub mod egui_raster;
 pub mod episode_list;
 pub mod episode_view;

@@ -6,6 +6,7 @@ use egui_tiles::{TileId, Tiles, UiResponse};
 use acego_session::{Episode, Session};
 
 use crate::compare_view::{self, CompareAction, CompareState};
+use crate::doctor_view::{self, DoctorAction, DoctorState};
 use crate::episode_view::{self, ImageView};
 use crate::layout::View;
 use crate::plots::PlotSelection;
@@ -29,6 +30,8 @@ pub struct Panes<'a> {
     /// Per pinned episode, its main camera's picture at the step the clock gives it.
     pub compare_textures: &'a [Option<egui::TextureHandle>],
     pub actions: Vec<CompareAction>,
+    pub doctor: &'a mut DoctorState,
+    pub doctor_action: Option<DoctorAction>,
 }
 
 impl std::fmt::Debug for Panes<'_> {
@@ -74,6 +77,13 @@ impl Panes<'_> {
                     }
                     None => morphology_view::show(ui, name, None),
                 }
+            }
+            View::Doctor => {
+                let main = ep.main_camera.as_ref();
+                let texture =
+                    self.cameras.iter().find(|(n, _)| Some(n) == main).and_then(|(_, t)| t.as_ref());
+                let action = doctor_view::show(ui, session, self.doctor, ep, self.frame, texture);
+                self.doctor_action = self.doctor_action.take().or(action);
             }
             View::Coverage | View::Compare | View::CompareTrajectories | View::CompareDiff => {}
         }

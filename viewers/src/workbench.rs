@@ -109,6 +109,7 @@ pub struct Workbench {
     /// The window's wgpu device (absent in tests without a window): the 3D view needs it.
     pub render_state: Option<egui_wgpu::RenderState>,
     scene: Option<ScenePanel>,
+    pub doctor: crate::doctor_view::DoctorState,
 }
 
 impl std::fmt::Debug for Workbench {
@@ -148,6 +149,7 @@ impl Default for Workbench {
             all_cameras: false,
             render_state: None,
             scene: None,
+            doctor: Default::default(),
         }
     }
 }
@@ -504,6 +506,9 @@ impl Workbench {
         let ctx = &root.ctx().clone();
         self.load_selected(platform);
         self.load_pinned(platform);
+        if crate::doctor_view::advance(&mut self.doctor, self.session.as_ref(), platform) {
+            ctx.request_repaint();
+        }
         self.shortcuts(ctx);
         if let Some(session) = &self.session
             && let Some(a) = review_panel::keys(
@@ -584,12 +589,38 @@ impl Workbench {
             compare: &mut self.compare,
             compare_textures: &compare_textures,
             actions: Vec::new(),
+            doctor: &mut self.doctor,
+            doctor_action: None,
         };
         let tree = self.layouts.tree_mut(preset);
         egui::CentralPanel::default().show(root, |ui| tree.ui(&mut panes, ui));
         let actions = std::mem::take(&mut panes.actions);
+        let doctor = panes.doctor_action.take();
         for a in actions {
             self.apply_compare(a);
+        }
+        if let Some(a) = doctor {
+            self.apply_doctor(a);
+        }
+    }
+
+    /// A doctor's change applied through the session: every verdict follows, and the shown
+    /// episodes are read again under the new config.
+    pub fn apply_doctor(&mut self, action: crate::doctor_view::DoctorAction) {
+        let Some(session) = self.session.as_mut() else { return };
+        let crate::doctor_view::DoctorAction::Apply { source, config } = action;
+        match session.apply_source_config(source, *config) {
+            Ok(keys) => {
+                self.doctor.request(source);
+                self.doctor.applied = Some(keys.join(", "));
+                self.episode = None;
+                self.frame_textures.clear();
+                self.heatmap_texture = None;
+                for p in &mut self.compare.pinned {
+                    p.episode = None;
+                }
+            }
+            Err(m) => self.error(format!("doctor: {m}")),
         }
     }
 

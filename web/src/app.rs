@@ -221,6 +221,16 @@ impl WebApp {
                 "episode_index": b.session.as_ref().map(|s| s.table().episode_index[p.reference.row]),
                 "step": step,
             })).collect::<Vec<_>>(),
+            "doctor": b.doctor.diagnosis.as_ref().map(|d| match d {
+                Ok(d) => serde_json::json!({
+                    "source": b.session.as_ref().map(|s| s.source_name(d.source)),
+                    "best": d.best().map(acego_session::Candidate::describe),
+                    "motion": d.best().and_then(|c| c.evidence.motion),
+                    "frames_decoded": d.frames_decoded,
+                }),
+                Err(e) => serde_json::json!({ "error": e }),
+            }),
+            "doctor_pending": b.doctor.job.as_ref().map(acego_session::DoctorJob::pending),
             "shown": self.browser.shown,
             "episodes": b.session.as_ref().map(|s| s.episodes().len()),
             "reviews": b.session.as_ref().map(|s| s.reviews().labelled()),

@@ -5,7 +5,7 @@
 //! answers `None` and the page repaints when it lands.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::rc::Rc;
 
 use acego_loaders::frames::RgbImage;
@@ -14,6 +14,11 @@ use wasm_bindgen::prelude::Closure;
 
 /// How many video files stay open (a v2.1 dataset has one file per episode and camera).
 const OPEN_FILES: usize = 8;
+/// Times waiting for a seek, per file: the view's playhead and one other reader's (the
+/// doctor's); older requests give way, so the playhead is chased, never queued behind.
+const QUEUED: usize = 2;
+/// Pictures kept per file after their seek, so two readers of one file each find theirs.
+const KEPT: usize = 4;
 
 /// Frames decoded per file, by URL; the least recently used files are closed.
 #[derive(Default)]
@@ -33,10 +38,24 @@ struct State {
     ready: bool,
     /// The time a seek is under way to.
     seeking: Option<f64>,
-    /// The time asked for last.
-    wanted: Option<f64>,
-    shown: Option<(f64, RgbImage)>,
+    /// Times asked for and not sought yet, oldest first (at most [`QUEUED`]).
+    wanted: VecDeque<f64>,
+    /// The last pictures grabbed, newest last (at most [`KEPT`]).
+    shown: VecDeque<(f64, RgbImage)>,
     error: Option<String>,
+}
+
+impl State {
+    /// Start the seek to the oldest wanted time, when none is under way.
+    fn next_seek(&mut self, element: &web_sys::HtmlVideoElement) {
+        if self.ready
+            && self.seeking.is_none()
+            && let Some(t) = self.wanted.pop_front()
+        {
+            self.seeking = Some(t);
+            element.set_current_time(t);
+        }
+    }
 }
 
 /// An element's event listener.
@@ -81,16 +100,17 @@ impl VideoFrames {
         if let Some(e) = &s.error {
             return Err(format!("{url}: {e}"));
         }
-        if let Some((t, image)) = &s.shown
-            && (t - time_s).abs() < 1e-6
-        {
+        let same = |t: &f64| (t - time_s).abs() < 1e-6;
+        if let Some((_, image)) = s.shown.iter().find(|(t, _)| same(t)) {
             return Ok(Some(image.clone()));
         }
-        s.wanted = Some(time_s);
-        if s.ready && s.seeking.is_none() {
-            s.seeking = Some(time_s);
-            player.element.set_current_time(time_s);
+        if !s.wanted.iter().any(same) && !s.seeking.as_ref().is_some_and(same) {
+            if s.wanted.len() >= QUEUED {
+                s.wanted.pop_front();
+            }
+            s.wanted.push_back(time_s);
         }
+        s.next_seek(&player.element);
         Ok(None)
     }
 }
@@ -108,10 +128,7 @@ impl Player {
             Closure::<dyn FnMut()>::new(move || {
                 let mut s = state.borrow_mut();
                 s.ready = true;
-                if let Some(t) = s.wanted {
-                    s.seeking = Some(t);
-                    element.set_current_time(t);
-                }
+                s.next_seek(&element);
                 ctx.request_repaint();
             })
         };
@@ -122,16 +139,16 @@ impl Player {
                 let mut s = state.borrow_mut();
                 let Some(t) = s.seeking.take() else { return };
                 match grab(&element, &canvas) {
-                    Ok(image) => s.shown = Some((t, image)),
+                    Ok(image) => {
+                        if s.shown.len() >= KEPT {
+                            s.shown.pop_front();
+                        }
+                        s.shown.push_back((t, image));
+                    }
                     Err(e) => s.error = Some(format!("cannot read the decoded frame: {e:?}")),
                 }
-                // The playhead moved on while this seek ran: chase it.
-                if let Some(w) = s.wanted
-                    && (w - t).abs() > 1e-6
-                {
-                    s.seeking = Some(w);
-                    element.set_current_time(w);
-                }
+                // Times asked for while this seek ran.
+                s.next_seek(&element);
                 ctx.request_repaint();
             })
         };

@@ -35,7 +35,12 @@ if (haveData) {
   fs.writeFileSync(path.join(mix, "mixture.toml"), ["v30", "v21"].map((v) =>
     `[[source]]\nname = "${v}"\nkind = "robot"\npath = "${v}"\n`).join("\n"));
 }
-const { server, stats, port } = await serve({ "/": dist, "/data/": haveData ? data : zips, "/zips/": zips, "/mix/": mix });
+// A hand-pose source with AV1 video three steps behind its data, written by the LeRobot
+// library (tests/lerobot/video_source.py; CI makes it): the doctor's frames come through the
+// browser's decoder.
+const doctorData = process.env.ACEGO_DOCTOR_DATA;
+if (!doctorData) console.log("skipping the doctor check: set ACEGO_DOCTOR_DATA to a lagging AV1 source");
+const { server, stats, port } = await serve({ "/": dist, "/data/": haveData ? data : zips, "/zips/": zips, "/mix/": mix, "/doctor/": doctorData || zips });
 const base = `http://127.0.0.1:${port}`;
 const FLAGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
   "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"];
@@ -318,6 +323,24 @@ try {
   let kept = null;
   for (let t0 = Date.now(); Date.now() - t0 < 60000 && !(kept && kept.episodes); await page.waitForTimeout(200)) kept = await state();
   check(kept && kept.layout === "compare", `the chosen layout is kept in the browser for the next visit (${kept && kept.layout})`);
+
+  // 8. The doctor tab on that source: it diagnoses by itself, decoding its frames with the
+  //    browser's AV1 decoder, and names the video's lag.
+  if (doctorData) {
+    const t1 = Date.now();
+    await page.goto(`${base}/index.html?url=doctor#episode=0&frame=40&view=doctor`);
+    let d = null;
+    for (; Date.now() - t1 < 240000; await page.waitForTimeout(300)) {
+      d = await state();
+      if (d && d.doctor) break;
+    }
+    const doc = d && d.doctor;
+    await page.screenshot({ path: path.join(outDir, "doctor.png") });
+    check(doc && doc.best === "video runs +3 steps off the data" && doc.motion > 0.8 && doc.frames_decoded > 100,
+      `the doctor names the video's +3 lag from frames the browser decoded (${JSON.stringify(doc)}, ${Date.now() - t1} ms)`);
+  } else if (process.env.ACEGO_STRICT) {
+    check(false, "ACEGO_DOCTOR_DATA is set in CI");
+  }
 } finally {
   fs.rmSync(zips, { recursive: true, force: true });
   fs.rmSync(mix, { recursive: true, force: true });

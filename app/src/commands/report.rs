@@ -337,7 +337,8 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         }
         sections += &episode_section(&mut off, &session, e, &rows[e.row], &mut frames, &mut files)?;
     }
-    files.add("index.html", index_html(&session, &rows, &sections).as_bytes())?;
+    let doctor = doctor_section(&mut off, &session, &mut frames, &mut files)?;
+    files.add("index.html", index_html(&session, &rows, &doctor, &sections).as_bytes())?;
     if let Some(path) = &args.sarif {
         acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;
     }
@@ -426,6 +427,133 @@ fn episode_section<'a>(
     Ok(html + "</section>\n")
 }
 
+/// The doctor: for each source the projection rule rejects episodes of, the best readings of
+/// its calibration, drawn on its first rejected episode (`doctor_SOURCE.png`); every video
+/// window off its metadata; all of it also as `doctor.json`.
+fn doctor_section<'a>(
+    off: &mut Offscreen<'a>,
+    session: &'a Session,
+    frames: &mut FrameReader,
+    files: &mut TreeWriter,
+) -> anyhow::Result<String> {
+    let mut html = String::new();
+    let mut diagnoses = Vec::new();
+    for s in crate::commands::doctor::chosen_sources(session, &[], false)? {
+        let name = session.source_name(s).to_owned();
+        let d = match session.doctor_projection(s) {
+            Ok(d) => d,
+            Err(e) => {
+                write!(html, "<p class=\"error\">{}</p>", esc(&e)).ok();
+                continue;
+            }
+        };
+        let current = &session.mixture().sources[s].config;
+        let answer = d.best().map_or_else(String::new, |c| {
+            if c.is_no_change() {
+                "no change (the episodes do not point to a calibration mistake)".into()
+            } else {
+                c.edits(current).join(", ")
+            }
+        });
+        write!(
+            html,
+            "<h3>{}: projection rejects {:.0}% of episodes</h3><p>best reading: <b>{}</b> — {}</p><table><tr><th>rank</th><th>in image</th><th>depth</th><th>smooth</th><th>motion</th><th>reading</th></tr>",
+            esc(&name),
+            100.0 * d.projection_failing,
+            esc(&d.best().map_or_else(String::new, acego_session::Candidate::describe)),
+            esc(&answer)
+        )
+        .ok();
+        for c in &d.candidates {
+            let e = &c.evidence;
+            write!(
+                html,
+                "<tr><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{}</td><td>{}</td></tr>",
+                c.rank,
+                e.in_image,
+                e.plausible_depth,
+                e.smooth,
+                e.motion.map_or("—".into(), |m| format!("{m:.3}")),
+                esc(&c.describe())
+            )
+            .ok();
+        }
+        html += "</table>";
+        let shown = session
+            .episodes()
+            .iter()
+            .copied()
+            .find(|e| e.source == s && session.evaluation().rows[e.row].fired(Rule::Projection));
+        if let Some(img) = shown.and_then(|e| doctor_png(off, session, &d, e, frames).ok()) {
+            let file = format!("doctor_{name}.png");
+            write!(html, "<img src=\"{}\" alt=\"doctor\">", esc(&file)).ok();
+            files.add(&file, &png(&img))?;
+        }
+        diagnoses.push(d.to_json(session));
+    }
+    if diagnoses.is_empty() {
+        html += "<p>The projection rule passes for every source: no calibration to diagnose.</p>";
+    }
+    let windows = session.window_findings();
+    if windows.is_empty() {
+        html += "<p>Every video window matches its metadata (<code>sync.window</code>).</p>";
+    } else {
+        html += "<table><tr><th>source</th><th>episode</th><th>frames off</th><th>found</th></tr>";
+        for f in &windows {
+            write!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td></tr>",
+                esc(session.source_name(f.episode.source)),
+                f.episode_index,
+                f.frames,
+                esc(&f.what)
+            )
+            .ok();
+        }
+        html += "</table>";
+    }
+    let json = serde_json::json!({
+        "projection": diagnoses,
+        "windows": windows.iter().map(|f| serde_json::json!({
+            "source": session.source_name(f.episode.source),
+            "episode_index": f.episode_index,
+            "frames": f.frames,
+            "found": f.what,
+        })).collect::<Vec<_>>(),
+    });
+    files.add("doctor.json", &serde_json::to_vec_pretty(&json)?)?;
+    Ok(html)
+}
+
+/// The GUI's doctor panel for one episode, with the diagnosis already made.
+fn doctor_png<'a>(
+    off: &mut Offscreen<'a>,
+    session: &'a Session,
+    d: &acego_session::Diagnosis,
+    e: EpisodeRef,
+    frames: &mut FrameReader,
+) -> Result<RgbaImage, String> {
+    let ep = session.load_episode(e).map_err(|e| e.to_string())?;
+    let step = ep.len() / 2;
+    let source = &session.mixture().sources[e.source];
+    let image = ep
+        .overlay_camera()
+        .and_then(|c| frames.frame(source, &ep.loaded, c, step).ok())
+        .map(|f| egui::ColorImage::from_rgb([f.image.width as usize, f.image.height as usize], &f.image.rgb));
+    let mut state = acego_viewers::doctor_view::DoctorState {
+        diagnosis: Some(Ok(d.clone())),
+        source: Some(d.source),
+        ..Default::default()
+    };
+    let mut texture: Option<Option<egui::TextureHandle>> = None;
+    off.render([1100.0, 420.0], move |ui| {
+        let t = texture.get_or_insert_with(|| {
+            image.clone().map(|i| ui.ctx().load_texture("doctor", i, egui::TextureOptions::LINEAR))
+        });
+        acego_viewers::doctor_view::show(ui, session, &mut state, &ep, step, t.as_ref());
+    })
+}
+
 /// What the reviewers said of an episode: the label in force, a conflict, each reviewer's
 /// label and note, the tags.
 fn review_html(row: &manifest::ManifestRow) -> String {
@@ -476,7 +604,7 @@ fn robot_imgs(session: &Session) -> String {
     out
 }
 
-fn index_html(session: &Session, rows: &[manifest::ManifestRow], sections: &str) -> String {
+fn index_html(session: &Session, rows: &[manifest::ManifestRow], doctor: &str, sections: &str) -> String {
     let mut cards = String::new();
     for (s, c) in session.counts().iter().enumerate() {
         let summary = &session.summary().sources[s];
@@ -545,6 +673,7 @@ section{{border-top:1px solid #333;margin-top:16px}}
 <h2>Time-aligned chunking</h2><img src="chunking.png" alt="batch keys">
 <h2>Verdicts</h2><img src="qc_counts.png" alt="verdict counts">
 {robots}
+<h2>Doctor</h2>{doctor}
 <h2>Episodes</h2><p>Click a column to sort.</p>{table}
 <h2>Flagged episodes and a sample of kept ones</h2>{sections}
 <script>
