@@ -589,8 +589,8 @@ fn the_doctor_tab_diagnoses_and_applies_a_fix() {
     assert_eq!(h.state().bench.session.as_ref().unwrap().source_name(source), "opengl_as_opencv");
     select(&mut h, source, 0, 40);
     h.state_mut().bench.show_view(View::Doctor);
-    for _ in 0..40 {
-        h.run();
+    for _ in 0..60 {
+        h.step();
         if h.state().bench.doctor.diagnosis.is_some() {
             break;
         }
@@ -601,7 +601,7 @@ fn the_doctor_tab_diagnoses_and_applies_a_fix() {
         other => panic!("no diagnosis: {other:?}"),
     };
     assert_eq!(best, "camera axes are opengl");
-    assert!(h.query_by_label_contains("camera axes are opengl").is_some());
+    assert!(h.query_all_by_label_contains("camera axes are opengl").count() >= 2, "the best tiles");
     common::snapshot(&mut h, "doctor_opengl_as_opencv");
     let rejected = |h: &Harness<'_, GuiApp>| {
         let s = h.state().bench.session.as_ref().unwrap();
@@ -612,8 +612,8 @@ fn the_doctor_tab_diagnoses_and_applies_a_fix() {
     };
     assert_eq!(rejected(&h), 2);
     h.get_all_by_label("Apply").next().unwrap().click();
-    for _ in 0..40 {
-        h.run();
+    for _ in 0..60 {
+        h.step();
         if h.state().bench.doctor.diagnosis.is_some() && h.state().bench.episode.is_some() {
             break;
         }

@@ -71,8 +71,8 @@ impl Fix {
     pub fn describe(&self) -> String {
         match self {
             Fix::Convention(c) => format!("camera axes are {}", c.as_str()),
-            Fix::InvertExtrinsic => "the extrinsic is T_s←cam (inverted)".into(),
-            Fix::SwapQuatOrder => "the extrinsic quaternion is in the other order (xyzw ↔ wxyz)".into(),
+            Fix::InvertExtrinsic => "the extrinsic is inverted (it maps camera to source)".into(),
+            Fix::SwapQuatOrder => "the extrinsic quaternion is in the other order (xyzw, wxyz)".into(),
             Fix::ExtrinsicEuler { axes, extrinsic } => {
                 format!("rpy is {} {axes}", if *extrinsic { "extrinsic" } else { "intrinsic" })
             }
@@ -81,7 +81,8 @@ impl Fix {
             Fix::CentrePrincipalPoint { cx, cy } => {
                 format!("principal point at the image centre ({cx}, {cy})")
             }
-            Fix::FrameOffset(k) => format!("video runs {k:+} steps off the data"),
+            Fix::FrameOffset(k) if *k > 0 => format!("video lags the data by {k} steps"),
+            Fix::FrameOffset(k) => format!("video leads the data by {} steps", -k),
         }
     }
 

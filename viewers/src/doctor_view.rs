@@ -83,6 +83,20 @@ pub fn show(
     frame: usize,
     texture: Option<&egui::TextureHandle>,
 ) -> Option<DoctorAction> {
+    egui::ScrollArea::vertical()
+        .auto_shrink([false, false])
+        .show(ui, |ui| panel(ui, session, state, ep, frame, texture))
+        .inner
+}
+
+fn panel(
+    ui: &mut egui::Ui,
+    session: &Session,
+    state: &mut DoctorState,
+    ep: &Episode,
+    frame: usize,
+    texture: Option<&egui::TextureHandle>,
+) -> Option<DoctorAction> {
     let s = ep.reference.source;
     let mut action = None;
     ui.horizontal(|ui| {

@@ -336,7 +336,7 @@ try {
     }
     const doc = d && d.doctor;
     await page.screenshot({ path: path.join(outDir, "doctor.png") });
-    check(doc && doc.best === "video runs +3 steps off the data" && doc.motion > 0.8 && doc.frames_decoded > 100,
+    check(doc && doc.best === "video lags the data by 3 steps" && doc.motion > 0.8 && doc.frames_decoded > 100,
       `the doctor names the video's +3 lag from frames the browser decoded (${JSON.stringify(doc)}, ${Date.now() - t1} ms)`);
   } else if (process.env.ACEGO_STRICT) {
     check(false, "ACEGO_DOCTOR_DATA is set in CI");

@@ -546,7 +546,7 @@ fn doctor_png<'a>(
         ..Default::default()
     };
     let mut texture: Option<Option<egui::TextureHandle>> = None;
-    off.render([1100.0, 420.0], move |ui| {
+    off.render([1100.0, 520.0], move |ui| {
         let t = texture.get_or_insert_with(|| {
             image.clone().map(|i| ui.ctx().load_texture("doctor", i, egui::TextureOptions::LINEAR))
         });
