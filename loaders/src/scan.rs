@@ -51,7 +51,9 @@ pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(u
         };
         let mut frames = FrameReader::new();
         let neighbours = window::Neighbours::of(&dataset.episodes);
-        let mut checks = WindowChecks::default();
+        // The window checks that read the video, natively (elsewhere the metadata's run alone).
+        #[cfg(feature = "native")]
+        let mut checks = window::FrameChecks::default();
         for pos in 0..count(source) {
             let meta = &dataset.episodes[pos];
             match source.load_episode(pos) {
@@ -67,8 +69,16 @@ pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(u
                     let cluster = task_cluster(source, &ep).unwrap_or(task);
                     let video = if options.video_sync {
                         video_sync(&mut frames, source, &ep).and_then(|sync| {
-                            let found = checks.run(&mut frames, source, pos, &ep, fps)?;
-                            Ok((sync, found))
+                            #[cfg(feature = "native")]
+                            let found = checks
+                                .run(&mut frames, source, pos, &ep, fps)
+                                .map_err(|e| format!("video window: {e}"));
+                            #[cfg(not(feature = "native"))]
+                            let found: Result<
+                                Vec<window::WindowFinding>,
+                                String,
+                            > = Ok(Vec::new());
+                            found.map(|found| (sync, found))
                         })
                     } else {
                         Ok((None, Vec::new()))
@@ -126,43 +136,6 @@ fn video_sync(frames: &mut FrameReader, source: &Source, ep: &LoadedEpisode) -> 
         }
     }
     Ok(worst)
-}
-
-/// The window checks that read the video (native only; elsewhere the metadata checks run alone).
-#[cfg(feature = "native")]
-#[derive(Debug, Default)]
-struct WindowChecks(window::FrameChecks);
-
-#[cfg(feature = "native")]
-impl WindowChecks {
-    fn run(
-        &mut self,
-        frames: &mut FrameReader,
-        source: &Source,
-        pos: usize,
-        ep: &LoadedEpisode,
-        fps: f64,
-    ) -> Result<Vec<window::WindowFinding>, String> {
-        self.0.run(frames, source, pos, ep, fps).map_err(|e| format!("video window: {e}"))
-    }
-}
-
-#[cfg(not(feature = "native"))]
-#[derive(Debug, Default)]
-struct WindowChecks;
-
-#[cfg(not(feature = "native"))]
-impl WindowChecks {
-    fn run(
-        &mut self,
-        _: &mut FrameReader,
-        _: &Source,
-        _: usize,
-        _: &LoadedEpisode,
-        _: f64,
-    ) -> Result<Vec<window::WindowFinding>, String> {
-        Ok(Vec::new())
-    }
 }
 
 #[cfg(not(feature = "native"))]

@@ -75,9 +75,11 @@ pub fn metadata_findings(
         };
         let span = (w.to_timestamp_s - w.from_timestamp_s) * fps;
         let rows = meta.length as f64;
-        if !((span - rows).abs() <= FRAME_SLACK) {
+        // A window that is not a number of frames at all counts as infinitely off.
+        let off = if span.is_finite() { (span - rows).abs() } else { f64::INFINITY };
+        if off > FRAME_SLACK {
             push(
-                (span - rows).abs(),
+                off,
                 format!(
                     "window {:.3}–{:.3} s spans {span:.1} frames but the episode has {} rows",
                     w.from_timestamp_s, w.to_timestamp_s, meta.length
