@@ -81,8 +81,10 @@ impl Fix {
             Fix::CentrePrincipalPoint { cx, cy } => {
                 format!("principal point at the image centre ({cx}, {cy})")
             }
-            Fix::FrameOffset(k) if *k > 0 => format!("video lags the data by {k} steps"),
-            Fix::FrameOffset(k) => format!("video leads the data by {} steps", -k),
+            Fix::FrameOffset(k) => {
+                let (how, n) = if *k > 0 { ("lags", *k) } else { ("leads", -k) };
+                format!("video {how} the data by {n} step{}", if n == 1 { "" } else { "s" })
+            }
         }
     }
 

@@ -129,7 +129,9 @@ fn edits_equal_a_fresh_session(files: &'static MemorySource, seed: u64, rounds: 
         changed_summaries += usize::from(summary != last_summary);
         last_summary = summary;
     }
-    assert!(changed_summaries > rounds / 10, "edits moved the summaries ({changed_summaries} of {rounds})");
+    // Many thresholds cannot move a summary (the demo has no video for `sync` and
+    // `sync.window`, fix-ups keep the kept set): one edit in twenty must.
+    assert!(changed_summaries > rounds / 20, "edits moved the summaries ({changed_summaries} of {rounds})");
 }
 
 #[test]

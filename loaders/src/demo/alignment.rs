@@ -19,7 +19,7 @@ pub struct Case {
     pub fix: Option<&'static str>,
 }
 
-pub const CASES: [Case; 8] = [
+pub const CASES: [Case; 10] = [
     Case { source: "correct", mistake: "none: files and config agree", fix: None },
     Case {
         source: "opengl_as_opencv",
@@ -52,13 +52,44 @@ pub const CASES: [Case; 8] = [
         mistake: "extrinsic quaternion written wxyz under quat_xyzw",
         fix: Some("extrinsic.quat_wxyz"),
     },
+    Case {
+        source: "rpy_intrinsic",
+        mistake: "extrinsic rpy given as intrinsic x-y-z angles, read as URDF's extrinsic ones",
+        fix: Some("extrinsic.euler.extrinsic"),
+    },
+    Case {
+        source: "principal_point_zero",
+        mistake: "principal point given as (0, 0) instead of the image centre",
+        fix: Some("camera.cx"),
+    },
 ];
+
+/// Whether a case is one of the robot sources (the others are human hand-pose sources).
+fn is_robot(source: &str) -> bool {
+    matches!(
+        source,
+        "intrinsics_2x"
+            | "extrinsic_inverted"
+            | "quat_wxyz_as_xyzw"
+            | "rpy_intrinsic"
+            | "principal_point_zero"
+    )
+}
+
+/// The rpy angles of the `rpy_intrinsic` source's extrinsic, as intrinsic x-y-z angles.
+const RPY: [f64; 3] = [-1.9, 0.3, 0.5];
 
 /// The robot's base frame seen from its head camera (an oblique view, so no reading of the
 /// extrinsic but the right one lands the trail).
 fn camera_from_base() -> CameraFromSource {
-    let rotation = EulerConvention::default().to_matrix([-1.9, 0.3, 0.5]);
+    let rotation = EulerConvention::default().to_matrix(RPY);
     CameraFromSource { rotation, translation: Vector3::new(0.1, 0.5, 0.9) }
+}
+
+/// The `rpy_intrinsic` source's base frame: the same angles composed intrinsically.
+fn camera_from_base_intrinsic() -> CameraFromSource {
+    let rotation = EulerConvention { extrinsic: false, ..EulerConvention::default() }.to_matrix(RPY);
+    CameraFromSource { rotation, ..camera_from_base() }
 }
 
 fn list(v: &[f64]) -> String {
@@ -84,6 +115,11 @@ pub fn build() -> Result<Vec<(String, Vec<u8>)>, String> {
         ("intrinsics_2x", robot_spec(robots, &truth)?.0),
         ("extrinsic_inverted", robot_spec(robots, &base)?.0),
         ("quat_wxyz_as_xyzw", robot_spec(robots, &base)?.0),
+        (
+            "rpy_intrinsic",
+            robot_spec(robots, &Variant { base: Some(camera_from_base_intrinsic()), ..truth })?.0,
+        ),
+        ("principal_point_zero", robot_spec(robots, &truth)?.0),
     ];
     let mut files = Vec::new();
     for (root, spec) in &specs {
@@ -108,35 +144,39 @@ fn mixture_toml(t: &CameraFromSource) -> String {
     let qi = quat_from_matrix(&inverse.rotation, QuatOrder::Xyzw);
     let k = robot::INTRINSICS;
     for c in CASES {
-        let human = !matches!(c.source, "intrinsics_2x" | "extrinsic_inverted" | "quat_wxyz_as_xyzw");
         out.push_str(&format!("\n[[source]]\nname = \"{0}\"\npath = \"{0}\"\n", c.source));
-        if human {
+        if !is_robot(c.source) {
             out.push_str(&format!(
                 "kind = \"human_video\"\nlayout = \"hand_pose\"\n[source.camera]\nkey = \"{HUMAN_CAMERA}\"\nintrinsics_column = \"action.hand_pose.camera\"\n"
             ));
             continue;
         }
         let s = if c.source == "intrinsics_2x" { 2.0 } else { 1.0 };
-        let layout = if c.source == "intrinsics_2x" { "eef_cam" } else { "eef_pose" };
+        let (cx, cy) = if c.source == "principal_point_zero" { (0.0, 0.0) } else { (k.cx * s, k.cy * s) };
+        let layout =
+            if matches!(c.source, "intrinsics_2x" | "principal_point_zero") { "eef_cam" } else { "eef_pose" };
         out.push_str(&format!(
-            "kind = \"robot\"\nlayout = \"{layout}\"\nrobot = \"acego_bimanual\"\n[source.camera]\nkey = \"{ROBOT_CAMERA}\"\nfx = {:?}\nfy = {:?}\ncx = {:?}\ncy = {:?}\n",
+            "kind = \"robot\"\nlayout = \"{layout}\"\nrobot = \"acego_bimanual\"\n[source.camera]\nkey = \"{ROBOT_CAMERA}\"\nfx = {:?}\nfy = {:?}\ncx = {cx:?}\ncy = {cy:?}\n",
             k.fx * s,
             k.fy * s,
-            k.cx * s,
-            k.cy * s
         ));
-        match c.source {
-            "extrinsic_inverted" => out.push_str(&format!(
+        let (quat, translation) = match c.source {
+            "extrinsic_inverted" => (qi.to_vec(), inverse.translation),
+            "quat_wxyz_as_xyzw" => (vec![q[3], q[0], q[1], q[2]], t.translation),
+            _ => (Vec::new(), t.translation),
+        };
+        if !quat.is_empty() {
+            out.push_str(&format!(
                 "[source.extrinsic]\nquat_xyzw = {}\ntranslation = {}\n",
-                list(&qi),
-                list(inverse.translation.as_slice())
-            )),
-            "quat_wxyz_as_xyzw" => out.push_str(&format!(
-                "[source.extrinsic]\nquat_xyzw = {}\ntranslation = {}\n",
-                list(&[q[3], q[0], q[1], q[2]]),
-                list(t.translation.as_slice())
-            )),
-            _ => {}
+                list(&quat),
+                list(translation.as_slice())
+            ));
+        } else if c.source == "rpy_intrinsic" {
+            out.push_str(&format!(
+                "[source.extrinsic]\nrpy = {}\ntranslation = {}\n",
+                list(&RPY),
+                list(translation.as_slice())
+            ));
         }
     }
     out.push_str(&format!(
