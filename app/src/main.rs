@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = cli::Cli::parse();
     if cli.command.is_some() {
         quiet_device_select();
@@ -33,6 +34,19 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         Some(cli::Command::ExportRrd(args)) => commands::export_rrd::run(&args),
         Some(cli::Command::Export(args)) => commands::export::run(&args),
         Some(cli::Command::Doctor(cmd)) => commands::doctor::run(&cmd),
+    }
+}
+
+/// Rust ignores SIGPIPE, so printing into a closed pipe (`acego-view doctor projection | head`)
+/// panics in `println!`; with the signal's default action the process ends quietly, as every
+/// Unix tool does.
+fn default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any other thread exists; SIG_DFL is a
+    // valid disposition for SIGPIPE.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

@@ -227,3 +227,22 @@ fn sync_window_names_every_broken_window_of_lerobot_datasets() {
         assert_eq!(serde_json::Value::Array(named), expected, "{case}");
     }
 }
+
+/// A reader that stops early (`acego-view qc | head -1`) ends the command quietly: no panic
+/// message about the closed pipe.
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_acego-view"))
+        .args(["doctor", "projection", "--all"])
+        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 1];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
