@@ -4,7 +4,7 @@
 
 use std::io::Read;
 use std::ops::Range;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use arrow_array::RecordBatch;
 use bytes::Bytes;
@@ -128,9 +128,43 @@ impl ChunkReader for SourceFile {
     }
 }
 
+/// Files whose parsed footer a [`FooterCache`] keeps.
+const FOOTERS_KEPT: usize = 4;
+
+/// Parquet footers parsed once per file and kept, the least recently used dropped past
+/// [`FOOTERS_KEPT`] files: a v3.0 data file holds thousands of episodes, each a row group,
+/// so its footer grows with them, and parsing it again for every episode made a scan
+/// quadratic in the episodes per file. Keyed by path within one byte source.
+#[derive(Debug, Clone, Default)]
+pub struct FooterCache(Arc<Mutex<Vec<(String, ArrowReaderMetadata)>>>);
+
+impl FooterCache {
+    fn get_or_load(&self, file: &SourceFile, path: &str) -> Result<ArrowReaderMetadata, ParquetError> {
+        let lock = || self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        {
+            let mut kept = lock();
+            if let Some(i) = kept.iter().position(|(p, _)| p == path) {
+                let entry = kept.remove(i);
+                let meta = entry.1.clone();
+                kept.push(entry);
+                return Ok(meta);
+            }
+        }
+        let meta = ArrowReaderMetadata::load(file, ArrowReaderOptions::default())?;
+        let mut kept = lock();
+        if kept.len() >= FOOTERS_KEPT {
+            kept.remove(0);
+        }
+        kept.push((path.to_owned(), meta.clone()));
+        Ok(meta)
+    }
+}
+
 /// Read the named top-level columns (all when `columns` is `None`; names not in the file are
-/// skipped) of rows `rows` (all when `None`), decoding only the row groups that overlap.
+/// skipped) of rows `rows` (all when `None`), decoding only the row groups that overlap; the
+/// footer comes from `footers` when it holds the file's.
 pub fn read_rows(
+    footers: &FooterCache,
     source: &Arc<dyn ByteSource>,
     path: &str,
     columns: Option<&[&str]>,
@@ -139,7 +173,7 @@ pub fn read_rows(
     let describe = source.describe(path);
     let bad = |e: ParquetError| LoadError::file(&describe, format!("not a readable parquet file: {e}"));
     let mut file = SourceFile::open(Arc::clone(source), path)?;
-    let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::default()).map_err(bad)?;
+    let meta = footers.get_or_load(&file, path).map_err(bad)?;
     let parquet_meta = meta.metadata().clone();
     let roots: Vec<usize> = match columns {
         Some(columns) => meta

@@ -100,12 +100,12 @@ fn episode_rows_are_identical_across_versions() {
 
 /// Counts the bytes read from parquet data files.
 #[derive(Debug)]
-struct Counting {
-    inner: LocalSource,
+struct Counting<S> {
+    inner: S,
     data_bytes: AtomicU64,
 }
 
-impl ByteSource for Counting {
+impl<S: ByteSource> ByteSource for Counting<S> {
     fn len(&self, path: &str) -> Result<u64, ByteError> {
         self.inner.len(path)
     }
@@ -232,4 +232,38 @@ fn lerobot_windows_are_frame_exact() {
         let expect = if name.ends_with("v30") { [None, Some(1)] } else { [None, None] };
         assert_eq!(neighbours.of_episode(camera, 0), expect, "{name}");
     }
+}
+
+/// Reading every episode of a v3.0 file that holds many (one row group each) reads the file
+/// about once: its footer, which grows with the episodes, is parsed once, not per episode.
+#[test]
+fn reading_every_episode_of_a_consolidated_file_reads_it_about_once() {
+    use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows, hand_pose_features};
+    const EPISODES: usize = 300;
+    let episodes = (0..EPISODES)
+        .map(|e| {
+            let mut rows = EpisodeRows { task: "pick up the cube".into(), length: 10, ..Default::default() };
+            for h in ["left", "right"] {
+                let joints: Vec<f32> = (0..10 * 63).map(|k| ((k + e) % 97) as f32 * 0.001).collect();
+                rows.floats.insert(format!("action.hand_pose.{h}.joints_cam"), joints);
+                rows.floats.insert(format!("action.hand_pose.{h}.presence"), vec![1.0; 10]);
+                rows.floats.insert(format!("action.hand_pose.{h}.visible"), vec![1.0; 10]);
+            }
+            rows
+        })
+        .collect();
+    let spec = DatasetSpec { fps: 30.0, robot_type: "test".into(), features: hand_pose_features(), episodes };
+    let mut files = MemorySource::new();
+    for (path, bytes) in spec.write().unwrap() {
+        files.insert(&path, bytes);
+    }
+    let file_len = files.len("data/chunk-000/file-000.parquet").unwrap();
+    let counting = Arc::new(Counting { inner: files, data_bytes: AtomicU64::new(0) });
+    let ds = Dataset::open(counting.clone(), "").unwrap();
+    assert_eq!(ds.episodes.len(), EPISODES);
+    for pos in 0..EPISODES {
+        assert_eq!(ds.read_episode(pos, None).unwrap().len, 10);
+    }
+    let read = counting.data_bytes.load(Ordering::Relaxed);
+    assert!(read < 2 * file_len, "read {read} bytes for a {file_len}-byte file");
 }

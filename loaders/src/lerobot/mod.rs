@@ -61,6 +61,8 @@ pub struct Dataset {
     /// Inconsistencies that do not stop the dataset from opening (e.g. `total_frames`
     /// disagreeing with the episode lengths), each naming the file and field.
     pub problems: Vec<LoadError>,
+    /// The data files' footers, parsed once (see [`parquet_io::FooterCache`]).
+    footers: parquet_io::FooterCache,
 }
 
 impl Dataset {
@@ -111,7 +113,15 @@ impl Dataset {
                 format!("says {} but the episode index lists {}", info.total_episodes, episodes.len()),
             ));
         }
-        Ok(Self { source, root: root.to_owned(), info, episodes, tasks, problems })
+        Ok(Self {
+            source,
+            root: root.to_owned(),
+            info,
+            episodes,
+            tasks,
+            problems,
+            footers: Default::default(),
+        })
     }
 
     pub fn source(&self) -> &Arc<dyn ByteSource> {
@@ -141,7 +151,7 @@ impl Dataset {
             CodebaseVersion::V3_0 => Some(ep.file_rows.clone()),
             _ => None,
         };
-        parquet_io::read_rows(&self.source, &ep.data_path, None, rows)
+        parquet_io::read_rows(&self.footers, &self.source, &ep.data_path, None, rows)
     }
 
     /// Read the rows of the episode at `position` (all columns, or the named ones), decoding
@@ -159,7 +169,7 @@ impl Dataset {
             CodebaseVersion::V3_0 => Some(ep.file_rows.clone()),
             _ => None,
         };
-        let batches = parquet_io::read_rows(&self.source, &ep.data_path, columns, rows)?;
+        let batches = parquet_io::read_rows(&self.footers, &self.source, &ep.data_path, columns, rows)?;
         let data = columns::from_batches(&batches).map_err(|(field, m)| LoadError::field(&file, field, m))?;
         if data.len != ep.length {
             return Err(LoadError::field(
@@ -243,7 +253,7 @@ fn read_tasks_jsonl(source: &dyn ByteSource, path: &str) -> Result<Vec<(usize, S
 /// `tasks.parquet`: not ordered by `task_index`; the text may sit in a pandas index column.
 fn read_tasks_parquet(source: &Arc<dyn ByteSource>, path: &str) -> Result<Vec<(usize, String)>, LoadError> {
     let file = source.describe(path);
-    let batches = parquet_io::read_rows(source, path, None, None)?;
+    let batches = parquet_io::read_rows(&Default::default(), source, path, None, None)?;
     let data = columns::from_batches(&batches).map_err(|(f, m)| LoadError::field(&file, f, m))?;
     let (index, _) = data
         .numeric("task_index")
@@ -420,7 +430,7 @@ fn read_episodes_v3(
     };
     for path in files {
         let file = source.describe(&path);
-        let batches = parquet_io::read_rows(source, &path, Some(&wanted_refs), None)?;
+        let batches = parquet_io::read_rows(&Default::default(), source, &path, Some(&wanted_refs), None)?;
         let data = columns::from_batches(&batches).map_err(|(f, m)| LoadError::field(&file, f, m))?;
         let ints = |name: &str| -> Result<Vec<usize>, LoadError> {
             let (v, _) =
