@@ -228,11 +228,10 @@ fn sync_window_names_every_broken_window_of_lerobot_datasets() {
     }
 }
 
-/// A reader that stops early (`acego-view qc | head -1`) ends the command quietly: no panic
-/// message about the closed pipe.
+/// A reader that is gone (`acego-view … | head -1` after its line) ends the command quietly:
+/// no panic message about the closed pipe. The pipe is closed before the command prints.
 #[test]
 fn a_closed_pipe_ends_quietly() {
-    use std::io::Read;
     let mut child = Command::new(env!("CARGO_BIN_EXE_acego-view"))
         .args(["doctor", "projection", "--all"])
         .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
@@ -240,8 +239,7 @@ fn a_closed_pipe_ends_quietly() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut first = [0u8; 1];
-    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
