@@ -89,8 +89,6 @@ pub struct Session {
     options: ScanOptions,
     /// Source-config changes since the last save, in words (`source.key = value`).
     config_edits: Vec<String>,
-    /// Bumped when a source's config changes: loaded episodes must be read again.
-    config_generation: u64,
 }
 
 /// Load the robot a source names, through the mixture's registry.
@@ -185,7 +183,6 @@ impl Session {
             generation: 0,
             options: ScanOptions::default(),
             config_edits: Vec::new(),
-            config_generation: 0,
             infos,
             mixture,
             table,
@@ -437,11 +434,6 @@ impl Session {
         &self.config_edits
     }
 
-    /// Changes with every source-config change: an [`Episode`] read before must be read again.
-    pub fn config_generation(&self) -> u64 {
-        self.config_generation
-    }
-
     /// Replace source `s`'s config (a doctor's fix, say): its layout and camera are resolved
     /// again, the mixture is rescanned as it was opened, and every verdict and summary
     /// follows; thresholds, their history and the reviews stay. The config text gets the
@@ -469,24 +461,20 @@ impl Session {
         mixture.sources[s] = mixture.sources[s].reconfigured(config);
         let table = scan(&mixture, &self.options, &mut |_, _| {});
         let mut next = Session::new(mixture, table);
-        next.reviews = Reviews::new(self.reviews.lines().to_vec(), &next.table, &next.names());
         next.state = self.state.clone();
         next.saved = self.saved.clone();
         next.undo = std::mem::take(&mut self.undo);
         next.redo = std::mem::take(&mut self.redo);
         next.options = self.options;
         next.generation = self.generation;
-        next.config_generation = self.config_generation + 1;
         let shown: Vec<String> = edits.iter().map(|e| format!("{}.{}", before.name, e.display())).collect();
         next.config_edits = std::mem::take(&mut self.config_edits);
         next.config_edits.extend(shown.iter().cloned());
+        let reviews = self.reviews.lines().to_vec();
         *self = next;
         self.rederive();
+        self.set_reviews(reviews);
         Ok(shown)
-    }
-
-    fn names(&self) -> Vec<String> {
-        self.mixture.sources.iter().map(|s| s.config.name.clone()).collect()
     }
 
     /// Read an episode and derive it under the thresholds in force.
