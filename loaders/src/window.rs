@@ -175,9 +175,10 @@ const THUMB: (usize, usize) = (16, 12);
 const REPEAT_MAD: f64 = 0.5;
 
 impl Thumb {
-    /// Box-filter an RGB8 frame down to [`THUMB`] grey levels.
+    /// Box-filter an RGB8 frame, as the doctor's grey levels, down to [`THUMB`].
     pub fn of(width: u32, height: u32, rgb: &[u8]) -> Self {
         let (w, h) = (width as usize, height as usize);
+        let grey = acego_core::doctor::Grey::from_rgb(w, h, rgb);
         let (tw, th) = THUMB;
         let mut out = Vec::with_capacity(tw * th);
         for ty in 0..th {
@@ -187,8 +188,7 @@ impl Thumb {
                 let (mut sum, mut n) = (0u64, 0u64);
                 for y in y0..y1 {
                     for x in x0..x1 {
-                        let p = &rgb[(y * w + x) * 3..(y * w + x) * 3 + 3];
-                        sum += (u64::from(p[0]) * 299 + u64::from(p[1]) * 587 + u64::from(p[2]) * 114) / 1000;
+                        sum += u64::from(grey.pixels.get(y * w + x).copied().unwrap_or(0));
                         n += 1;
                     }
                 }

@@ -599,6 +599,18 @@ pub struct WindowFinding {
     pub what: String,
 }
 
+impl WindowFinding {
+    /// The finding as the CLI's `--json` and the report's `doctor.json` publish it.
+    pub fn to_json(&self, session: &Session) -> serde_json::Value {
+        serde_json::json!({
+            "source": session.source_name(self.episode.source),
+            "episode_index": self.episode_index,
+            "frames": self.frames,
+            "found": self.what,
+        })
+    }
+}
+
 impl Session {
     /// The episodes `sync.window` fires on, in table order, with what it found.
     pub fn window_findings(&self) -> Vec<WindowFinding> {

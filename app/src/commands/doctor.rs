@@ -125,17 +125,7 @@ fn windows(args: &DoctorWindowsArgs) -> anyhow::Result<ExitCode> {
     let session = open(args.path.as_deref())?;
     let found = session.window_findings();
     if args.json {
-        let list: Vec<serde_json::Value> = found
-            .iter()
-            .map(|f| {
-                serde_json::json!({
-                    "source": session.source_name(f.episode.source),
-                    "episode_index": f.episode_index,
-                    "frames": f.frames,
-                    "found": f.what,
-                })
-            })
-            .collect();
+        let list: Vec<serde_json::Value> = found.iter().map(|f| f.to_json(&session)).collect();
         println!("{}", serde_json::json!({ "windows": list }));
     } else if found.is_empty() {
         println!("every video window matches its metadata");

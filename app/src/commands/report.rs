@@ -514,12 +514,7 @@ fn doctor_section<'a>(
     }
     let json = serde_json::json!({
         "projection": diagnoses,
-        "windows": windows.iter().map(|f| serde_json::json!({
-            "source": session.source_name(f.episode.source),
-            "episode_index": f.episode_index,
-            "frames": f.frames,
-            "found": f.what,
-        })).collect::<Vec<_>>(),
+        "windows": windows.iter().map(|f| f.to_json(session)).collect::<Vec<_>>(),
     });
     files.add("doctor.json", &serde_json::to_vec_pretty(&json)?)?;
     Ok(html)
