@@ -619,6 +619,7 @@ fn the_doctor_tab_diagnoses_and_applies_a_fix() {
         }
     }
     assert_eq!(rejected(&h), 0, "the fix went through the session");
+    assert_eq!(h.state().bench.playback.frame, 40, "the episode comes back at the step shown");
     let s = h.state().bench.session.as_ref().unwrap();
     assert_eq!(s.config_edits(), ["opengl_as_opencv.camera.convention = \"opengl\""]);
     assert!(h.query_by_label_contains("applied: opengl_as_opencv.camera.convention").is_some());

@@ -613,9 +613,8 @@ impl Workbench {
             Ok(keys) => {
                 self.doctor.request(source);
                 self.doctor.applied = Some(keys.join(", "));
-                self.episode = None;
-                self.frame_textures.clear();
-                self.heatmap_texture = None;
+                // Read again at the step shown (not the one it was first opened at).
+                self.reset_episode_view(self.playback.frame);
                 for p in &mut self.compare.pinned {
                     p.episode = None;
                 }
