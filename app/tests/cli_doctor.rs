@@ -2,20 +2,14 @@
 //! config written beside it and passing `projection`; the window check's exit status.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 
 use acego_loaders::demo::alignment::CASES;
 
 mod common;
 use common::lerobot_python;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_acego-view"))
-        .args(args)
-        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
-        .output()
-        .expect("run acego-view")
-}
+use common::acego as run;
 
 fn tmp(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -16,13 +16,7 @@ use acego_loaders::scan::ScanOptions;
 use acego_session::Session;
 use serde_json::Value;
 
-fn acego(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_acego-view"))
-        .args(args)
-        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
-        .output()
-        .expect("run acego-view")
-}
+use common::acego;
 
 fn tmp(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);

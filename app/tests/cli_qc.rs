@@ -5,13 +5,7 @@ use std::process::{Command, Output};
 mod common;
 
 fn qc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_acego-view"))
-        .arg("qc")
-        .args(args)
-        // The demo is generated once per target dir, not in the user's cache.
-        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
-        .output()
-        .expect("run acego-view")
+    common::acego(&[&["qc"], args].concat())
 }
 
 #[test]

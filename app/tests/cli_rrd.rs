@@ -10,13 +10,7 @@ use std::process::Command;
 
 use re_sdk::log::{Chunk, LogMsg};
 
-fn acego(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_acego-view"))
-        .args(args)
-        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
-        .output()
-        .unwrap()
-}
+use common::acego;
 
 /// Every chunk of the file.
 fn chunks(path: &Path) -> Vec<Chunk> {

@@ -39,6 +39,15 @@ pub fn file_count(dir: &Path) -> usize {
 
 pub use acego_testkit::skip;
 
+/// Run the built binary, the demo cached per target dir (not in the user's cache).
+pub fn acego(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_acego-view"))
+        .args(args)
+        .env("ACEGO_VIEW_CACHE", concat!(env!("CARGO_TARGET_TMPDIR"), "/acego-cache"))
+        .output()
+        .expect("run acego-view")
+}
+
 /// A dataset of `../shared/data/lerobot`, or `None` when absent (a failure under ACEGO_STRICT).
 pub fn shared(name: &str) -> Option<std::path::PathBuf> {
     acego_testkit::shared_dataset(name)
