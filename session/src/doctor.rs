@@ -144,6 +144,11 @@ impl Candidate {
         }
         self.fixes.iter().map(Fix::describe).collect::<Vec<_>>().join("; ")
     }
+
+    /// The config keys this candidate changes against `current`, in words.
+    pub fn edits(&self, current: &SourceConfig) -> Vec<String> {
+        crate::document::source_edits(current, &self.config).iter().map(crate::KeyEdit::display).collect()
+    }
 }
 
 /// The doctor's answer for one source.
@@ -543,13 +548,6 @@ fn motion_of(sampled: &[Sampled], trails: &[Trail], gap: usize, offset: i32) -> 
         }
     }
     motion_score(&agreements)
-}
-
-impl Candidate {
-    /// The config keys this candidate changes against `current`, in words.
-    pub fn edits(&self, current: &SourceConfig) -> Vec<String> {
-        crate::document::source_edits(current, &self.config).iter().map(crate::KeyEdit::display).collect()
-    }
 }
 
 impl Diagnosis {
