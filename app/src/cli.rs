@@ -37,6 +37,9 @@ pub enum Command {
     /// Write the selected episodes as new LeRobot datasets (no video re-encode), optionally
     /// with the unified action, its mask and its weights as columns.
     Export(ExportArgs),
+    /// Scan a mixture into its statistics table (Parquet), which `qc`, `report` and the GUI
+    /// then open with it, rescanning only episodes whose files changed.
+    Scan(ScanArgs),
     /// Find why trajectories do not land (calibration search) and check video windows.
     #[command(subcommand)]
     Doctor(DoctorCommand),
@@ -149,6 +152,40 @@ pub struct ReportArgs {
     /// Who draws the pictures: the GPU (wgpu), the CPU, or the GPU when an adapter exists.
     #[arg(long, value_enum, default_value_t)]
     pub renderer: crate::render::RendererChoice,
+    #[command(flatten)]
+    pub stats: StatsArgs,
+}
+
+/// The statistics table a command opens the mixture with.
+#[derive(Debug, Clone, Default, Args)]
+pub struct StatsArgs {
+    /// The table's folder (default: NAME.acego-stats beside PATH, used when it is there).
+    #[arg(long, value_name = "DIR")]
+    pub stats: Option<PathBuf>,
+    /// Scan every episode: no statistics table.
+    #[arg(long, conflicts_with = "stats")]
+    pub no_stats: bool,
+    /// Scan threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+#[derive(Debug, Args)]
+pub struct ScanArgs {
+    /// LeRobot folder or mixture TOML (default: the built-in demo).
+    pub path: Option<PathBuf>,
+    /// The table's folder (default: NAME.acego-stats beside PATH); never inside a dataset.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Rescan every episode, even those the table already holds.
+    #[arg(long)]
+    pub full: bool,
+    /// Skip the video checks (`sync`, `sync.window`): no video is opened.
+    #[arg(long)]
+    pub no_video: bool,
+    /// Scan threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -171,6 +208,8 @@ pub struct QcArgs {
     /// best (and rules that reject too much of a source).
     #[arg(long)]
     pub calibrate: bool,
+    #[command(flatten)]
+    pub stats: StatsArgs,
 }
 
 #[derive(Debug, Args)]

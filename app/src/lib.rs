@@ -8,3 +8,4 @@ pub mod open;
 pub mod progress;
 pub mod render;
 pub mod reviews;
+pub mod stats;

@@ -33,6 +33,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         Some(cli::Command::Report(args)) => commands::report::run(&args),
         Some(cli::Command::ExportRrd(args)) => commands::export_rrd::run(&args),
         Some(cli::Command::Export(args)) => commands::export::run(&args),
+        Some(cli::Command::Scan(args)) => commands::scan::run(&args),
         Some(cli::Command::Doctor(cmd)) => commands::doctor::run(&cmd),
     }
 }

@@ -90,8 +90,10 @@ fn spike_fraction_and_sigma() {
     assert!(fired(&table, &at(3.0, 0.0499), Rule::Spike)[0]);
     assert!(!fired(&table, &at(z + 1e-4, 0.0), Rule::Spike)[0], "κ above the spikes' z");
     assert!(fired(&table, &at(z - 1e-4, 0.0), Rule::Spike)[0]);
-    // κ below the ordinary steps' z: every step counts, beyond the kept top (cap) — still exact.
-    assert!(fired(&table, &at(-1.0, 0.4), Rule::Spike)[0]);
+    // κ below the ordinary steps' z: every step counts; k = ⌊0.3·100⌋ + 1 = 31 is within the
+    // kept top, so still exact.
+    assert!(fired(&table, &at(-1.0, 0.3), Rule::Spike)[0]);
+    assert!(!table.spike_inexact(0, -1.0, 0.3));
 }
 
 #[test]

@@ -27,6 +27,13 @@ pub enum ByteError {
     Pending { path: String },
 }
 
+/// A file's size and, where known, its modification time (ns since the Unix epoch).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FileStamp {
+    pub len: u64,
+    pub modified_ns: Option<i128>,
+}
+
 /// Read-only access to a tree of files.
 pub trait ByteSource: Send + Sync + std::fmt::Debug {
     /// Size of a file in bytes.
@@ -54,6 +61,13 @@ pub trait ByteSource: Send + Sync + std::fmt::Debug {
     /// A human-readable location of a path, for error messages (e.g. the full local path).
     fn describe(&self, path: &str) -> String {
         path.to_owned()
+    }
+
+    /// What identifies this version of a file without reading it: its size, and its
+    /// modification time where the source knows one (a statistics table's per-episode
+    /// fingerprint is made of these). Sources without times give the size alone.
+    fn stamp(&self, path: &str) -> Result<FileStamp, ByteError> {
+        Ok(FileStamp { len: self.len(path)?, modified_ns: None })
     }
 
     /// The tree at an absolute location a config names (`path = "/data/ego"`), for sources
@@ -243,6 +257,17 @@ mod local {
             } else {
                 Err(ByteError::NotRegular { path: self.describe(path) })
             }
+        }
+
+        fn stamp(&self, path: &str) -> Result<super::FileStamp, ByteError> {
+            let len = self.len(path)?;
+            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
+            let modified_ns = meta
+                .modified()
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map(|d| d.as_nanos() as i128);
+            Ok(super::FileStamp { len, modified_ns })
         }
 
         fn read_range(&self, path: &str, range: Range<u64>) -> Result<Vec<u8>, ByteError> {

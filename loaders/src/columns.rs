@@ -82,8 +82,8 @@ impl EpisodeColumns {
     /// A digest of the episode's content: every numeric value (by its bits), every text and
     /// the size of every image, in column order. Labels made on other content do not match.
     pub fn fingerprint(&self) -> u64 {
-        let mut h: u64 = 0xCBF2_9CE4_8422_2325 ^ self.len as u64;
-        let mut mix = |w: u64| h = (h ^ w).wrapping_mul(0x0000_0100_0000_01B3).rotate_left(29) ^ (w >> 17);
+        let mut d = crate::digest::Digest::with_seed(self.len as u64);
+        let mut mix = |w: u64| d.u64(w);
         for (name, c) in &self.columns {
             name.bytes().for_each(|b| mix(u64::from(b)));
             match c {
@@ -102,7 +102,7 @@ impl EpisodeColumns {
                 }
             }
         }
-        h
+        d.finish()
     }
 
     pub fn get(&self, name: &str) -> Option<&Column> {

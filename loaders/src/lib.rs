@@ -10,6 +10,7 @@ pub mod bytes_source;
 pub mod columns;
 pub mod config;
 pub mod demo;
+mod digest;
 pub mod error;
 pub mod frames;
 pub mod guard;
@@ -24,6 +25,7 @@ mod parquet_io;
 pub mod review;
 pub mod robot;
 pub mod scan;
+pub mod stats_file;
 #[cfg(feature = "native")]
 pub mod video;
 pub mod window;

@@ -1,119 +1,395 @@
 //! The QC scan: every episode of a mixture read once, through the loaders, into the
 //! per-episode statistics of [`acego_core::qc`] — everything the rules and the live
 //! summaries need, bounded in size per episode.
+//!
+//! Episodes are scanned in blocks of consecutive positions, natively on a work-stealing
+//! pool; at most two blocks per thread are in flight, and rows join the table in mixture
+//! order, so the table is the same for any number of threads. With a previous statistics
+//! table, episodes whose files did not change are taken from it without reading their data.
+
+use std::collections::HashMap;
+use std::ops::Range;
 
 use acego_core::qc::{EpisodeInput, EpisodeStats, StatsTable};
 
+use crate::bytes_source::FileStamp;
 use crate::columns::Column;
 use crate::config::SourceKind;
 use crate::frames::FrameReader;
+use crate::lerobot::{Dataset, EpisodeMeta};
 use crate::mixture::{LoadedEpisode, Mixture, Source};
+use crate::stats_file::StoredStats;
 use crate::window;
 
 /// Options of a scan.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ScanOptions {
     /// Read video presentation times for the `sync` rule (native only; costs a demux).
     pub video_sync: bool,
     /// Scan at most this many episodes per source.
     pub max_episodes: Option<usize>,
+    /// Worker threads (native); `None`: one per core.
+    pub threads: Option<usize>,
+    /// Consecutive episodes one worker takes at a time.
+    pub block_episodes: usize,
 }
 
 impl Default for ScanOptions {
     fn default() -> Self {
-        Self { video_sync: true, max_episodes: None }
+        Self { video_sync: true, max_episodes: None, threads: None, block_episodes: 16 }
     }
 }
 
-/// Scan every episode; `progress(done, total)` is called after each one.
+/// One episode's row before it joins a table; the task is text because task ids are the
+/// table's own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScannedRow {
+    pub episode_index: u32,
+    /// `task` and `task_cluster` are set when the row joins a table.
+    pub stats: EpisodeStats,
+    /// The narration; `None` for an unreadable episode (task id 0).
+    pub task: Option<String>,
+    /// c_task read from the source's `task_cluster_column`; `None`: the task's id.
+    pub cluster: Option<u32>,
+    /// Why the episode could not be read.
+    pub error: Option<String>,
+    /// What the window check found (`sync.window`).
+    pub window_text: Option<String>,
+}
+
+impl ScannedRow {
+    fn unreadable(fps: f64, episode_index: usize, length: usize, is_human: bool, error: String) -> Self {
+        Self {
+            episode_index: episode_index as u32,
+            stats: EpisodeStats::unreadable(fps, length as u32, is_human),
+            task: None,
+            cluster: None,
+            error: Some(error),
+            window_text: None,
+        }
+    }
+
+    /// Append the row to `table` as a row of source `source`.
+    pub fn push_into(self, table: &mut StatsTable, source: u16) {
+        let mut stats = self.stats;
+        if let Some(task) = &self.task {
+            stats.task = table.task_id(task);
+            stats.task_cluster = self.cluster.unwrap_or(stats.task);
+        }
+        table.push(source, self.episode_index, &stats);
+        let row = table.len() - 1;
+        if let Some(error) = self.error {
+            table.set_unreadable(row, error);
+        }
+        if let Some(text) = self.window_text {
+            table.window_findings.insert(row as u32, text);
+        }
+    }
+}
+
+/// A scanned mixture: its table and, per row, the fingerprint of the episode's files.
+#[derive(Debug, Clone, Default)]
+pub struct Scanned {
+    pub table: StatsTable,
+    /// Per row: [`episode_stamp`] (0 for a source that did not open).
+    pub stamps: Vec<u64>,
+    /// Rows taken from the previous table without reading their data.
+    pub reused: usize,
+}
+
+/// Scan every episode; `progress(done, total)` is called as episodes finish.
 pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(usize, usize)) -> StatsTable {
-    let mut table = StatsTable::default();
-    let count = |s: &Source| {
-        let n = s.dataset.as_ref().map_or(1, |d| d.episodes.len());
-        options.max_episodes.map_or(n, |m| n.min(m))
-    };
-    let total: usize = mixture.sources.iter().map(count).sum();
-    let mut done = 0;
+    run(mixture, options, None, false, progress).table
+}
+
+/// Scan the episodes `previous` does not already hold for their current files, and take the
+/// rest from it; every row gets its file fingerprint.
+pub fn scan_incremental(
+    mixture: &Mixture,
+    options: &ScanOptions,
+    previous: Option<&StoredStats>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Scanned {
+    run(mixture, options, previous, true, progress)
+}
+
+/// Episodes of a source the scan covers.
+pub fn episode_count(source: &Source, options: &ScanOptions) -> usize {
+    let n = source.dataset.as_ref().map_or(1, |d| d.episodes.len());
+    options.max_episodes.map_or(n, |m| n.min(m))
+}
+
+/// A digest of what an episode's statistics are made from, without reading its rows: its
+/// index entry (length, rows, task, video windows) and the sizes and modification times of
+/// its data and video files; `stamps` caches those per path (many episodes share a file).
+pub fn episode_stamp(
+    dataset: &Dataset,
+    meta: &EpisodeMeta,
+    stamps: &mut HashMap<String, Option<FileStamp>>,
+) -> u64 {
+    let mut h = crate::digest::Digest::new();
+    for w in [meta.episode_index, meta.length, meta.file_rows.start, meta.file_rows.end] {
+        h.u64(w as u64);
+    }
+    meta.tasks.iter().for_each(|t| h.text(t));
+    for (camera, w) in &meta.videos {
+        h.text(camera);
+        h.u64(w.from_timestamp_s.to_bits());
+        h.u64(w.to_timestamp_s.to_bits());
+    }
+    let files = std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path));
+    for path in files {
+        let stamp = *stamps.entry(path.clone()).or_insert_with(|| dataset.source().stamp(path).ok());
+        h.text(path);
+        match stamp {
+            Some(FileStamp { len, modified_ns }) => {
+                h.u64(len);
+                let t = modified_ns.unwrap_or(-1);
+                h.u64(t as u64);
+                h.u64((t >> 64) as u64);
+            }
+            None => h.u64(u64::MAX),
+        }
+    }
+    h.finish()
+}
+
+/// What the scan does, in mixture order.
+enum Part {
+    /// A row known without scanning (a source that did not open, a reused row).
+    Ready { source: u16, row: Box<ScannedRow>, stamp: u64, reused: bool },
+    /// Consecutive positions of a source to scan.
+    Block { source: usize, positions: Range<usize>, stamps: Vec<u64> },
+}
+
+fn plan(mixture: &Mixture, options: &ScanOptions, previous: Option<&StoredStats>, stamp: bool) -> Vec<Part> {
+    let mut parts = Vec::new();
+    let block = options.block_episodes.max(1);
     for (si, source) in mixture.sources.iter().enumerate() {
-        let si16 = si as u16;
-        let fps = source.dataset.as_ref().map_or(1.0, crate::lerobot::Dataset::fps);
-        table.source_fps_hz.push(fps);
-        let is_human = source.kind() == SourceKind::HumanVideo;
         let dataset = match &source.dataset {
             Ok(d) => d,
             Err(e) => {
                 // The whole source is unreadable: one row says why.
-                table.push_unreadable(si16, 0, 0, is_human, e.to_string());
-                done += 1;
-                progress(done, total);
+                let row =
+                    ScannedRow::unreadable(1.0, 0, 0, source.kind() == SourceKind::HumanVideo, e.to_string());
+                parts.push(Part::Ready { source: si as u16, row: Box::new(row), stamp: 0, reused: false });
                 continue;
             }
         };
-        let mut frames = FrameReader::new();
-        let neighbours = window::Neighbours::of(&dataset.episodes);
-        // The window checks that read the video, natively (elsewhere the metadata's run alone).
-        #[cfg(feature = "native")]
-        let mut checks = window::FrameChecks::default();
-        for pos in 0..count(source) {
+        let reuse = previous.and_then(|p| p.source_rows(mixture, si, options));
+        let mut cache = HashMap::new();
+        let mut pending: Option<(Range<usize>, Vec<u64>)> = None;
+        for pos in 0..episode_count(source, options) {
             let meta = &dataset.episodes[pos];
-            match source.load_episode(pos) {
-                Err(e) => table.push_unreadable(
-                    si16,
-                    meta.episode_index as u32,
-                    meta.length as u32,
-                    is_human,
-                    e.to_string(),
-                ),
-                Ok(ep) => {
-                    let task = table.task_id(meta.tasks.first().map_or("", String::as_str));
-                    let cluster = task_cluster(source, &ep).unwrap_or(task);
-                    let video = if options.video_sync {
-                        video_sync(&mut frames, source, &ep).and_then(|sync| {
-                            #[cfg(feature = "native")]
-                            let found = checks
-                                .run(&mut frames, source, pos, &ep, fps)
-                                .map_err(|e| format!("video window: {e}"));
-                            #[cfg(not(feature = "native"))]
-                            let found: Result<
-                                Vec<window::WindowFinding>,
-                                String,
-                            > = Ok(Vec::new());
-                            found.map(|found| (sync, found))
-                        })
-                    } else {
-                        Ok((None, Vec::new()))
-                    };
-                    match video {
-                        Ok((sync, mut found)) => {
-                            found.splice(
-                                0..0,
-                                window::metadata_findings(&dataset.episodes, pos, fps, &neighbours),
-                            );
-                            let window = window::summarize(&ep.meta, &found);
-                            let mut stats = episode_stats(source, &ep, fps, is_human, [task, cluster], sync);
-                            stats.window_error_frames = window.as_ref().map_or(f64::NAN, |w| w.0);
-                            table.push(si16, meta.episode_index as u32, &stats);
-                            if let Some((_, Some(text))) = window {
-                                table.window_findings.insert((table.len() - 1) as u32, text);
-                            }
-                        }
-                        // Rows without their frames are no training sample: the episode is
-                        // unreadable, with the video's error as the reason.
-                        Err(why) => table.push_unreadable(
-                            si16,
-                            meta.episode_index as u32,
-                            meta.length as u32,
-                            is_human,
-                            why,
-                        ),
-                    }
+            let s = if stamp { episode_stamp(dataset, meta, &mut cache) } else { 0 };
+            if let Some(row) = reuse.as_ref().and_then(|r| r.row(meta.episode_index, s)) {
+                if let Some((positions, stamps)) = pending.take() {
+                    parts.push(Part::Block { source: si, positions, stamps });
                 }
+                parts.push(Part::Ready { source: si as u16, row: Box::new(row), stamp: s, reused: true });
+                continue;
             }
-            done += 1;
-            progress(done, total);
+            let (positions, stamps) = pending.get_or_insert_with(|| (pos..pos, Vec::new()));
+            positions.end = pos + 1;
+            stamps.push(s);
+            if positions.len() == block {
+                let (positions, stamps) = pending.take().expect("just filled");
+                parts.push(Part::Block { source: si, positions, stamps });
+            }
+        }
+        if let Some((positions, stamps)) = pending {
+            parts.push(Part::Block { source: si, positions, stamps });
         }
     }
-    table
+    parts
+}
+
+fn run(
+    mixture: &Mixture,
+    options: &ScanOptions,
+    previous: Option<&StoredStats>,
+    stamp: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Scanned {
+    let mut out = Scanned::default();
+    out.table.source_fps_hz =
+        mixture.sources.iter().map(|s| s.dataset.as_ref().map_or(1.0, Dataset::fps)).collect();
+    let total: usize = mixture.sources.iter().map(|s| episode_count(s, options)).sum();
+    let neighbours: Vec<Option<window::Neighbours>> = mixture
+        .sources
+        .iter()
+        .map(|s| s.dataset.as_ref().ok().map(|d| window::Neighbours::of(&d.episodes)))
+        .collect();
+    let workers = Workers::new(options.threads);
+    let mut parts = plan(mixture, options, previous, stamp).into_iter().peekable();
+    let mut done = 0;
+    while parts.peek().is_some() {
+        // Up to two blocks per worker, and the ready rows between them.
+        let mut window = Vec::new();
+        let mut blocks = 0;
+        while let Some(part) =
+            parts.next_if(|p| blocks < 2 * workers.count() || matches!(p, Part::Ready { .. }))
+        {
+            blocks += usize::from(matches!(part, Part::Block { .. }));
+            window.push(part);
+        }
+        let jobs: Vec<(usize, Range<usize>)> = window
+            .iter()
+            .filter_map(|p| match p {
+                Part::Block { source, positions, .. } => Some((*source, positions.clone())),
+                Part::Ready { .. } => None,
+            })
+            .collect();
+        let mut scanned = workers
+            .map(&jobs, &|(si, positions), frames| {
+                let source = &mixture.sources[*si];
+                let near = neighbours[*si].as_ref().expect("blocks come from opened sources");
+                scan_block(source, positions.clone(), options, near, frames)
+            })
+            .into_iter();
+        for part in window {
+            match part {
+                Part::Ready { source, row, stamp, reused } => {
+                    row.push_into(&mut out.table, source);
+                    out.stamps.push(stamp);
+                    out.reused += usize::from(reused);
+                    done += 1;
+                }
+                Part::Block { source, stamps, .. } => {
+                    for row in scanned.next().expect("one result per block") {
+                        row.push_into(&mut out.table, source as u16);
+                        done += 1;
+                    }
+                    out.stamps.extend(stamps);
+                }
+            }
+        }
+        progress(done.min(total), total);
+    }
+    out
+}
+
+/// The pool blocks run on: natively a work-stealing pool of the given size (and the video
+/// readers it reuses), elsewhere the calling thread.
+struct Workers {
+    #[cfg(feature = "native")]
+    pool: Option<rayon::ThreadPool>,
+    #[cfg(feature = "native")]
+    readers: std::sync::Mutex<Vec<FrameReader>>,
+}
+
+impl Workers {
+    #[cfg(feature = "native")]
+    fn new(threads: Option<usize>) -> Self {
+        let n = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
+        let pool = (n > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok()).flatten();
+        Self { pool, readers: Default::default() }
+    }
+
+    #[cfg(not(feature = "native"))]
+    fn new(_threads: Option<usize>) -> Self {
+        Self {}
+    }
+
+    fn count(&self) -> usize {
+        #[cfg(feature = "native")]
+        if let Some(pool) = &self.pool {
+            return pool.current_num_threads();
+        }
+        1
+    }
+
+    /// `f` over `jobs`, results in the jobs' order.
+    #[cfg(feature = "native")]
+    fn map<J: Sync, R: Send>(&self, jobs: &[J], f: &(dyn Fn(&J, &mut FrameReader) -> R + Sync)) -> Vec<R> {
+        use rayon::prelude::*;
+        let one = |job: &J| {
+            let mut frames = self.readers.lock().ok().and_then(|mut r| r.pop()).unwrap_or_default();
+            let out = f(job, &mut frames);
+            if let Ok(mut r) = self.readers.lock() {
+                r.push(frames);
+            }
+            out
+        };
+        match &self.pool {
+            Some(pool) => pool.install(|| jobs.par_iter().map(one).collect()),
+            None => jobs.iter().map(one).collect(),
+        }
+    }
+
+    #[cfg(not(feature = "native"))]
+    fn map<J, R>(&self, jobs: &[J], f: &dyn Fn(&J, &mut FrameReader) -> R) -> Vec<R> {
+        let mut frames = FrameReader::new();
+        jobs.iter().map(|j| f(j, &mut frames)).collect()
+    }
+}
+
+/// Scan consecutive positions of a source. The window checks' repeat check compares each
+/// episode with the one before, so a block starts by reading its predecessor's frames.
+fn scan_block(
+    source: &Source,
+    positions: Range<usize>,
+    options: &ScanOptions,
+    neighbours: &window::Neighbours,
+    frames: &mut FrameReader,
+) -> Vec<ScannedRow> {
+    let dataset = source.dataset.as_ref().expect("blocks come from opened sources");
+    let fps = dataset.fps();
+    #[cfg(feature = "native")]
+    let mut checks = window::FrameChecks::default();
+    #[cfg(feature = "native")]
+    if options.video_sync && positions.start > 0 {
+        let p = positions.start - 1;
+        checks.run(frames, source, p, &dataset.episodes[p], fps).ok();
+    }
+    let mut rows = Vec::with_capacity(positions.len());
+    let is_human = source.kind() == SourceKind::HumanVideo;
+    for pos in positions {
+        let meta = &dataset.episodes[pos];
+        // First, so that an episode whose rows do not read still leaves its frames.
+        #[cfg(feature = "native")]
+        let found = options
+            .video_sync
+            .then(|| checks.run(frames, source, pos, meta, fps).map_err(|e| format!("video window: {e}")));
+        #[cfg(not(feature = "native"))]
+        let found: Option<Result<Vec<window::WindowFinding>, String>> = None;
+        let ep = match source.load_episode(pos) {
+            Ok(ep) => ep,
+            Err(e) => {
+                rows.push(ScannedRow::unreadable(
+                    fps,
+                    meta.episode_index,
+                    meta.length,
+                    is_human,
+                    e.to_string(),
+                ));
+                continue;
+            }
+        };
+        let sync = if options.video_sync { video_sync(frames, source, &ep) } else { Ok(None) };
+        let (sync, mut found) = match sync.and_then(|s| found.unwrap_or(Ok(Vec::new())).map(|f| (s, f))) {
+            Ok(v) => v,
+            // Rows without their frames are no training sample: the episode is unreadable,
+            // with the video's error as the reason.
+            Err(why) => {
+                rows.push(ScannedRow::unreadable(fps, meta.episode_index, meta.length, is_human, why));
+                continue;
+            }
+        };
+        found.splice(0..0, window::metadata_findings(&dataset.episodes, pos, fps, neighbours));
+        let window = window::summarize(&ep.meta, &found);
+        let mut stats = episode_stats(source, &ep, fps, is_human, [0, 0], sync);
+        stats.window_error_frames = window.as_ref().map_or(f64::NAN, |w| w.0);
+        rows.push(ScannedRow {
+            episode_index: meta.episode_index as u32,
+            stats,
+            task: Some(meta.tasks.first().cloned().unwrap_or_default()),
+            cluster: task_cluster(source, &ep),
+            error: None,
+            window_text: window.and_then(|w| w.1),
+        });
+    }
+    rows
 }
 
 /// c_task from the source's `task_cluster_column` (its first value), when configured.

@@ -237,7 +237,8 @@ mod decode {
     use super::{Thumb, WindowFinding, pts_findings};
     use crate::error::LoadError;
     use crate::frames::FrameReader;
-    use crate::mixture::{LoadedEpisode, Source};
+    use crate::lerobot::EpisodeMeta;
+    use crate::mixture::Source;
 
     /// The checks that read the video: presentation times from the file's index, and the first
     /// and last frame of each window decoded. Keeps the last episode's thumbnails per camera
@@ -248,20 +249,21 @@ mod decode {
     }
 
     impl FrameChecks {
-        /// Findings for the episode at `position` (the scan calls positions in order).
+        /// Findings for the episode at `position`; the repeat check compares with the episode
+        /// run just before, when that was `position − 1`.
         pub fn run(
             &mut self,
             frames: &mut FrameReader,
             source: &Source,
             position: usize,
-            ep: &LoadedEpisode,
+            meta: &EpisodeMeta,
             fps: f64,
         ) -> Result<Vec<WindowFinding>, LoadError> {
             let mut out = Vec::new();
-            for (camera, w) in &ep.meta.videos {
+            for (camera, w) in &meta.videos {
                 let stream = frames.stream(source, &w.path)?;
                 let pts = stream.presentation_times_s();
-                out.extend(pts_findings(camera, pts, w, ep.meta.length, fps));
+                out.extend(pts_findings(camera, pts, w, meta.length, fps));
                 let half = 0.5 / fps;
                 let first = pts.partition_point(|&t| t < w.from_timestamp_s - half);
                 let end = pts.partition_point(|&t| t < w.to_timestamp_s - half);

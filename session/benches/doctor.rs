@@ -48,8 +48,8 @@ fn doctor(session: &Session) {
 /// Scan without video, with video (PTS sync and windows), and the window checks alone.
 fn windows(name: &str, m: &Mixture) {
     let episodes: usize = m.sources.iter().map(|s| s.dataset.as_ref().map_or(0, |d| d.episodes.len())).sum();
-    let data =
-        best_ms(|| drop(scan(m, &ScanOptions { video_sync: false, max_episodes: None }, &mut |_, _| {})));
+    let no_video = ScanOptions { video_sync: false, ..ScanOptions::default() };
+    let data = best_ms(|| drop(scan(m, &no_video, &mut |_, _| {})));
     let full = best_ms(|| drop(scan(m, &ScanOptions::default(), &mut |_, _| {})));
     let checks = best_ms(|| {
         for source in &m.sources {
@@ -59,7 +59,9 @@ fn windows(name: &str, m: &Mixture) {
             for pos in 0..ds.episodes.len() {
                 let ep = source.load_episode(pos).expect("episode");
                 std::hint::black_box(metadata_findings(&ds.episodes, pos, ds.fps(), &neighbours));
-                std::hint::black_box(checks.run(&mut frames, source, pos, &ep, ds.fps()).expect("window"));
+                std::hint::black_box(
+                    checks.run(&mut frames, source, pos, &ep.meta, ds.fps()).expect("window"),
+                );
             }
         }
     });

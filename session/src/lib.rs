@@ -122,6 +122,12 @@ impl Session {
     /// Scan a mixture and open a session on it; `progress(done, total)` after each episode.
     pub fn open(mixture: Mixture, options: &ScanOptions, progress: &mut dyn FnMut(usize, usize)) -> Self {
         let table = scan(&mixture, options, progress);
+        Self::scanned(mixture, options, table)
+    }
+
+    /// A session over the table a scan of `mixture` with `options` gave (its rescans use the
+    /// same options).
+    pub fn scanned(mixture: Mixture, options: &ScanOptions, table: StatsTable) -> Self {
         Self { options: *options, ..Self::new(mixture, table) }
     }
 

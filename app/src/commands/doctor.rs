@@ -20,7 +20,7 @@ pub fn run(cmd: &DoctorCommand) -> anyhow::Result<ExitCode> {
 fn open(path: Option<&std::path::Path>) -> anyhow::Result<Session> {
     let path = crate::open::resolve(path)?;
     let mixture = crate::open::open(Some(&path), None)?;
-    Ok(super::qc::check(mixture, &ScanOptions::default(), &path))
+    Ok(super::qc::check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path))
 }
 
 /// The sources to diagnose: named, all, or those the projection rule rejects episodes of.

@@ -35,7 +35,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), None)?;
     ensure_outside_sources(&mixture, &args.out)?;
-    let session = check(mixture, &ScanOptions::default(), &path);
+    let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;

@@ -7,3 +7,4 @@ pub mod export_rrd;
 pub mod graph;
 pub mod qc;
 pub mod report;
+pub mod scan;

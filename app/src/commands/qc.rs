@@ -11,7 +11,7 @@ use acego_loaders::output::write_file_atomic;
 use acego_loaders::scan::ScanOptions;
 use acego_session::{Session, TOOL_VERSION};
 
-use crate::cli::QcArgs;
+use crate::cli::{QcArgs, StatsArgs};
 
 /// Rule ids of `--fail-on`, checked before any work.
 pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
@@ -25,12 +25,25 @@ pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
         .collect()
 }
 
-/// Scan into a session, with a progress bar on a terminal, and merge the review files of
-/// `opened` (what the user pointed at).
-pub fn check(mixture: Mixture, options: &ScanOptions, opened: &Path) -> Session {
+/// Scan into a session (with the statistics table `stats` names, a progress bar on a
+/// terminal), and merge the review files of `opened` (what the user pointed at).
+pub fn check(mixture: Mixture, options: &ScanOptions, stats: &StatsArgs, opened: &Path) -> Session {
     let mut progress = crate::progress::Progress::new("scanning");
-    let mut session = Session::open(mixture, options, &mut |done, total| progress.update(done, total));
-    for problem in crate::reviews::load(&mut session, opened) {
+    let mut warnings = Vec::new();
+    let scanned = crate::stats::scan(&mixture, options, stats, opened, &mut warnings, &mut |d, t| {
+        progress.update(d, t);
+    });
+    if scanned.reused > 0 {
+        eprintln!(
+            "statistics table: {} of {} episodes unchanged, {} scanned",
+            scanned.reused,
+            scanned.table.len(),
+            scanned.table.len() - scanned.reused
+        );
+    }
+    let mut session = Session::scanned(mixture, options, scanned.table);
+    warnings.extend(crate::reviews::load(&mut session, opened));
+    for problem in warnings {
         eprintln!("warning: {problem}");
     }
     session
@@ -220,7 +233,7 @@ pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
     let fail_on = parse_fail_on(&args.fail_on)?;
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), args.config.as_deref())?;
-    let session = check(mixture, &ScanOptions::default(), &path);
+    let session = check(mixture, &ScanOptions::default(), &args.stats, &path);
     if let Some(out) = &args.manifest {
         let (jsonl, parquet) = write_manifest(&session, out)?;
         eprintln!("manifest: {} and {}", jsonl.display(), parquet.display());

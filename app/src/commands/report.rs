@@ -285,7 +285,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let mixture = crate::open::open(Some(&path), args.config.as_deref())?;
     ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
-    let session = check(mixture, &options, &path);
+    let session = check(mixture, &options, &args.stats, &path);
     let (config, rows) = (session.config_json(), session.manifest_rows());
     let summary_json = session.summary_json();
     let jsonl = manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);

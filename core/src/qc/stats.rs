@@ -9,7 +9,7 @@ use crate::camera::CameraModel;
 use crate::coverage;
 use crate::reliability::StepDifferences;
 use crate::reliability::percentile_of_sorted;
-use crate::reliability::sketch::{Bin, Cell, Scale, StepSketch};
+use crate::reliability::sketch::{Bin, Cell, Histogram, Scale, StepSketch};
 use crate::rotation;
 
 /// The largest spike fraction ρ the rule accepts (the threshold's valid range).
@@ -17,7 +17,7 @@ pub const SPIKE_FRACTION_CAP: f64 = 0.5;
 /// The spike statistic keeps at most this many of a hand's largest z-scores, so its size
 /// does not grow with the episode: the verdict is exact whenever ⌊ρ·n⌋ + 1 ≤ this (every ρ
 /// for episodes of up to this many speeds), and read from [`Z_GRID`] counts beyond.
-pub const SPIKE_KEPT: usize = 48;
+pub const SPIKE_KEPT: usize = 32;
 /// z-score levels at which every hand also keeps the count of steps above: 1.0, 1.5, … 8.5.
 pub const Z_GRID: usize = 16;
 /// The z-score of grid level `k`.
@@ -25,7 +25,7 @@ pub fn z_grid(k: usize) -> f32 {
     1.0 + 0.5 * k as f32
 }
 /// Most hull vertices kept per episode and arm (the smallest-area vertices are dropped).
-pub const HULL_KEPT: usize = 12;
+pub const HULL_KEPT: usize = 10;
 /// Coverage points kept per episode and arm for plots.
 pub const SAMPLE_POINTS: usize = 2;
 
@@ -211,6 +211,14 @@ fn nan_max(a: f64, b: f64) -> f64 {
 }
 
 impl EpisodeStats {
+    /// The statistics an unreadable episode gets: defaults, no timing error.
+    pub fn unreadable(fps_hz: f64, length: u32, is_human: bool) -> Self {
+        let mut s =
+            Self::compute(&EpisodeInput { fps_hz, length: length as usize, is_human, ..Default::default() });
+        s.timestamp_step_error_s = f64::NAN;
+        s
+    }
+
     /// The one pass over an episode.
     pub fn compute(input: &EpisodeInput<'_>) -> Self {
         let f = input.fps_hz;
@@ -539,18 +547,55 @@ impl StatsTable {
         error: String,
     ) {
         let fps = self.source_fps_hz.get(usize::from(source)).copied().unwrap_or(1.0);
-        let mut s = EpisodeStats::compute(&EpisodeInput {
-            fps_hz: fps,
-            length: length as usize,
-            is_human,
-            ..Default::default()
-        });
-        s.timestamp_step_error_s = f64::NAN;
-        self.push(source, episode_index, &s);
-        if let Some(u) = self.unreadable.last_mut() {
+        self.push(source, episode_index, &EpisodeStats::unreadable(fps, length, is_human));
+        self.set_unreadable(self.len() - 1, error);
+    }
+
+    /// Mark row `i` as unreadable for `error` (its statistics stay what was pushed).
+    pub fn set_unreadable(&mut self, i: usize, error: String) {
+        if let Some(u) = self.unreadable.get_mut(i) {
             *u = true;
+            self.errors.insert(i as u32, error);
         }
-        self.errors.insert((self.len() - 1) as u32, error);
+    }
+
+    /// Row `i`'s statistics as [`EpisodeStats`]: pushing them gives row `i` back, bit for bit.
+    pub fn row_stats(&self, i: usize) -> EpisodeStats {
+        let sketch = |h: usize| {
+            let row = &self.sketch[i][h];
+            let (jump, jerk, cells) = self.sketch(i, h);
+            StepSketch {
+                jump: Histogram { scale: row.scales[0], bins: jump.to_vec() },
+                jerk: Histogram { scale: row.scales[1], bins: jerk.to_vec() },
+                scale: row.scales[2],
+                cells: cells.to_vec(),
+            }
+        };
+        EpisodeStats {
+            length: self.length[i],
+            duration_s: self.duration_s[i],
+            is_human: self.is_human[i],
+            frame_index_ok: self.frame_index_ok[i],
+            timestamp_step_error_s: self.timestamp_step_error_s[i],
+            nonfinite: self.nonfinite[i],
+            rotation_error: self.rotation_error[i],
+            motion_energy: self.motion_energy[i],
+            spike: [self.spike(i, 0), self.spike(i, 1)],
+            inter_hand_median_m: self.inter_hand_median_m[i],
+            order_fraction: self.order_fraction[i],
+            speed_correlation: self.speed_correlation[i],
+            gripper_spread_m: self.gripper_spread_m[i],
+            projection_fraction: self.projection_fraction[i],
+            sync_offset_s: self.sync_offset_s[i],
+            window_error_frames: self.window_error_frames[i],
+            face_conf_max: self.face_conf_max[i],
+            task: self.task[i],
+            task_cluster: self.task_cluster[i],
+            fingerprint: self.fingerprint[i],
+            steps: [sketch(0), sketch(1)],
+            hull: [self.hull(i, 0).to_vec(), self.hull(i, 1).to_vec()],
+            sample: [self.sample(i, 0).to_vec(), self.sample(i, 1).to_vec()],
+        }
     }
 
     fn top_z(&self, i: usize, h: usize) -> &[f32] {

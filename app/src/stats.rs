@@ -1,0 +1,69 @@
+//! Where a mixture's statistics table lives and how a command opens a mixture with it:
+//! `NAME.acego-stats/` beside what was opened (never inside a dataset), read when there,
+//! so an unchanged episode is not read again.
+
+use std::path::{Path, PathBuf};
+
+use acego_loaders::mixture::Mixture;
+use acego_loaders::scan::{ScanOptions, Scanned, scan_incremental};
+use acego_loaders::stats_file::{self, STATS_FILE, StoredStats};
+
+use crate::cli::StatsArgs;
+
+/// `x/mix.toml` → `x/mix.acego-stats`, `x/dataset/` → `x/dataset.acego-stats`.
+pub fn default_dir(opened: &Path) -> PathBuf {
+    let stem = if opened.is_dir() { opened.file_name() } else { opened.file_stem() };
+    let name = stem.map_or_else(|| "mixture".into(), |s| s.to_string_lossy().into_owned());
+    opened.with_file_name(format!("{name}.acego-stats"))
+}
+
+/// The table folder `args` names for what was opened: `None` with `--no-stats`.
+pub fn dir(args: &StatsArgs, opened: &Path) -> Option<PathBuf> {
+    if args.no_stats {
+        return None;
+    }
+    Some(args.stats.clone().unwrap_or_else(|| default_dir(opened)))
+}
+
+/// Read the table in `dir` for `mixture`: `None` when there is none; a table that cannot be
+/// used is `None` with the reason in `warnings`, as is each source it cannot serve.
+pub fn load(
+    dir: &Path,
+    mixture: &Mixture,
+    options: &ScanOptions,
+    warnings: &mut Vec<String>,
+) -> Option<StoredStats> {
+    let file = dir.join(STATS_FILE);
+    if !file.exists() {
+        return None;
+    }
+    let shown = file.display().to_string();
+    let stored = acego_loaders::bytes_source::read_regular_file(&file)
+        .map_err(|e| format!("{shown}: {e}"))
+        .and_then(|b| stats_file::decode(&shown, b.into(), mixture).map_err(|e| e.to_string()));
+    match stored {
+        Ok(s) => {
+            warnings.extend(s.stale_sources(mixture, options));
+            Some(s)
+        }
+        Err(e) => {
+            warnings.push(format!("{e}; every episode is scanned"));
+            None
+        }
+    }
+}
+
+/// Scan `mixture`, taking the rows of the table `args` points at where their files did not
+/// change; problems with the table go to `warnings`.
+pub fn scan(
+    mixture: &Mixture,
+    options: &ScanOptions,
+    args: &StatsArgs,
+    opened: &Path,
+    warnings: &mut Vec<String>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Scanned {
+    let options = ScanOptions { threads: args.threads, ..*options };
+    let previous = dir(args, opened).and_then(|d| load(&d, mixture, &options, warnings));
+    scan_incremental(mixture, &options, previous.as_ref(), progress)
+}

@@ -1,0 +1,422 @@
+//! The statistics table as a file: one Parquet row per episode with everything the rules
+//! and the live summaries need (the scalar statistics as columns, the bounded per-hand
+//! structures — spike z-scores, step sketches, coverage points — in one binary column), the
+//! fingerprint of the files each row was computed from, and what the table was made by.
+//! Re-opening a mixture with its table rescans only the episodes whose fingerprint changed;
+//! a table from another version or another mixture is refused, never silently used.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use acego_core::qc::stats::Z_GRID;
+use acego_core::qc::{EpisodeStats, SpikeStat};
+use acego_core::reliability::sketch::{Bin, Cell, Histogram, Scale, StepSketch};
+use arrow_array::builder::{BinaryBuilder, StringBuilder, UInt32Builder};
+use arrow_array::{
+    Array, ArrayRef, BinaryArray, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array,
+    UInt64Array,
+};
+use arrow_schema::{DataType, Field, Schema};
+
+use crate::error::LoadError;
+use crate::mixture::{Mixture, Source};
+use crate::scan::{ScanOptions, Scanned, ScannedRow};
+
+/// Version of the statistics a table holds; a table of another version is refused.
+pub const STATS_VERSION: u32 = 1;
+/// The table's file inside its folder (`NAME.acego-stats/`).
+pub const STATS_FILE: &str = "stats.parquet";
+const TOOL: &str = env!("CARGO_PKG_VERSION");
+
+/// A digest of everything in a source's config the statistics depend on (layout, columns,
+/// camera, units): a source whose config changed is rescanned.
+pub fn source_digest(source: &Source) -> u64 {
+    let mut d = crate::digest::Digest::new();
+    d.text(&format!("{:?}", source.config));
+    d.finish()
+}
+
+/// A table read back.
+#[derive(Debug, Clone)]
+pub struct StoredStats {
+    file: String,
+    video_sync: bool,
+    sources: Vec<StoredSource>,
+}
+
+/// One source's rows in a stored table.
+#[derive(Debug, Clone)]
+pub struct StoredSource {
+    pub name: String,
+    config: u64,
+    /// By episode index: the files' fingerprint and the row.
+    rows: HashMap<u32, (u64, ScannedRow)>,
+}
+
+impl StoredSource {
+    /// The stored row of an episode, when its files' fingerprint is still `stamp`.
+    pub fn row(&self, episode_index: usize, stamp: u64) -> Option<ScannedRow> {
+        let (s, row) = self.rows.get(&u32::try_from(episode_index).ok()?)?;
+        (*s == stamp).then(|| row.clone())
+    }
+}
+
+impl StoredStats {
+    /// The rows usable for mixture source `s`: those of the source of the same name, when
+    /// its config and the scan's options are what they were.
+    pub fn source_rows(&self, mixture: &Mixture, s: usize, options: &ScanOptions) -> Option<&StoredSource> {
+        let source = mixture.sources.get(s)?;
+        let stored = self.sources.iter().find(|t| t.name == source.config.name)?;
+        (stored.config == source_digest(source) && self.video_sync == options.video_sync).then_some(stored)
+    }
+
+    /// Rows in the table.
+    pub fn len(&self) -> usize {
+        self.sources.iter().map(|s| s.rows.len()).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// Why rows of the mixture's sources cannot be taken from this table (a source's config
+    /// changed, another scan option), one line each; empty when all can.
+    pub fn stale_sources(&self, mixture: &Mixture, options: &ScanOptions) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.video_sync != options.video_sync {
+            out.push(format!(
+                "{}: scanned {} the video checks; every episode is rescanned",
+                self.file,
+                if self.video_sync { "with" } else { "without" }
+            ));
+            return out;
+        }
+        for (s, source) in mixture.sources.iter().enumerate() {
+            let name = &source.config.name;
+            match self.sources.iter().find(|t| &t.name == name) {
+                None => out.push(format!("{}: no rows of source `{name}`; it is scanned", self.file)),
+                Some(_) if self.source_rows(mixture, s, options).is_none() => out.push(format!(
+                    "{}: source `{name}`'s config changed since the table was written; it is rescanned",
+                    self.file
+                )),
+                Some(_) => {}
+            }
+        }
+        out
+    }
+}
+
+fn schema() -> Schema {
+    let f = |name: &str, t: DataType, nullable: bool| Field::new(name, t, nullable);
+    let mut fields = vec![
+        f("source", DataType::Utf8, false),
+        f("episode_index", DataType::UInt32, false),
+        f("files_fingerprint", DataType::UInt64, false),
+        f("unreadable", DataType::Boolean, false),
+        f("error", DataType::Utf8, true),
+        f("length", DataType::UInt32, false),
+        f("is_human", DataType::Boolean, false),
+        f("frame_index_ok", DataType::Boolean, false),
+        f("nonfinite", DataType::UInt32, false),
+    ];
+    fields.extend(FLOATS.iter().map(|(name, _)| f(name, DataType::Float64, false)));
+    fields.extend([
+        f("window_findings", DataType::Utf8, true),
+        f("task", DataType::Utf8, true),
+        f("task_cluster", DataType::UInt32, true),
+        f("content_fingerprint", DataType::UInt64, false),
+        f("sketches", DataType::Binary, false),
+    ]);
+    Schema::new(fields)
+}
+
+type FloatField = fn(&mut EpisodeStats) -> &mut f64;
+
+/// The f64 statistics, by column name.
+const FLOATS: [(&str, FloatField); 12] = [
+    ("duration_s", |s| &mut s.duration_s),
+    ("timestamp_step_error_s", |s| &mut s.timestamp_step_error_s),
+    ("rotation_error", |s| &mut s.rotation_error),
+    ("motion_energy", |s| &mut s.motion_energy),
+    ("inter_hand_median_m", |s| &mut s.inter_hand_median_m),
+    ("order_fraction", |s| &mut s.order_fraction),
+    ("speed_correlation", |s| &mut s.speed_correlation),
+    ("gripper_spread_m", |s| &mut s.gripper_spread_m),
+    ("projection_fraction", |s| &mut s.projection_fraction),
+    ("sync_offset_s", |s| &mut s.sync_offset_s),
+    ("window_error_frames", |s| &mut s.window_error_frames),
+    ("face_conf_max", |s| &mut s.face_conf_max),
+];
+
+/// The table of a scan as Parquet bytes.
+pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Result<Vec<u8>, String> {
+    let t = &scanned.table;
+    let n = t.len();
+    let mut stats: Vec<EpisodeStats> = (0..n).map(|i| t.row_stats(i)).collect();
+    let name =
+        |i: usize| mixture.sources.get(usize::from(t.source[i])).map_or("", |s| s.config.name.as_str());
+    let clusters_from_column = |i: usize| {
+        mixture.sources.get(usize::from(t.source[i])).is_some_and(|s| s.config.task_cluster_column.is_some())
+    };
+    let text = |f: &dyn Fn(usize) -> Option<String>| {
+        let mut b = StringBuilder::new();
+        (0..n).for_each(|i| b.append_option(f(i)));
+        Arc::new(b.finish()) as ArrayRef
+    };
+    let mut columns: Vec<ArrayRef> = vec![
+        text(&|i| Some(name(i).to_owned())),
+        Arc::new(UInt32Array::from(t.episode_index.clone())),
+        Arc::new(UInt64Array::from(scanned.stamps.clone())),
+        Arc::new(BooleanArray::from(t.unreadable.clone())),
+        text(&|i| t.error(i).map(str::to_owned)),
+        Arc::new(UInt32Array::from(t.length.clone())),
+        Arc::new(BooleanArray::from(t.is_human.clone())),
+        Arc::new(BooleanArray::from(t.frame_index_ok.clone())),
+        Arc::new(UInt32Array::from(t.nonfinite.clone())),
+    ];
+    for (_, field) in FLOATS {
+        columns.push(Arc::new(Float64Array::from_iter_values(stats.iter_mut().map(|s| *field(s)))));
+    }
+    columns.push(text(&|i| t.detail(i, acego_core::qc::Rule::SyncWindow).map(str::to_owned)));
+    columns.push(text(&|i| (!t.unreadable[i]).then(|| t.tasks[t.task[i] as usize].clone())));
+    let mut cluster = UInt32Builder::new();
+    (0..n).for_each(|i| cluster.append_option(clusters_from_column(i).then_some(t.task_cluster[i])));
+    columns.push(Arc::new(cluster.finish()));
+    columns.push(Arc::new(UInt64Array::from(t.fingerprint.clone())));
+    let mut blobs = BinaryBuilder::new();
+    for s in &stats {
+        blobs.append_value(encode_sketches(s));
+    }
+    columns.push(Arc::new(blobs.finish()));
+    let sources: Vec<serde_json::Value> = mixture
+        .sources
+        .iter()
+        .map(|s| {
+            serde_json::json!({
+                "name": s.config.name,
+                "config": format!("{:016x}", source_digest(s)),
+                "fps_hz": s.dataset.as_ref().map_or(1.0, crate::lerobot::Dataset::fps),
+            })
+        })
+        .collect();
+    let meta = HashMap::from([
+        ("acego.stats_version".to_owned(), STATS_VERSION.to_string()),
+        ("acego.tool".to_owned(), TOOL.to_owned()),
+        ("acego.sources".to_owned(), serde_json::Value::from(sources).to_string()),
+        ("acego.video_sync".to_owned(), options.video_sync.to_string()),
+    ]);
+    let schema = Arc::new(schema().with_metadata(meta));
+    let batch = RecordBatch::try_new(schema.clone(), columns).map_err(|e| e.to_string())?;
+    let props = parquet::file::properties::WriterProperties::builder()
+        .set_compression(parquet::basic::Compression::SNAPPY)
+        .build();
+    let mut buf = Vec::new();
+    let mut w =
+        parquet::arrow::ArrowWriter::try_new(&mut buf, schema, Some(props)).map_err(|e| e.to_string())?;
+    w.write(&batch).map_err(|e| e.to_string())?;
+    w.close().map_err(|e| e.to_string())?;
+    Ok(buf)
+}
+
+/// Read a table (`file` names it in messages) for `mixture`: refused when another version
+/// of acego-view wrote it, or it holds none of the mixture's sources.
+pub fn decode(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
+    let fail = |m: String| LoadError::file(file, m);
+    let builder = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(bytes)
+        .map_err(|e| fail(format!("not a statistics table: {e}")))?;
+    let kv = builder.schema().metadata().clone();
+    let key = |k: &str| kv.get(k).map(String::as_str);
+    let (Some(version), Some(tool)) = (key("acego.stats_version"), key("acego.tool")) else {
+        return Err(fail("not an acego-view statistics table (no `acego.stats_version` key)".into()));
+    };
+    if version != STATS_VERSION.to_string() || tool != TOOL {
+        return Err(fail(format!(
+            "written by acego-view {tool} (statistics version {version}); this is acego-view {TOOL} \
+             (version {STATS_VERSION}): rescan with `acego-view scan --out`"
+        )));
+    }
+    let sources: Vec<(String, u64)> = key("acego.sources")
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(s).ok())
+        .and_then(|v| {
+            v.as_array()?
+                .iter()
+                .map(|s| {
+                    Some((
+                        s["name"].as_str()?.to_owned(),
+                        u64::from_str_radix(s["config"].as_str()?, 16).ok()?,
+                    ))
+                })
+                .collect()
+        })
+        .ok_or_else(|| fail("key `acego.sources` is not a list of {name, config}".into()))?;
+    let ours: Vec<&str> = mixture.sources.iter().map(|s| s.config.name.as_str()).collect();
+    if !sources.iter().any(|(n, _)| ours.contains(&n.as_str())) {
+        let theirs: Vec<&str> = sources.iter().map(|(n, _)| n.as_str()).collect();
+        return Err(fail(format!(
+            "written for another mixture (sources {}; this one has {}): not used",
+            theirs.join(", "),
+            ours.join(", ")
+        )));
+    }
+    let mut out = StoredStats {
+        file: file.to_owned(),
+        video_sync: key("acego.video_sync") == Some("true"),
+        sources: sources
+            .into_iter()
+            .map(|(name, config)| StoredSource { name, config, rows: HashMap::new() })
+            .collect(),
+    };
+    let reader = builder.build().map_err(|e| fail(e.to_string()))?;
+    for batch in reader {
+        let batch = batch.map_err(|e| fail(e.to_string()))?;
+        read_batch(&batch, &mut out).map_err(fail)?;
+    }
+    Ok(out)
+}
+
+fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> {
+    fn col<'a, T: 'static>(b: &'a RecordBatch, name: &str) -> Result<&'a T, String> {
+        b.column_by_name(name)
+            .and_then(|c| c.as_any().downcast_ref::<T>())
+            .ok_or_else(|| format!("column `{name}` is missing or of another type"))
+    }
+    let source = col::<StringArray>(batch, "source")?;
+    let episode = col::<UInt32Array>(batch, "episode_index")?;
+    let stamp = col::<UInt64Array>(batch, "files_fingerprint")?;
+    let error = col::<StringArray>(batch, "error")?;
+    let length = col::<UInt32Array>(batch, "length")?;
+    let is_human = col::<BooleanArray>(batch, "is_human")?;
+    let frame_index_ok = col::<BooleanArray>(batch, "frame_index_ok")?;
+    let nonfinite = col::<UInt32Array>(batch, "nonfinite")?;
+    let floats: Vec<&Float64Array> =
+        FLOATS.iter().map(|(name, _)| col::<Float64Array>(batch, name)).collect::<Result<_, _>>()?;
+    let window = col::<StringArray>(batch, "window_findings")?;
+    let task = col::<StringArray>(batch, "task")?;
+    let cluster = col::<UInt32Array>(batch, "task_cluster")?;
+    let content = col::<UInt64Array>(batch, "content_fingerprint")?;
+    let sketches = col::<BinaryArray>(batch, "sketches")?;
+    let text = |a: &StringArray, i: usize| a.is_valid(i).then(|| a.value(i).to_owned());
+    for i in 0..batch.num_rows() {
+        let at = |m: String| format!("row {i}: {m}");
+        let mut stats = EpisodeStats::unreadable(1.0, length.value(i), is_human.value(i));
+        stats.frame_index_ok = frame_index_ok.value(i);
+        stats.nonfinite = nonfinite.value(i);
+        for ((_, field), values) in FLOATS.iter().zip(&floats) {
+            *field(&mut stats) = values.value(i);
+        }
+        stats.fingerprint = content.value(i);
+        let stored_cluster = cluster.is_valid(i).then(|| cluster.value(i));
+        stats.task_cluster = stored_cluster.unwrap_or_default();
+        decode_sketches(sketches.value(i), &mut stats).map_err(at)?;
+        let row = ScannedRow {
+            episode_index: episode.value(i),
+            cluster: stored_cluster,
+            task: text(task, i),
+            error: text(error, i),
+            window_text: text(window, i),
+            stats,
+        };
+        let name = source.value(i);
+        let s = out
+            .sources
+            .iter_mut()
+            .find(|s| s.name == name)
+            .ok_or_else(|| at(format!("source `{name}` is not in `acego.sources`")))?;
+        s.rows.insert(row.episode_index, (stamp.value(i), row));
+    }
+    Ok(())
+}
+
+/// The bounded per-hand structures of a row, little-endian, counts before their items.
+fn encode_sketches(s: &EpisodeStats) -> Vec<u8> {
+    let mut b = Vec::with_capacity(512);
+    let count = |b: &mut Vec<u8>, n: usize| b.extend_from_slice(&(n as u16).to_le_bytes());
+    for h in &s.spike {
+        b.extend_from_slice(&h.steps.to_le_bytes());
+        count(&mut b, h.top_z.len());
+        h.top_z.iter().for_each(|z| b.extend_from_slice(&z.to_le_bytes()));
+        h.above.iter().for_each(|a| b.extend_from_slice(&a.to_le_bytes()));
+    }
+    for k in &s.steps {
+        for hist in [&k.jump, &k.jerk] {
+            b.extend_from_slice(&[hist.scale.level, hist.scale.shift]);
+            count(&mut b, hist.bins.len());
+            for bin in &hist.bins {
+                b.extend_from_slice(&bin.code.to_le_bytes());
+                b.push(bin.count);
+            }
+        }
+        b.extend_from_slice(&[k.scale.level, k.scale.shift]);
+        count(&mut b, k.cells.len());
+        for c in &k.cells {
+            b.extend_from_slice(&c.jump.to_le_bytes());
+            b.extend_from_slice(&c.jerk.to_le_bytes());
+            b.extend_from_slice(&[c.steps, c.valid]);
+        }
+    }
+    for points in s.hull.iter().chain(&s.sample) {
+        count(&mut b, points.len());
+        points.iter().flatten().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+    }
+    b
+}
+
+/// Reads what [`encode_sketches`] wrote; a short or long blob is an error.
+struct Blob<'a>(&'a [u8]);
+
+impl Blob<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        let (head, rest) = self.0.split_first_chunk::<N>().ok_or("`sketches` ends early")?;
+        self.0 = rest;
+        Ok(*head)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take::<1>()?[0])
+    }
+    fn u16(&mut self) -> Result<u16, String> {
+        self.take().map(u16::from_le_bytes)
+    }
+    fn f32(&mut self) -> Result<f32, String> {
+        self.take().map(f32::from_le_bytes)
+    }
+    fn list<T>(&mut self, mut item: impl FnMut(&mut Self) -> Result<T, String>) -> Result<Vec<T>, String> {
+        let n = self.u16()?;
+        (0..n).map(|_| item(self)).collect()
+    }
+    fn scale(&mut self) -> Result<Scale, String> {
+        Ok(Scale { level: self.u8()?, shift: self.u8()? })
+    }
+}
+
+fn decode_sketches(bytes: &[u8], s: &mut EpisodeStats) -> Result<(), String> {
+    let mut b = Blob(bytes);
+    for h in &mut s.spike {
+        let steps = u32::from_le_bytes(b.take()?);
+        let top_z = b.list(Blob::f32)?;
+        let mut above = [0u16; Z_GRID];
+        for a in &mut above {
+            *a = b.u16()?;
+        }
+        *h = SpikeStat { steps, top_z, above };
+    }
+    for k in &mut s.steps {
+        let hist = |b: &mut Blob| -> Result<Histogram, String> {
+            let scale = b.scale()?;
+            let bins = b.list(|b| Ok(Bin { code: b.u16()?, count: b.u8()? }))?;
+            Ok(Histogram { scale, bins })
+        };
+        let (jump, jerk) = (hist(&mut b)?, hist(&mut b)?);
+        let scale = b.scale()?;
+        let cells =
+            b.list(|b| Ok(Cell { jump: b.u16()?, jerk: b.u16()?, steps: b.u8()?, valid: b.u8()? }))?;
+        *k = StepSketch { jump, jerk, scale, cells };
+    }
+    for points in s.hull.iter_mut().chain(&mut s.sample) {
+        *points = b.list(|b| Ok([b.f32()?, b.f32()?]))?;
+    }
+    if b.0.is_empty() { Ok(()) } else { Err(format!("`sketches` has {} bytes too many", b.0.len())) }
+}
