@@ -352,7 +352,8 @@ fn scan_block(
             .video_sync
             .then(|| checks.run(frames, source, pos, meta, fps).map_err(|e| format!("video window: {e}")));
         #[cfg(not(feature = "native"))]
-        let found: Option<Result<Vec<window::WindowFinding>, String>> = None;
+        let found: Option<Result<Vec<window::WindowFinding>, String>> =
+            options.video_sync.then(|| Ok(Vec::new()));
         let ep = match source.load_episode(pos) {
             Ok(ep) => ep,
             Err(e) => {

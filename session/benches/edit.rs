@@ -91,8 +91,23 @@ fn main() {
     let mut files = MemorySource::new();
     files.insert("mixture.toml", CONFIG.as_bytes().to_vec());
     let mixture = Mixture::open_config(Arc::new(files), "mixture.toml").expect("config");
+    // The table as a file (`acego-view scan --out`), read back.
+    let scanned = acego_loaders::scan::Scanned { stamps: vec![1; table.len()], table, reused: 0 };
+    let options = acego_loaders::scan::ScanOptions::default();
+    let bytes = acego_loaders::stats_file::encode(&mixture, &options, &scanned).expect("encode");
     let t = Instant::now();
-    let mut session = Session::new(mixture, table);
+    let stored =
+        acego_loaders::stats_file::decode("stats.parquet", bytes.clone().into(), &mixture).expect("decode");
+    println!(
+        "statistics file: {} bytes ({} per episode), read back in {:.0} ms ({} rows)",
+        bytes.len(),
+        bytes.len() / n,
+        t.elapsed().as_secs_f64() * 1e3,
+        stored.len()
+    );
+    drop(stored);
+    let t = Instant::now();
+    let mut session = Session::new(mixture, scanned.table);
     println!("open (first evaluation and summaries): {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
     let mut edit = |key: &str, scope: Scope, values: &[f64]| {
         let mut times = Vec::new();
@@ -119,4 +134,10 @@ fn main() {
     edit("duration_min_s", Scope::Global, &[5.0, 6.0, 8.0, 10.0, 12.0, 4.0, 3.0]);
     edit("gripper_spread_min_m", Scope::Source(0), &[0.02, 0.03, 0.04, 0.015, 0.01, 0.025, 0.015]);
     edit("static_energy", Scope::Source(1), &[1e-3, 1e-2, 1e-1, 1e-4, 3e-2, 1e-3, 1e-4]);
+    let peak = std::fs::read_to_string("/proc/self/status").ok().and_then(|s| {
+        s.lines()
+            .find(|l| l.starts_with("VmHWM"))
+            .map(|l| l.split_whitespace().nth(1).unwrap_or("?").to_owned())
+    });
+    println!("peak RSS: {} kB", peak.unwrap_or_else(|| "?".into()));
 }
