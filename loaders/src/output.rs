@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::LoadError;
+use crate::mixture::Mixture;
 
 /// Name of the marker file in every folder acego-view writes; only such folders are ever
 /// replaced.
@@ -124,6 +125,64 @@ impl Drop for TreeWriter {
     fn drop(&mut self) {
         if !self.done {
             std::fs::remove_dir_all(&self.tmp).ok();
+        }
+    }
+}
+
+/// Refuse an output that would land inside a source dataset or a robot's package root. The
+/// target is resolved through symlinks: its deepest existing ancestor canonicalized, the rest
+/// appended, so neither a link in the path nor a folder not created yet gets around it.
+pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> Result<(), LoadError> {
+    let target = resolve(out);
+    let mut protected: Vec<(String, PathBuf)> = Vec::new();
+    for s in &mixture.sources {
+        let Ok(ds) = &s.dataset else { continue };
+        // The dataset's own tree: a source may live anywhere (an absolute `path`).
+        let root = PathBuf::from(ds.source().describe(ds.root()));
+        protected.push((format!("source dataset `{}`", s.config.name), root));
+    }
+    let config_dir = mixture.config_path.as_deref().map_or("", crate::bytes_source::parent);
+    let workspace = std::fs::canonicalize(mixture.files.describe(config_dir)).ok();
+    for (name, robot) in &mixture.config.robots {
+        for r in &robot.package_roots {
+            let Ok(rel) = crate::bytes_source::join(config_dir, r) else { continue };
+            let root = PathBuf::from(mixture.files.describe(&rel));
+            // A package root at or above the mixture's own folder is the user's workspace.
+            let holds_mixture = std::fs::canonicalize(&root)
+                .is_ok_and(|root| workspace.as_ref().is_some_and(|w| w.starts_with(&root)));
+            if !holds_mixture {
+                protected.push((format!("package root of robot `{name}`"), root));
+            }
+        }
+    }
+    for (what, root) in protected {
+        // Only trees on disk can be written into.
+        let Ok(root) = std::fs::canonicalize(&root) else { continue };
+        if target.starts_with(&root) {
+            return Err(LoadError::file(
+                out.display().to_string(),
+                format!("inside {what} ({}); write outputs elsewhere", root.display()),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `p` made absolute and free of symlinks as far as it exists.
+fn resolve(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut existing = abs.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(real) = std::fs::canonicalize(existing) {
+            return rest.iter().rev().fold(real, |acc, part| acc.join(part));
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return abs,
         }
     }
 }

@@ -99,7 +99,24 @@ pub struct Scanned {
 
 /// Scan every episode; `progress(done, total)` is called as episodes finish.
 pub fn scan(mixture: &Mixture, options: &ScanOptions, progress: &mut dyn FnMut(usize, usize)) -> StatsTable {
-    run(mixture, options, None, false, progress).table
+    run(mixture, options, None, None, false, progress).table
+}
+
+/// Scan only the episodes at `positions` of source `source` (a cluster task's share: a
+/// source that did not open gives its one row for the range that starts at 0), with their
+/// file fingerprints.
+pub fn scan_part(
+    mixture: &Mixture,
+    options: &ScanOptions,
+    source: usize,
+    positions: Range<usize>,
+) -> Scanned {
+    run(mixture, options, None, Some(&(source, positions)), true, &mut |_, _| {})
+}
+
+/// Each source's control frequency (1 for a source that did not open).
+pub fn source_fps(mixture: &Mixture) -> Vec<f64> {
+    mixture.sources.iter().map(|s| s.dataset.as_ref().map_or(1.0, Dataset::fps)).collect()
 }
 
 /// Scan the episodes `previous` does not already hold for their current files, and take the
@@ -110,7 +127,7 @@ pub fn scan_incremental(
     previous: Option<&StoredStats>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Scanned {
-    run(mixture, options, previous, true, progress)
+    run(mixture, options, previous, None, true, progress)
 }
 
 /// Episodes of a source the scan covers.
@@ -162,12 +179,27 @@ enum Part {
     Block { source: usize, positions: Range<usize>, stamps: Vec<u64> },
 }
 
-fn plan(mixture: &Mixture, options: &ScanOptions, previous: Option<&StoredStats>, stamp: bool) -> Vec<Part> {
+fn plan(
+    mixture: &Mixture,
+    options: &ScanOptions,
+    previous: Option<&StoredStats>,
+    // Positions of one source to scan, when not all.
+    only: Option<&(usize, Range<usize>)>,
+    stamp: bool,
+) -> Vec<Part> {
     let mut parts = Vec::new();
     let block = options.block_episodes.max(1);
     for (si, source) in mixture.sources.iter().enumerate() {
+        let count = episode_count(source, options);
+        let range = match only {
+            Some((s, _)) if *s != si => continue,
+            Some((_, r)) => r.start.min(count)..r.end.min(count),
+            None => 0..count,
+        };
         let dataset = match &source.dataset {
+            Ok(_) if range.is_empty() => continue,
             Ok(d) => d,
+            Err(_) if range.start != 0 => continue,
             Err(e) => {
                 // The whole source is unreadable: one row says why.
                 let row =
@@ -179,7 +211,7 @@ fn plan(mixture: &Mixture, options: &ScanOptions, previous: Option<&StoredStats>
         let reuse = previous.and_then(|p| p.source_rows(mixture, si, options));
         let mut cache = HashMap::new();
         let mut pending: Option<(Range<usize>, Vec<u64>)> = None;
-        for pos in 0..episode_count(source, options) {
+        for pos in range {
             let meta = &dataset.episodes[pos];
             let s = if stamp { episode_stamp(dataset, meta, &mut cache) } else { 0 };
             if let Some(row) = reuse.as_ref().and_then(|r| r.row(meta.episode_index, s)) {
@@ -208,20 +240,27 @@ fn run(
     mixture: &Mixture,
     options: &ScanOptions,
     previous: Option<&StoredStats>,
+    only: Option<&(usize, Range<usize>)>,
     stamp: bool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Scanned {
     let mut out = Scanned::default();
-    out.table.source_fps_hz =
-        mixture.sources.iter().map(|s| s.dataset.as_ref().map_or(1.0, Dataset::fps)).collect();
-    let total: usize = mixture.sources.iter().map(|s| episode_count(s, options)).sum();
+    out.table.source_fps_hz = source_fps(mixture);
+    let plan = plan(mixture, options, previous, only, stamp);
+    let total: usize = plan
+        .iter()
+        .map(|p| match p {
+            Part::Ready { .. } => 1,
+            Part::Block { positions, .. } => positions.len(),
+        })
+        .sum();
     let neighbours: Vec<Option<window::Neighbours>> = mixture
         .sources
         .iter()
         .map(|s| s.dataset.as_ref().ok().map(|d| window::Neighbours::of(&d.episodes)))
         .collect();
     let workers = Workers::new(options.threads);
-    let mut parts = plan(mixture, options, previous, stamp).into_iter().peekable();
+    let mut parts = plan.into_iter().peekable();
     let mut done = 0;
     while parts.peek().is_some() {
         // Up to two blocks per worker, and the ready rows between them.

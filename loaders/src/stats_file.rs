@@ -42,6 +42,8 @@ pub struct StoredStats {
     file: String,
     video_sync: bool,
     sources: Vec<StoredSource>,
+    /// (index into `sources`, episode index) of every row, in the file's order.
+    order: Vec<(usize, u32)>,
 }
 
 /// One source's rows in a stored table.
@@ -222,6 +224,32 @@ pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Re
     Ok(buf)
 }
 
+/// One table of the parts' rows in their order (each part a table of some of `mixture`'s
+/// episodes, e.g. one per cluster task), as [`encode`] writes it: the same bytes as one
+/// scan of the same episodes in that order.
+pub fn merge(mixture: &Mixture, options: &ScanOptions, parts: &[bytes::Bytes]) -> Result<Vec<u8>, LoadError> {
+    let mut scanned = Scanned::default();
+    scanned.table.source_fps_hz = crate::scan::source_fps(mixture);
+    for (k, bytes) in parts.iter().enumerate() {
+        let file = format!("part {k}");
+        let part = decode(&file, bytes.clone(), mixture)?;
+        if part.video_sync != options.video_sync {
+            return Err(LoadError::file(&file, "scanned with other options (video checks) than the merge"));
+        }
+        for (s, episode) in part.order {
+            let stored = &part.sources[s];
+            let source =
+                mixture.sources.iter().position(|m| m.config.name == stored.name).ok_or_else(|| {
+                    LoadError::file(&file, format!("source `{}` is not in the mixture", stored.name))
+                })?;
+            let (stamp, row) = stored.rows[&episode].clone();
+            row.push_into(&mut scanned.table, source as u16);
+            scanned.stamps.push(stamp);
+        }
+    }
+    encode(mixture, options, &scanned).map_err(|e| LoadError::file("merged table", e))
+}
+
 /// Read a table (`file` names it in messages) for `mixture`: refused when another version
 /// of acego-view wrote it, or it holds none of the mixture's sources.
 pub fn decode(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
@@ -269,6 +297,7 @@ pub fn decode(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<Stor
             .into_iter()
             .map(|(name, config)| StoredSource { name, config, rows: HashMap::new() })
             .collect(),
+        order: Vec::new(),
     };
     let reader = builder.build().map_err(|e| fail(e.to_string()))?;
     for batch in reader {
@@ -323,10 +352,13 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
         let name = source.value(i);
         let s = out
             .sources
-            .iter_mut()
-            .find(|s| s.name == name)
+            .iter()
+            .position(|s| s.name == name)
             .ok_or_else(|| at(format!("source `{name}` is not in `acego.sources`")))?;
-        s.rows.insert(row.episode_index, (stamp.value(i), row));
+        out.order.push((s, row.episode_index));
+        if out.sources[s].rows.insert(row.episode_index, (stamp.value(i), row)).is_some() {
+            return Err(at(format!("episode {} of source `{name}` is in the table twice", episode.value(i))));
+        }
     }
     Ok(())
 }

@@ -68,7 +68,7 @@ fn projection(args: &DoctorProjectionArgs) -> anyhow::Result<ExitCode> {
     }
     let needs_change = diagnoses.iter().any(|d| d.best().is_some_and(|c| !c.is_no_change()));
     if let Some(out) = &args.write_config {
-        super::qc::ensure_outside_sources(session.mixture(), out)?;
+        acego_loaders::output::ensure_outside_sources(session.mixture(), out)?;
         for d in &diagnoses {
             if let Some(best) = d.best().filter(|c| !c.is_no_change()) {
                 session.apply_source_config(d.source, best.config.clone()).map_err(anyhow::Error::msg)?;

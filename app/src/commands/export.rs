@@ -10,12 +10,12 @@ use std::process::ExitCode;
 use acego_core::action::ACTION_DIM;
 use acego_core::qc::Verdict;
 use acego_loaders::lerobot::export::{self, ExportEpisode, ExtraFeature, Format, OutFile};
-use acego_loaders::output::TreeWriter;
+use acego_loaders::output::{TreeWriter, ensure_outside_sources};
 use acego_loaders::scan::ScanOptions;
 use acego_session::{ExportRequest, Session, UNIFIED_FEATURES};
 
 use crate::cli::ExportArgs;
-use crate::commands::qc::{check, ensure_outside_sources};
+use crate::commands::qc::check;
 
 fn parse_verdicts(list: &[String]) -> anyhow::Result<Vec<Verdict>> {
     list.iter()

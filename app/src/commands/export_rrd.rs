@@ -14,6 +14,7 @@ use std::process::ExitCode;
 use acego_core::action::{ACTION_DIM, Arm, channel_name};
 use acego_loaders::frames::{FrameLocation, locate};
 use acego_loaders::mixture::Source;
+use acego_loaders::output::ensure_outside_sources;
 use acego_loaders::scan::ScanOptions;
 use acego_session::Episode;
 use anyhow::Context;
@@ -24,7 +25,7 @@ use re_sdk_types::archetypes::{
 use re_sdk_types::components::{MediaType, VideoTimestamp};
 
 use crate::cli::ExportRrdArgs;
-use crate::commands::qc::{check, ensure_outside_sources};
+use crate::commands::qc::check;
 
 /// Entity path of one episode.
 pub fn episode_path(source: &str, index: u32) -> String {

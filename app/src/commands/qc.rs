@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
-use acego_loaders::output::write_file_atomic;
+use acego_loaders::output::{ensure_outside_sources, write_file_atomic};
 use acego_loaders::scan::ScanOptions;
 use acego_session::{Session, TOOL_VERSION};
 
@@ -62,61 +62,6 @@ pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
         .iter()
         .any(|e| fail_on.iter().any(|r| session.evaluation().rows[e.row].fired(*r)) && !overruled(e));
     if hit { ExitCode::from(1) } else { ExitCode::SUCCESS }
-}
-
-/// Refuse an output that would land inside a source dataset or a robot's package root. The
-/// target is resolved through symlinks: its deepest existing ancestor canonicalized, the rest
-/// appended, so neither a link in the path nor a folder not created yet gets around it.
-pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> anyhow::Result<()> {
-    let target = resolve(out);
-    let mut protected: Vec<(String, PathBuf)> = Vec::new();
-    for s in &mixture.sources {
-        let Ok(ds) = &s.dataset else { continue };
-        // The dataset's own tree: a source may live anywhere (an absolute `path`).
-        let root = PathBuf::from(ds.source().describe(ds.root()));
-        protected.push((format!("source dataset `{}`", s.config.name), root));
-    }
-    let config_dir = mixture.config_path.as_deref().map_or("", acego_loaders::bytes_source::parent);
-    let workspace = std::fs::canonicalize(mixture.files.describe(config_dir)).ok();
-    for (name, robot) in &mixture.config.robots {
-        for r in &robot.package_roots {
-            let Ok(rel) = acego_loaders::bytes_source::join(config_dir, r) else { continue };
-            let root = PathBuf::from(mixture.files.describe(&rel));
-            // A package root at or above the mixture's own folder is the user's workspace.
-            let holds_mixture = std::fs::canonicalize(&root)
-                .is_ok_and(|root| workspace.as_ref().is_some_and(|w| w.starts_with(&root)));
-            if !holds_mixture {
-                protected.push((format!("package root of robot `{name}`"), root));
-            }
-        }
-    }
-    for (what, root) in protected {
-        // Only trees on disk can be written into.
-        let Ok(root) = std::fs::canonicalize(&root) else { continue };
-        if target.starts_with(&root) {
-            anyhow::bail!("{}: inside {what} ({}); write outputs elsewhere", out.display(), root.display());
-        }
-    }
-    Ok(())
-}
-
-/// `p` made absolute and free of symlinks as far as it exists.
-fn resolve(p: &Path) -> PathBuf {
-    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    let mut existing = abs.as_path();
-    let mut rest = Vec::new();
-    loop {
-        if let Ok(real) = std::fs::canonicalize(existing) {
-            return rest.iter().rev().fold(real, |acc, part| acc.join(part));
-        }
-        match (existing.parent(), existing.file_name()) {
-            (Some(parent), Some(name)) => {
-                rest.push(name.to_owned());
-                existing = parent;
-            }
-            _ => return abs,
-        }
-    }
 }
 
 /// Write `<stem>.jsonl` and `<stem>.parquet` for `--manifest OUT` (any extension of OUT is

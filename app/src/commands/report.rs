@@ -12,7 +12,7 @@ use std::rc::Rc;
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::frames::FrameReader;
 use acego_loaders::manifest;
-use acego_loaders::output::TreeWriter;
+use acego_loaders::output::{TreeWriter, ensure_outside_sources};
 use acego_loaders::scan::ScanOptions;
 use acego_session::Alignment;
 use acego_session::{Episode, EpisodeRef, Session, TOOL_VERSION};
@@ -24,7 +24,7 @@ use egui_kittest::Harness;
 use image::RgbaImage;
 
 use crate::cli::ReportArgs;
-use crate::commands::qc::{check, ensure_outside_sources, gate, parse_fail_on};
+use crate::commands::qc::{check, gate, parse_fail_on};
 use crate::render::Renderer;
 
 /// Frames per contact sheet.

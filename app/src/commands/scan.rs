@@ -4,12 +4,11 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
-use acego_loaders::output::write_file_atomic;
+use acego_loaders::output::{ensure_outside_sources, write_file_atomic};
 use acego_loaders::scan::ScanOptions;
 use acego_loaders::stats_file::{self, STATS_FILE};
 
 use crate::cli::ScanArgs;
-use crate::commands::qc::ensure_outside_sources;
 
 pub fn run(args: &ScanArgs) -> anyhow::Result<ExitCode> {
     let path = crate::open::resolve(args.path.as_deref())?;
