@@ -9,7 +9,7 @@ cd "$(dirname "$0")"
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(info_json parquet_episode mp4 mixture_toml urdf_mesh zip)
+[ ${#targets[@]} -gt 0 ] || targets=(info_json parquet_episode mp4 mixture_toml urdf_mesh zip stats_file)
 
 command -v cargo-fuzz >/dev/null || cargo install -q cargo-fuzz --version 0.13.2 --locked
 if cargo +nightly --version >/dev/null 2>&1; then
@@ -27,7 +27,7 @@ opts=(-s none -O --target-dir "${ACEGO_FUZZ_TARGET_DIR:-$HOME/.cache/acego-view-
 "${fuzz[@]}" build "${opts[@]}"
 status=0
 for t in "${targets[@]}"; do
-  mkdir -p "artifacts/$t"
+  mkdir -p "artifacts/$t" "corpus/$t"
   log="$(mktemp)"
   # -timeout: one input running longer than 10 s is a hang; -rss_limit_mb: a runaway allocation.
   if "${fuzz[@]}" run "${opts[@]}" "$t" "corpus/$t" -- \

@@ -89,6 +89,23 @@ fn a_foreign_table_is_refused_with_its_reason_and_a_table_never_goes_into_a_data
         "{err}"
     );
 
+    // A damaged table, and a FIFO where the table should be: one line naming the file, and
+    // the scan goes on without it.
+    let damaged = dir.join("damaged");
+    std::fs::create_dir_all(&damaged).unwrap();
+    std::fs::write(damaged.join("stats.parquet"), b"PAR1 garbage").unwrap();
+    let fifo = dir.join("fifo");
+    std::fs::create_dir_all(&fifo).unwrap();
+    let made = std::process::Command::new("mkfifo").arg(fifo.join("stats.parquet")).status().unwrap();
+    assert!(made.success());
+    for (table, why) in [(&damaged, "not a statistics table"), (&fifo, "not a regular file")] {
+        let qc = common::acego(&["qc", m.to_str().unwrap(), "--stats", table.to_str().unwrap()]);
+        let err = text(&qc.stderr);
+        let line = err.lines().find(|l| l.contains("stats.parquet")).unwrap_or_default();
+        assert!(line.contains(table.to_str().unwrap()) && line.contains(why), "{err}");
+        assert!(qc.status.code().is_some_and(|c| c <= 1), "{err}");
+    }
+
     let inside = dir.join("ego_demo/stats");
     let refused = common::acego(&["scan", m.to_str().unwrap(), "--out", inside.to_str().unwrap()]);
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused.stderr));

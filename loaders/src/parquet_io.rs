@@ -162,8 +162,26 @@ impl FooterCache {
 
 /// Read the named top-level columns (all when `columns` is `None`; names not in the file are
 /// skipped) of rows `rows` (all when `None`), decoding only the row groups that overlap; the
-/// footer comes from `footers` when it holds the file's.
+/// footer comes from `footers` when it holds the file's. The parquet reader asserts on some
+/// hostile footers (a negative column offset): such a panic is this file's error.
 pub fn read_rows(
+    footers: &FooterCache,
+    source: &Arc<dyn ByteSource>,
+    path: &str,
+    columns: Option<&[&str]>,
+    rows: Option<Range<usize>>,
+) -> Result<Vec<RecordBatch>, LoadError> {
+    crate::guard::guarded(|| read_rows_unguarded(footers, source, path, columns, rows)).unwrap_or_else(
+        |panic| {
+            Err(LoadError::file(
+                source.describe(path),
+                format!("not a readable parquet file (the reader gave up: {panic})"),
+            ))
+        },
+    )
+}
+
+fn read_rows_unguarded(
     footers: &FooterCache,
     source: &Arc<dyn ByteSource>,
     path: &str,

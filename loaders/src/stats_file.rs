@@ -251,8 +251,15 @@ pub fn merge(mixture: &Mixture, options: &ScanOptions, parts: &[bytes::Bytes]) -
 }
 
 /// Read a table (`file` names it in messages) for `mixture`: refused when another version
-/// of acego-view wrote it, or it holds none of the mixture's sources.
+/// of acego-view wrote it, or it holds none of the mixture's sources. A panic of the parquet
+/// reader on a damaged footer is this file's error.
 pub fn decode(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
+    crate::guard::guarded(|| decode_unguarded(file, bytes, mixture)).unwrap_or_else(|panic| {
+        Err(LoadError::file(file, format!("not a statistics table (the parquet reader gave up: {panic})")))
+    })
+}
+
+fn decode_unguarded(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
     let fail = |m: String| LoadError::file(file, m);
     let builder = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(bytes)
         .map_err(|e| fail(format!("not a statistics table: {e}")))?;

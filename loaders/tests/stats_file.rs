@@ -192,6 +192,32 @@ fn parallel_equals_sequential(m: &Mixture) -> acego_core::qc::StatsTable {
     sequential
 }
 
+/// Flipped bytes anywhere in the footer (offsets, lengths, types of every column chunk) are
+/// the file's error, never a panic: the parquet reader asserts on negative offsets (found by
+/// `fuzz/`'s `stats_file` target).
+#[test]
+fn a_table_with_a_damaged_footer_is_an_error_never_a_panic() {
+    let (_, files) = demo::in_memory().unwrap();
+    let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
+    let options = ScanOptions { video_sync: false, ..ScanOptions::default() };
+    let scanned = scan_incremental(&m, &options, None, &mut |_, _| {});
+    let bytes = stats_file::encode(&m, &options, &scanned).unwrap();
+    let footer = u32::from_le_bytes(bytes[bytes.len() - 8..bytes.len() - 4].try_into().unwrap()) as usize;
+    let start = bytes.len() - 8 - footer;
+    let (mut errors, mut panics) = (0, Vec::new());
+    for at in start..bytes.len() - 8 {
+        let mut damaged = bytes.clone();
+        damaged[at] ^= 0xFF;
+        let decode = std::panic::AssertUnwindSafe(|| stats_file::decode("T", damaged.into(), &m).map(|_| ()));
+        match std::panic::catch_unwind(decode) {
+            Ok(r) => errors += usize::from(r.is_err()),
+            Err(_) => panics.push(at),
+        }
+    }
+    assert!(panics.is_empty(), "panics at footer bytes {panics:?}");
+    assert!(errors > footer / 4, "most damage is noticed ({errors} of {footer})");
+}
+
 #[test]
 fn the_parallel_scan_equals_the_sequential_one_bit_for_bit() {
     let (_, files) = demo::in_memory().unwrap();
