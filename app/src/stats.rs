@@ -8,6 +8,8 @@ use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, Scanned, scan_incremental};
 use acego_loaders::stats_file::{self, STATS_FILE, StoredStats};
 
+use acego_session::Session;
+
 use crate::cli::StatsArgs;
 
 /// `x/mix.toml` → `x/mix.acego-stats`, `x/dataset/` → `x/dataset.acego-stats`.
@@ -53,8 +55,9 @@ pub fn load(
     }
 }
 
-/// Scan `mixture`, taking the rows of the table `args` points at where their files did not
-/// change; problems with the table go to `warnings`.
+/// Scan `mixture` with `options` (`args.threads` is not read here), taking the rows of the
+/// table `args` points at where their files did not change; problems with the table go to
+/// `warnings`.
 pub fn scan(
     mixture: &Mixture,
     options: &ScanOptions,
@@ -63,7 +66,25 @@ pub fn scan(
     warnings: &mut Vec<String>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Scanned {
+    let previous = dir(args, opened).and_then(|d| load(&d, mixture, options, warnings));
+    scan_incremental(mixture, options, previous.as_ref(), progress)
+}
+
+/// A session on `mixture`, scanned with its table as [`scan`] does (its later rescans use
+/// the same options), with the review files beside `opened` merged: what every command and
+/// the GUI open. Returns the session, the episodes taken from the table, and the problems
+/// with the table or the reviews.
+pub fn open_session(
+    mixture: Mixture,
+    options: &ScanOptions,
+    args: &StatsArgs,
+    opened: &Path,
+    progress: &mut dyn FnMut(usize, usize),
+) -> (Session, usize, Vec<String>) {
+    let mut problems = Vec::new();
     let options = ScanOptions { threads: args.threads, ..*options };
-    let previous = dir(args, opened).and_then(|d| load(&d, mixture, &options, warnings));
-    scan_incremental(mixture, &options, previous.as_ref(), progress)
+    let scanned = scan(&mixture, &options, args, opened, &mut problems, progress);
+    let mut session = Session::scanned(mixture, &options, scanned.table);
+    problems.extend(crate::reviews::load(&mut session, opened));
+    (session, scanned.reused, problems)
 }

@@ -196,7 +196,8 @@ fn timing_sync_caption_face() {
     assert_eq!(fired(&table, &t, Rule::Caption), [false, false, false, false, true]);
     let no_caption = QcThresholds { caption_required: false, ..t.clone() };
     assert_eq!(fired(&table, &no_caption, Rule::Caption), [false; 5]);
-    table.push_unreadable(0, 9, 10, true, "broken.parquet: truncated".into());
+    table.push(0, 9, &EpisodeStats::unreadable(table.source_fps_hz[0], 10, true));
+    table.set_unreadable(table.len() - 1, "broken.parquet: truncated".into());
     let eval = evaluate(&table, std::slice::from_ref(&t));
     let last = eval.rows.last().unwrap();
     assert_eq!(

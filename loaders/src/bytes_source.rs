@@ -235,6 +235,19 @@ mod local {
     }
 
     impl LocalSource {
+        /// A regular file's metadata (a folder reads as not found, a FIFO or device as not
+        /// regular).
+        fn file_metadata(&self, path: &str) -> Result<std::fs::Metadata, ByteError> {
+            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
+            if meta.is_file() {
+                Ok(meta)
+            } else if meta.is_dir() {
+                Err(ByteError::NotFound { path: self.describe(path) })
+            } else {
+                Err(ByteError::NotRegular { path: self.describe(path) })
+            }
+        }
+
         /// Open a regular file (checked before opening: opening a FIFO blocks) and its size.
         fn open_regular(&self, path: &str) -> Result<(std::fs::File, u64), ByteError> {
             let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
@@ -249,19 +262,12 @@ mod local {
 
     impl ByteSource for LocalSource {
         fn len(&self, path: &str) -> Result<u64, ByteError> {
-            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
-            if meta.is_file() {
-                Ok(meta.len())
-            } else if meta.is_dir() {
-                Err(ByteError::NotFound { path: self.describe(path) })
-            } else {
-                Err(ByteError::NotRegular { path: self.describe(path) })
-            }
+            Ok(self.file_metadata(path)?.len())
         }
 
         fn stamp(&self, path: &str) -> Result<super::FileStamp, ByteError> {
-            let len = self.len(path)?;
-            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
+            let meta = self.file_metadata(path)?;
+            let len = meta.len();
             let modified_ns = meta
                 .modified()
                 .ok()

@@ -254,11 +254,17 @@ fn run(
             Part::Block { positions, .. } => positions.len(),
         })
         .sum();
-    let neighbours: Vec<Option<window::Neighbours>> = mixture
-        .sources
-        .iter()
-        .map(|s| s.dataset.as_ref().ok().map(|d| window::Neighbours::of(&d.episodes)))
-        .collect();
+    // Only for the sources with episodes to scan: a re-open from the table, or a cluster
+    // task's share of one source, sorts no other source's episodes.
+    let mut neighbours: Vec<Option<window::Neighbours>> = vec![None; mixture.sources.len()];
+    for part in &plan {
+        if let Part::Block { source, .. } = part
+            && neighbours[*source].is_none()
+        {
+            let episodes = mixture.sources[*source].dataset.as_ref().map(|d| d.episodes.as_slice());
+            neighbours[*source] = episodes.ok().map(window::Neighbours::of);
+        }
+    }
     let workers = Workers::new(options.threads);
     let mut parts = plan.into_iter().peekable();
     let mut done = 0;

@@ -29,21 +29,13 @@ pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
 /// terminal), and merge the review files of `opened` (what the user pointed at).
 pub fn check(mixture: Mixture, options: &ScanOptions, stats: &StatsArgs, opened: &Path) -> Session {
     let mut progress = crate::progress::Progress::new("scanning");
-    let mut warnings = Vec::new();
-    let scanned = crate::stats::scan(&mixture, options, stats, opened, &mut warnings, &mut |d, t| {
-        progress.update(d, t);
-    });
-    if scanned.reused > 0 {
-        eprintln!(
-            "statistics table: {} of {} episodes unchanged, {} scanned",
-            scanned.reused,
-            scanned.table.len(),
-            scanned.table.len() - scanned.reused
-        );
+    let (session, reused, problems) =
+        crate::stats::open_session(mixture, options, stats, opened, &mut |d, t| progress.update(d, t));
+    if reused > 0 {
+        let rows = session.table().len();
+        eprintln!("statistics table: {reused} of {rows} episodes unchanged, {} scanned", rows - reused);
     }
-    let mut session = Session::scanned(mixture, options, scanned.table);
-    warnings.extend(crate::reviews::load(&mut session, opened));
-    for problem in warnings {
+    for problem in problems {
         eprintln!("warning: {problem}");
     }
     session

@@ -28,15 +28,17 @@ fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Rece
         let open = || -> anyhow::Result<(Session, PathBuf, Vec<String>)> {
             let path = crate::open::resolve(path.as_deref())?;
             let mixture = crate::open::open(Some(&path), None)?;
-            let (options, mut problems) = (ScanOptions::default(), Vec::new());
             let stats = crate::cli::StatsArgs::default();
-            let scanned =
-                crate::stats::scan(&mixture, &options, &stats, &path, &mut problems, &mut |done, total| {
+            let (session, _, problems) = crate::stats::open_session(
+                mixture,
+                &ScanOptions::default(),
+                &stats,
+                &path,
+                &mut |done, total| {
                     progress[0].store(done, Ordering::Relaxed);
                     progress[1].store(total, Ordering::Relaxed);
-                });
-            let mut session = Session::scanned(mixture, &options, scanned.table);
-            problems.extend(crate::reviews::load(&mut session, &path));
+                },
+            );
             Ok((session, path, problems))
         };
         // The window may be gone already; nobody is left to tell.

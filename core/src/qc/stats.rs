@@ -537,21 +537,8 @@ impl StatsTable {
         self.sample.push(sample);
     }
 
-    /// An episode that could not be read: `reject` with rule `unreadable` and the error.
-    pub fn push_unreadable(
-        &mut self,
-        source: u16,
-        episode_index: u32,
-        length: u32,
-        is_human: bool,
-        error: String,
-    ) {
-        let fps = self.source_fps_hz.get(usize::from(source)).copied().unwrap_or(1.0);
-        self.push(source, episode_index, &EpisodeStats::unreadable(fps, length, is_human));
-        self.set_unreadable(self.len() - 1, error);
-    }
-
-    /// Mark row `i` as unreadable for `error` (its statistics stay what was pushed).
+    /// Mark row `i` as unreadable for `error` — `reject` with rule `unreadable` — its
+    /// statistics staying what was pushed ([`EpisodeStats::unreadable`] for a fresh one).
     pub fn set_unreadable(&mut self, i: usize, error: String) {
         if let Some(u) = self.unreadable.get_mut(i) {
             *u = true;
