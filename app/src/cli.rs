@@ -208,6 +208,11 @@ pub struct QcArgs {
     /// best (and rules that reject too much of a source).
     #[arg(long)]
     pub calibrate: bool,
+    /// Triage from metadata only: decide what the episode index and the recorded feature
+    /// statistics prove (duration, caption, static, contiguity) without reading episode
+    /// data; every other rule stays pending.
+    #[arg(long, conflicts_with_all = ["manifest", "calibrate"])]
+    pub triage: bool,
     #[command(flatten)]
     pub stats: StatsArgs,
 }

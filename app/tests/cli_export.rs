@@ -4,7 +4,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::sync::Arc;
 
@@ -16,14 +16,7 @@ use acego_loaders::scan::ScanOptions;
 use acego_session::Session;
 use serde_json::Value;
 
-use common::acego;
-
-fn tmp(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::remove_dir_all(&p).ok();
-    std::fs::create_dir_all(&p).unwrap();
-    p
-}
+use common::{acego, tmp};
 
 fn ok(out: &std::process::Output) {
     assert!(

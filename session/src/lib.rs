@@ -17,6 +17,7 @@ mod export;
 mod outputs;
 mod review;
 mod thresholds;
+mod triage;
 
 use acego_core::qc::{
     EpisodeActionsRef, Evaluation, LiveEvaluation, QcThresholds, Rule, SourceCounts, StatsTable,
@@ -39,6 +40,7 @@ pub use episode::{Episode, EpisodeRef};
 pub use export::{ExportRequest, Selected, UNIFIED_FEATURES};
 pub use review::{EpisodeReview, Reviews, fingerprint_hex};
 pub use thresholds::{DiffRow, Scope, ThresholdState};
+pub use triage::{TriageReport, TriageRow};
 
 /// The tool and version written into every output.
 pub const TOOL_VERSION: &str = concat!("acego-view ", env!("CARGO_PKG_VERSION"));
@@ -105,6 +107,13 @@ fn load_source_robot(mixture: &Mixture, source: usize) -> Option<Result<LoadedRo
     Some(load_robot(mixture.files.as_ref(), &path, &entry).map_err(|e| e.to_string()))
 }
 
+/// The thresholds a mixture's config puts in force, per source: what a session starts from
+/// and what triage judges by.
+pub fn thresholds_in_force(mixture: &Mixture) -> Vec<QcThresholds> {
+    let state = written_state(mixture);
+    (0..mixture.sources.len()).map(|s| state.in_force(s)).collect()
+}
+
 /// The thresholds a mixture's config writes, per source index.
 fn written_state(mixture: &Mixture) -> ThresholdState {
     let qc = &mixture.config.qc;
@@ -134,7 +143,7 @@ impl Session {
     /// A session over a mixture and its statistics table.
     pub fn new(mixture: Mixture, table: StatsTable) -> Self {
         let state = written_state(&mixture);
-        let in_force: Vec<QcThresholds> = (0..mixture.sources.len()).map(|s| state.in_force(s)).collect();
+        let in_force = thresholds_in_force(&mixture);
         let infos: Vec<SourceInfo> = mixture
             .sources
             .iter()

@@ -9,7 +9,7 @@ use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
 use acego_loaders::output::{ensure_outside_sources, write_file_atomic};
 use acego_loaders::scan::ScanOptions;
-use acego_session::{Session, TOOL_VERSION};
+use acego_session::{Session, TOOL_VERSION, TriageReport, thresholds_in_force};
 
 use crate::cli::{QcArgs, StatsArgs};
 
@@ -166,10 +166,55 @@ fn print_calibration(session: &Session) {
     }
 }
 
+/// `--triage`: the metadata's verdicts, per source and (with `--json`) per episode; exit 1
+/// when a `--fail-on` rule was decided to fire.
+fn triage(mixture: &Mixture, json: bool, fail_on: &[Rule]) -> ExitCode {
+    let report = TriageReport::of(mixture, &thresholds_in_force(mixture));
+    for problem in &report.problems {
+        eprintln!("warning: {problem}");
+    }
+    if json {
+        println!("{}", report.json());
+    } else {
+        let fired: Vec<Rule> = Rule::ALL.into_iter().filter(|r| report.fired(*r) > 0).collect();
+        print!("{:<16} {:<12} {:>8} {:>8} {:>8}", "source", "kind", "episodes", "rejected", "pending");
+        for r in &fired {
+            print!(" {:>w$}", r.id(), w = r.id().len().max(4));
+        }
+        println!();
+        for (s, (episodes, rejected)) in report.counts().into_iter().enumerate() {
+            let source = &mixture.sources[s];
+            print!(
+                "{:<16} {:<12} {:>8} {:>8} {:>8}",
+                source.config.name,
+                source.kind().as_str(),
+                episodes,
+                rejected,
+                episodes - rejected
+            );
+            for r in &fired {
+                let n = report
+                    .rows
+                    .iter()
+                    .filter(|x| x.source == s && x.reasons.iter().any(|y| y.rule == *r))
+                    .count();
+                print!(" {:>w$}", n, w = r.id().len().max(4));
+            }
+            println!();
+        }
+        println!("\ntriaged from metadata: no episode data read; pending episodes wait for a scan");
+    }
+    let hit = report.rows.iter().any(|r| r.reasons.iter().any(|x| fail_on.contains(&x.rule)));
+    if hit { ExitCode::from(1) } else { ExitCode::SUCCESS }
+}
+
 pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
     let fail_on = parse_fail_on(&args.fail_on)?;
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), args.config.as_deref())?;
+    if args.triage {
+        return Ok(triage(&mixture, args.json, &fail_on));
+    }
     let session = check(mixture, &ScanOptions::default(), &args.stats, &path);
     if let Some(out) = &args.manifest {
         let (jsonl, parquet) = write_manifest(&session, out)?;

@@ -20,6 +20,14 @@ pub fn copy_dir(src: &Path, dst: &Path) {
     }
 }
 
+/// An empty folder of the test target's temp dir, named `name` (emptied if it was there).
+pub fn tmp(name: &str) -> std::path::PathBuf {
+    let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::remove_dir_all(&p).ok();
+    std::fs::create_dir_all(&p).unwrap();
+    p
+}
+
 /// Call `f` with every file under a folder.
 pub fn walk(dir: &Path, f: &mut dyn FnMut(&Path)) {
     for e in std::fs::read_dir(dir).unwrap() {

@@ -10,6 +10,7 @@ pub mod episode;
 pub mod rules;
 pub mod stats;
 mod thresholds;
+pub mod triage;
 
 pub use episode::{EpisodeActionsRef, EpisodeDerived, Marker, SourceReliability, derive_episode};
 pub use rules::{
@@ -21,3 +22,4 @@ pub use thresholds::{
     OFF, QcOverrides, QcThresholds, RawValue, THRESHOLDS, ThresholdKind, ThresholdSpec, ThresholdValue,
     value_of,
 };
+pub use triage::{EpisodeRecord, HandRecord, Triage, TriageVerdict, Triaged};

@@ -199,6 +199,43 @@ fn fire_if(bad: bool, value: f64, threshold: f64, detail: &'static str) -> Check
     if bad { Check::Fire { value, threshold, detail } } else { Check::Pass { value, threshold } }
 }
 
+/// `duration` on an episode of `duration_s` (human sources, robots only when configured).
+pub(crate) fn duration(is_human: bool, duration_s: f64, t: &QcThresholds) -> Check {
+    if !(is_human || t.duration_applies_to_robots) {
+        return Check::NotApplicable;
+    }
+    if duration_s < t.duration_min_s {
+        Check::Fire { value: duration_s, threshold: t.duration_min_s, detail: "shorter than duration_min_s" }
+    } else if duration_s > t.duration_max_s {
+        Check::Fire { value: duration_s, threshold: t.duration_max_s, detail: "longer than duration_max_s" }
+    } else {
+        Check::Pass { value: duration_s, threshold: t.duration_min_s }
+    }
+}
+
+/// `complete.contiguous` when frame_index is not 0..L−1.
+pub(crate) const FRAME_INDEX_BROKEN: Check =
+    Check::Fire { value: 1.0, threshold: 0.0, detail: "frame_index is not 0..L−1 in steps of 1" };
+
+/// `complete.contiguous` on the largest timestamp step error `error_s`.
+pub(crate) fn timestamp_steps(error_s: f64, t: &QcThresholds, fps_hz: f64) -> Check {
+    let tol = t.timestamp_tolerance_frac / fps_hz;
+    fire_if(error_s > tol, error_s, tol, "timestamp step off 1/f by more than the tolerance (s)")
+}
+
+/// `static` on the largest motion energy over the hands (NaN: no hand has a speed).
+pub(crate) fn motion(energy: f64, t: &QcThresholds) -> Check {
+    judge(energy, t.static_energy, f64::le, "no hand moves: max motion energy (m²/s²)")
+}
+
+/// `caption` on whether the narration passes the word lists.
+pub(crate) fn caption(ok: bool, t: &QcThresholds) -> Check {
+    if !t.caption_required {
+        return Check::NotApplicable;
+    }
+    fire_if(!ok, 0.0, 1.0, "narration lacks a manipulation verb or an object noun")
+}
+
 /// One rule on row `i`. `caption_ok` is the caption verdict of the row's task.
 #[inline(always)]
 pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption_ok: bool) -> Check {
@@ -214,47 +251,25 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
     let na = |v: f64| v.is_nan();
     match rule {
         Rule::Unreadable => Check::Pass { value: 0.0, threshold: 0.0 },
-        Rule::Duration => {
-            if !(table.is_human[i] || t.duration_applies_to_robots) {
-                return Check::NotApplicable;
-            }
-            let d = table.duration_s[i];
-            if d < t.duration_min_s {
-                Check::Fire { value: d, threshold: t.duration_min_s, detail: "shorter than duration_min_s" }
-            } else if d > t.duration_max_s {
-                Check::Fire { value: d, threshold: t.duration_max_s, detail: "longer than duration_max_s" }
-            } else {
-                Check::Pass { value: d, threshold: t.duration_min_s }
-            }
-        }
+        Rule::Duration => duration(table.is_human[i], table.duration_s[i], t),
         Rule::CompleteFinite => {
             let n = f64::from(table.nonfinite[i]);
             fire_if(n > 0.0, n, 0.0, "non-finite values")
         }
         Rule::CompleteContiguous => {
             if !table.frame_index_ok[i] {
-                return Check::Fire {
-                    value: 1.0,
-                    threshold: 0.0,
-                    detail: "frame_index is not 0..L−1 in steps of 1",
-                };
+                return FRAME_INDEX_BROKEN;
             }
             let e = table.timestamp_step_error_s[i];
             if na(e) {
                 return Check::Pass { value: 0.0, threshold: 0.0 };
             }
-            let tol = t.timestamp_tolerance_frac / fps;
-            fire_if(e > tol, e, tol, "timestamp step off 1/f by more than the tolerance (s)")
+            timestamp_steps(e, t, fps)
         }
         Rule::CompleteQuat => {
             judge(table.rotation_error[i], t.quat_tolerance, f64::gt, "rotation not unit/orthonormal")
         }
-        Rule::Static => judge(
-            table.motion_energy[i],
-            t.static_energy,
-            f64::le,
-            "no hand moves: max motion energy (m²/s²)",
-        ),
+        Rule::Static => motion(table.motion_energy[i], t),
         Rule::Spike => {
             if table.spike[i].iter().all(|h| h.steps < 2) {
                 return Check::NotApplicable;
@@ -323,12 +338,7 @@ pub fn check(table: &StatsTable, i: usize, rule: Rule, t: &QcThresholds, caption
             f64::gt,
             "video window off its metadata (frames)",
         ),
-        Rule::Caption => {
-            if !t.caption_required {
-                return Check::NotApplicable;
-            }
-            fire_if(!caption_ok, 0.0, 1.0, "narration lacks a manipulation verb or an object noun")
-        }
+        Rule::Caption => caption(caption_ok, t),
         Rule::FaceConf => {
             judge(table.face_conf_max[i], t.face_conf_max, f64::gt, "face-detection confidence")
         }

@@ -477,6 +477,17 @@ pub struct StatsTable {
     pub points: Vec<[f32; 2]>,
 }
 
+/// Index of `task` in a table's narrations, adding it when new.
+pub(crate) fn task_index(tasks: &mut Vec<String>, task: &str) -> u32 {
+    match tasks.iter().position(|t| t == task) {
+        Some(i) => i as u32,
+        None => {
+            tasks.push(task.to_owned());
+            (tasks.len() - 1) as u32
+        }
+    }
+}
+
 impl StatsTable {
     pub fn len(&self) -> usize {
         self.source.len()
@@ -488,13 +499,7 @@ impl StatsTable {
 
     /// Index of a narration in `tasks`, adding it when new.
     pub fn task_id(&mut self, task: &str) -> u32 {
-        match self.tasks.iter().position(|t| t == task) {
-            Some(i) => i as u32,
-            None => {
-                self.tasks.push(task.to_owned());
-                (self.tasks.len() - 1) as u32
-            }
-        }
+        task_index(&mut self.tasks, task)
     }
 
     pub fn push(&mut self, source: u16, episode_index: u32, s: &EpisodeStats) {

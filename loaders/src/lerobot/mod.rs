@@ -5,6 +5,7 @@
 #[cfg(feature = "native")]
 pub mod export;
 mod info;
+pub mod recorded;
 pub mod stats;
 pub mod write;
 pub mod writer;
