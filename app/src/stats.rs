@@ -14,9 +14,8 @@ use crate::cli::StatsArgs;
 
 /// `x/mix.toml` → `x/mix.acego-stats`, `x/dataset/` → `x/dataset.acego-stats`.
 pub fn default_dir(opened: &Path) -> PathBuf {
-    let stem = if opened.is_dir() { opened.file_name() } else { opened.file_stem() };
-    let name = stem.map_or_else(|| "mixture".into(), |s| s.to_string_lossy().into_owned());
-    opened.with_file_name(format!("{name}.acego-stats"))
+    let name = opened.file_name().map_or_else(|| "mixture".into(), |s| s.to_string_lossy().into_owned());
+    opened.with_file_name(stats_file::table_dir_name(&name, opened.is_dir()))
 }
 
 /// The table folder `args` names for what was opened: `None` with `--no-stats`.

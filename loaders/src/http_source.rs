@@ -16,7 +16,7 @@ use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use crate::bytes_source::{ByteError, ByteSource};
+use crate::bytes_source::{ByteError, ByteSource, FileStamp};
 
 /// The first request for a file asks for its last bytes: the size comes back in
 /// `Content-Range`, and a parquet footer or a small JSON file comes with it.
@@ -365,6 +365,18 @@ impl ByteSource for HttpSource {
             }
             Some(FileState::Unknown) | None => Err(self.miss(&mut s, Fetch::Tail { path: path.to_owned() })),
         }
+    }
+
+    /// The size alone: a server's times are not the files'. An unknown size costs one byte
+    /// (`Range: bytes=0-0`, the total comes back in `Content-Range`), not the tail.
+    fn stamp(&self, path: &str) -> Result<FileStamp, ByteError> {
+        {
+            let mut s = self.state();
+            if matches!(s.files.get(path), None | Some(FileState::Unknown)) {
+                return Err(self.miss(&mut s, Fetch::Range { path: path.to_owned(), range: 0..1 }));
+            }
+        }
+        self.len(path).map(|len| FileStamp { len, modified_ns: None })
     }
 
     fn read_range(&self, path: &str, range: Range<u64>) -> Result<Vec<u8>, ByteError> {

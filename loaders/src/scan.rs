@@ -91,8 +91,8 @@ impl ScannedRow {
 #[derive(Debug, Clone, Default)]
 pub struct Scanned {
     pub table: StatsTable,
-    /// Per row: [`episode_stamp`] (0 for a source that did not open).
-    pub stamps: Vec<u64>,
+    /// Per row: [`episode_stamp`] (zeros for a source that did not open).
+    pub stamps: Vec<EpisodeStamp>,
     /// Rows taken from the previous table without reading their data.
     pub reused: usize,
 }
@@ -136,14 +136,31 @@ pub fn episode_count(source: &Source, options: &ScanOptions) -> usize {
     options.max_episodes.map_or(n, |m| n.min(m))
 }
 
-/// A digest of what an episode's statistics are made from, without reading its rows: its
-/// index entry (length, rows, task, video windows) and the sizes and modification times of
-/// its data and video files; `stamps` caches those per path (many episodes share a file).
+/// An episode's file fingerprints: one with the files' modification times and one from
+/// their sizes alone, which is what a reader whose files carry no times (HTTP) can compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EpisodeStamp {
+    pub timed: u64,
+    pub sized: u64,
+    /// Every file had a modification time here.
+    pub has_times: bool,
+}
+
+impl EpisodeStamp {
+    /// Whether a stored row made from `stored` still holds for the files as they are now.
+    pub fn matches(&self, stored: &EpisodeStamp) -> bool {
+        if self.has_times { self.timed == stored.timed } else { self.sized == stored.sized }
+    }
+}
+
+/// What an episode's statistics are made from, without reading its rows: its index entry
+/// (length, rows, task, video windows) and the sizes (and modification times) of its data
+/// and video files; `stamps` caches those per path (many episodes share a file).
 pub fn episode_stamp(
     dataset: &Dataset,
     meta: &EpisodeMeta,
     stamps: &mut HashMap<String, Option<FileStamp>>,
-) -> u64 {
+) -> EpisodeStamp {
     let mut h = crate::digest::Digest::new();
     for w in [meta.episode_index, meta.length, meta.file_rows.start, meta.file_rows.end] {
         h.u64(w as u64);
@@ -154,29 +171,51 @@ pub fn episode_stamp(
         h.u64(w.from_timestamp_s.to_bits());
         h.u64(w.to_timestamp_s.to_bits());
     }
+    let (mut timed, mut has_times) = (h, true);
     let files = std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path));
     for path in files {
         let stamp = *stamps.entry(path.clone()).or_insert_with(|| dataset.source().stamp(path).ok());
         h.text(path);
-        match stamp {
-            Some(FileStamp { len, modified_ns }) => {
-                h.u64(len);
-                let t = modified_ns.unwrap_or(-1);
-                h.u64(t as u64);
-                h.u64((t >> 64) as u64);
+        timed.text(path);
+        let len = stamp.map_or(u64::MAX, |s| s.len);
+        h.u64(len);
+        timed.u64(len);
+        let t = stamp.and_then(|s| s.modified_ns);
+        has_times &= t.is_some();
+        let t = t.unwrap_or(-1);
+        timed.u64(t as u64);
+        timed.u64((t >> 64) as u64);
+    }
+    EpisodeStamp { timed: timed.finish(), sized: h.finish(), has_times }
+}
+
+/// Read the stamp of every episode file of the mixture once, and fail with the first
+/// error only after asking for all: over a fetching source (HTTP) that records every size
+/// still missing in one go, so an open with a table can stop there instead of reading the
+/// episodes whose stamps could not be compared yet.
+pub fn stat_files(mixture: &Mixture) -> Result<(), crate::ByteError> {
+    let mut first = None;
+    let mut seen = std::collections::HashSet::new();
+    for dataset in mixture.sources.iter().filter_map(|s| s.dataset.as_ref().ok()) {
+        for meta in &dataset.episodes {
+            for path in std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path)) {
+                if seen.insert(path.as_str())
+                    && let Err(e) = dataset.source().stamp(path)
+                {
+                    first.get_or_insert(e);
+                }
             }
-            None => h.u64(u64::MAX),
         }
     }
-    h.finish()
+    first.map_or(Ok(()), Err)
 }
 
 /// What the scan does, in mixture order.
 enum Part {
     /// A row known without scanning (a source that did not open, a reused row).
-    Ready { source: u16, row: Box<ScannedRow>, stamp: u64, reused: bool },
+    Ready { source: u16, row: Box<ScannedRow>, stamp: EpisodeStamp, reused: bool },
     /// Consecutive positions of a source to scan.
-    Block { source: usize, positions: Range<usize>, stamps: Vec<u64> },
+    Block { source: usize, positions: Range<usize>, stamps: Vec<EpisodeStamp> },
 }
 
 fn plan(
@@ -204,17 +243,22 @@ fn plan(
                 // The whole source is unreadable: one row says why.
                 let row =
                     ScannedRow::unreadable(1.0, 0, 0, source.kind() == SourceKind::HumanVideo, e.to_string());
-                parts.push(Part::Ready { source: si as u16, row: Box::new(row), stamp: 0, reused: false });
+                parts.push(Part::Ready {
+                    source: si as u16,
+                    row: Box::new(row),
+                    stamp: EpisodeStamp::default(),
+                    reused: false,
+                });
                 continue;
             }
         };
         let reuse = previous.and_then(|p| p.source_rows(mixture, si, options));
         let mut cache = HashMap::new();
-        let mut pending: Option<(Range<usize>, Vec<u64>)> = None;
+        let mut pending: Option<(Range<usize>, Vec<EpisodeStamp>)> = None;
         for pos in range {
             let meta = &dataset.episodes[pos];
-            let s = if stamp { episode_stamp(dataset, meta, &mut cache) } else { 0 };
-            if let Some(row) = reuse.as_ref().and_then(|r| r.row(meta.episode_index, s)) {
+            let s = if stamp { episode_stamp(dataset, meta, &mut cache) } else { EpisodeStamp::default() };
+            if let Some(row) = reuse.as_ref().and_then(|r| r.row(meta.episode_index, &s)) {
                 if let Some((positions, stamps)) = pending.take() {
                     parts.push(Part::Block { source: si, positions, stamps });
                 }

@@ -18,15 +18,40 @@ use arrow_array::{
 };
 use arrow_schema::{DataType, Field, Schema};
 
+use crate::bytes_source::{ByteError, ByteSource};
 use crate::error::LoadError;
 use crate::mixture::{Mixture, Source};
-use crate::scan::{ScanOptions, Scanned, ScannedRow};
+use crate::scan::{EpisodeStamp, ScanOptions, Scanned, ScannedRow};
 
 /// Version of the statistics a table holds; a table of another version is refused.
-pub const STATS_VERSION: u32 = 1;
+pub const STATS_VERSION: u32 = 2;
 /// The table's file inside its folder (`NAME.acego-stats/`).
 pub const STATS_FILE: &str = "stats.parquet";
 const TOOL: &str = env!("CARGO_PKG_VERSION");
+
+/// The table's folder beside what was opened: `mix.toml` → `mix.acego-stats`, a dataset
+/// folder `d` → `d.acego-stats` (never inside a dataset).
+pub fn table_dir_name(opened: &str, is_dir: bool) -> String {
+    let stem = match opened.rsplit_once('.') {
+        Some((stem, _)) if !is_dir && !stem.is_empty() => stem,
+        _ => opened,
+    };
+    format!("{stem}.acego-stats")
+}
+
+/// The table at `path` inside `files` (e.g. published beside a dataset on a web server) for
+/// `mixture`: `Ok(None)` when there is none.
+pub fn read_from(
+    files: &dyn ByteSource,
+    path: &str,
+    mixture: &Mixture,
+) -> Result<Option<StoredStats>, LoadError> {
+    match files.read_all(path) {
+        Err(ByteError::NotFound { .. }) => Ok(None),
+        Err(e) => Err(e.into()),
+        Ok(bytes) => decode(&files.describe(path), bytes.into(), mixture).map(Some),
+    }
+}
 
 /// A digest of everything in a source's config the statistics depend on (layout, columns,
 /// camera, units): a source whose config changed is rescanned.
@@ -51,15 +76,15 @@ pub struct StoredStats {
 pub struct StoredSource {
     pub name: String,
     config: u64,
-    /// By episode index: the files' fingerprint and the row.
-    rows: HashMap<u32, (u64, ScannedRow)>,
+    /// By episode index: the files' fingerprints and the row.
+    rows: HashMap<u32, (EpisodeStamp, ScannedRow)>,
 }
 
 impl StoredSource {
-    /// The stored row of an episode, when its files' fingerprint is still `stamp`.
-    pub fn row(&self, episode_index: usize, stamp: u64) -> Option<ScannedRow> {
+    /// The stored row of an episode, when its files still match `stamp`.
+    pub fn row(&self, episode_index: usize, stamp: &EpisodeStamp) -> Option<ScannedRow> {
         let (s, row) = self.rows.get(&u32::try_from(episode_index).ok()?)?;
-        (*s == stamp).then(|| row.clone())
+        stamp.matches(s).then(|| row.clone())
     }
 }
 
@@ -118,6 +143,7 @@ fn schema() -> Schema {
         f("source", DataType::Utf8, false),
         f("episode_index", DataType::UInt32, false),
         f("files_fingerprint", DataType::UInt64, false),
+        f("sizes_fingerprint", DataType::UInt64, false),
         f("unreadable", DataType::Boolean, false),
         f("error", DataType::Utf8, true),
         f("length", DataType::UInt32, false),
@@ -172,7 +198,8 @@ pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Re
     let mut columns: Vec<ArrayRef> = vec![
         text(&|i| Some(name(i).to_owned())),
         Arc::new(UInt32Array::from(t.episode_index.clone())),
-        Arc::new(UInt64Array::from(scanned.stamps.clone())),
+        Arc::new(UInt64Array::from_iter_values(scanned.stamps.iter().map(|s| s.timed))),
+        Arc::new(UInt64Array::from_iter_values(scanned.stamps.iter().map(|s| s.sized))),
         Arc::new(BooleanArray::from(t.unreadable.clone())),
         text(&|i| t.error(i).map(str::to_owned)),
         Arc::new(UInt32Array::from(t.length.clone())),
@@ -322,7 +349,8 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
     }
     let source = col::<StringArray>(batch, "source")?;
     let episode = col::<UInt32Array>(batch, "episode_index")?;
-    let stamp = col::<UInt64Array>(batch, "files_fingerprint")?;
+    let timed = col::<UInt64Array>(batch, "files_fingerprint")?;
+    let sized = col::<UInt64Array>(batch, "sizes_fingerprint")?;
     let error = col::<StringArray>(batch, "error")?;
     let length = col::<UInt32Array>(batch, "length")?;
     let is_human = col::<BooleanArray>(batch, "is_human")?;
@@ -363,7 +391,8 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
             .position(|s| s.name == name)
             .ok_or_else(|| at(format!("source `{name}` is not in `acego.sources`")))?;
         out.order.push((s, row.episode_index));
-        if out.sources[s].rows.insert(row.episode_index, (stamp.value(i), row)).is_some() {
+        let stamp = EpisodeStamp { timed: timed.value(i), sized: sized.value(i), has_times: false };
+        if out.sources[s].rows.insert(row.episode_index, (stamp, row)).is_some() {
             return Err(at(format!("episode {} of source `{name}` is in the table twice", episode.value(i))));
         }
     }

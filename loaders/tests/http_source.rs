@@ -6,13 +6,14 @@ mod common;
 
 use std::path::Path;
 
-use common::shared;
+use common::{copy_dir, shared};
 use std::sync::Arc;
 
 use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::http_source::{Fetch, Fetched, HttpSource, TAIL_BYTES};
 use acego_loaders::mixture::Mixture;
-use acego_loaders::scan::{ScanOptions, scan};
+use acego_loaders::scan::{ScanOptions, Scanned, scan, scan_incremental, stat_files};
+use acego_loaders::stats_file;
 use acego_loaders::{ByteError, ByteSource};
 
 /// A static file server's answers.
@@ -23,11 +24,20 @@ struct Server {
     /// Paths answered with HTTP 500.
     broken: Vec<String>,
     requests: usize,
+    /// Every file fetch: the path and the bytes sent.
+    log: Vec<(String, usize)>,
 }
 
 impl Server {
     fn new(root: &Path) -> Self {
-        Self { files: LocalSource::new(root), ranges: true, listings: false, broken: Vec::new(), requests: 0 }
+        Self {
+            files: LocalSource::new(root),
+            ranges: true,
+            listings: false,
+            broken: Vec::new(),
+            requests: 0,
+            log: Vec::new(),
+        }
     }
 
     fn answer(&mut self, fetch: &Fetch) -> Fetched {
@@ -52,7 +62,9 @@ impl Server {
                     Fetch::Range { range, .. } => (range.start, range.end.min(total)),
                     Fetch::List { .. } => unreachable!(),
                 };
-                Fetched::Bytes { start, total, body: body(start, end) }
+                let body = body(start, end);
+                self.log.push((path.to_owned(), body.len()));
+                Fetched::Bytes { start, total, body }
             }
         }
     }
@@ -157,4 +169,61 @@ fn a_failing_file_is_an_error_naming_its_url_not_a_hang() {
     let (good, _) = drive(&http, &mut server, || m.sources[0].load_episode(2));
     assert!(good.is_ok(), "the other episodes still load");
     assert!(matches!(http.len("nope.json"), Err(ByteError::Pending { .. })));
+}
+
+/// A statistics table published beside a remote dataset (where `acego-view scan` puts it):
+/// the mixture opens with every episode from the table and no byte of episode data (one
+/// byte per data and video file, for its size); an episode whose file changed size is
+/// rescanned, and only that one.
+#[test]
+fn a_published_table_opens_a_remote_dataset_without_its_data() {
+    for name in ["synthetic_bimanual_v30", "synthetic_bimanual_v21"] {
+        let Some(src) = shared(name) else { return };
+        let root = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("published-{name}"));
+        std::fs::remove_dir_all(&root).ok();
+        copy_dir(&src, &root.join(name));
+        let options = ScanOptions::default();
+        let local = Mixture::open_folder(Arc::new(LocalSource::new(&root)), name, name).unwrap();
+        let fresh = scan_incremental(&local, &options, None, &mut |_, _| {});
+        let table = root.join(stats_file::table_dir_name(name, true)).join(stats_file::STATS_FILE);
+        std::fs::create_dir_all(table.parent().unwrap()).unwrap();
+        std::fs::write(&table, stats_file::encode(&local, &options, &fresh).unwrap()).unwrap();
+        let table_path = format!("{}/{}", stats_file::table_dir_name(name, true), stats_file::STATS_FILE);
+
+        let open = |server: &mut Server| -> Scanned {
+            let http = Arc::new(HttpSource::new("http://h/d"));
+            let files: Arc<dyn ByteSource> = http.clone();
+            let (scanned, _) = drive(&http, server, || {
+                let m = Mixture::open_folder(files.clone(), name, name).map_err(|e| e.to_string())?;
+                let stored =
+                    stats_file::read_from(files.as_ref(), &table_path, &m).map_err(|e| e.to_string())?;
+                stat_files(&m).map_err(|e| e.to_string())?;
+                Ok::<_, String>(scan_incremental(&m, &options, stored.as_ref(), &mut |_, _| {}))
+            });
+            scanned.unwrap()
+        };
+        let mut server = Server::new(&root);
+        let remote = open(&mut server);
+        assert_eq!(remote.reused, fresh.table.len(), "{name}: every episode from the table");
+        assert_eq!(format!("{:?}", remote.table), format!("{:?}", fresh.table), "{name}");
+        let episode_files: Vec<&(String, usize)> =
+            server.log.iter().filter(|(p, _)| p.contains("/data/") || p.contains("/videos/")).collect();
+        assert!(
+            !episode_files.is_empty() && episode_files.iter().all(|(_, n)| *n == 1),
+            "{name}: {episode_files:?}"
+        );
+        let fetched: usize = server.log.iter().map(|(_, n)| n).sum();
+        let table_bytes = std::fs::metadata(&table).unwrap().len() as usize;
+        eprintln!("{name}: opened with its table, {fetched} bytes fetched ({table_bytes} of them the table)");
+
+        if name.ends_with("v21") {
+            // A video of episode 1 cut short: its size changed, so episode 1 alone is rescanned.
+            let video =
+                root.join(name).join("videos/chunk-000/observation.images.cam_high/episode_000001.mp4");
+            let bytes = std::fs::read(&video).unwrap();
+            std::fs::write(&video, &bytes[..bytes.len() - 100]).unwrap();
+            let changed = open(&mut Server::new(&root));
+            assert_eq!(changed.reused, fresh.table.len() - 1, "{name}: only the changed episode rescans");
+        }
+    }
 }

@@ -5,7 +5,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+use common::copy_dir;
 use std::sync::Arc;
 
 use acego_loaders::demo;
@@ -53,19 +55,6 @@ fn a_table_read_back_gives_the_fresh_scan_bit_for_bit() {
     let worst = (0..fresh.table.len()).map(|i| fresh.table.row_bytes(i)).max().unwrap();
     assert!(worst <= 1536, "a row takes {worst} bytes");
     std::fs::remove_dir_all(&dir).ok();
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let target = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &target);
-        } else {
-            std::fs::copy(e.path(), &target).unwrap();
-        }
-    }
 }
 
 #[test]

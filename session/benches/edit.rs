@@ -92,7 +92,8 @@ fn main() {
     files.insert("mixture.toml", CONFIG.as_bytes().to_vec());
     let mixture = Mixture::open_config(Arc::new(files), "mixture.toml").expect("config");
     // The table as a file (`acego-view scan --out`), read back.
-    let scanned = acego_loaders::scan::Scanned { stamps: vec![1; table.len()], table, reused: 0 };
+    let scanned =
+        acego_loaders::scan::Scanned { stamps: vec![Default::default(); table.len()], table, reused: 0 };
     let options = acego_loaders::scan::ScanOptions::default();
     let bytes = acego_loaders::stats_file::encode(&mixture, &options, &scanned).expect("encode");
     let t = Instant::now();

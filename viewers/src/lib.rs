@@ -23,4 +23,5 @@ pub mod series;
 pub mod sources_panel;
 pub mod style;
 pub mod timeline;
+pub mod triage_view;
 pub mod workbench;

@@ -76,6 +76,8 @@ pub struct Workbench {
     pub session: Option<Session>,
     /// Opening in progress: (done, total) of the scan, or `None` when idle.
     pub progress: Option<(usize, usize)>,
+    /// What the metadata decided while the scan runs (shown until the session lands).
+    pub triage: Option<acego_session::TriageReport>,
     /// Errors and warnings; a bad episode lands here, never a crash.
     pub messages: Vec<String>,
     pub show_messages: bool,
@@ -127,6 +129,7 @@ impl Default for Workbench {
         Self {
             session: None,
             progress: None,
+            triage: None,
             messages: Vec::new(),
             show_messages: false,
             filter: ListFilter::default(),
@@ -184,6 +187,7 @@ impl Workbench {
             }
         }
         self.progress = None;
+        self.triage = None;
         self.episode = None;
         // Pins name rows of the previous mixture.
         self.compare = CompareState::default();
@@ -197,6 +201,7 @@ impl Workbench {
     /// Forget what is shown (a new mixture is being opened).
     pub fn clear(&mut self) {
         self.session = None;
+        self.triage = None;
         self.episode = None;
         self.selected = None;
         self.rows.clear();
@@ -561,10 +566,13 @@ impl Workbench {
         }
         self.menu_and_status(root, platform);
         if self.session.is_none() {
-            egui::CentralPanel::default().show(root, |ui| {
-                ui.centered_and_justified(|ui| {
-                    ui.heading(if self.progress.is_some() { "loading…" } else { "nothing open" })
-                });
+            egui::CentralPanel::default().show(root, |ui| match &self.triage {
+                Some(report) => crate::triage_view::ui(ui, report, self.progress),
+                None => {
+                    ui.centered_and_justified(|ui| {
+                        ui.heading(if self.progress.is_some() { "loading…" } else { "nothing open" })
+                    });
+                }
             });
             return;
         }

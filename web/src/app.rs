@@ -8,8 +8,9 @@ use std::sync::Arc;
 use acego_loaders::ByteSource;
 use acego_loaders::http_source::HttpSource;
 use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
-use acego_loaders::scan::ScanOptions;
-use acego_session::Session;
+use acego_loaders::scan::{ScanOptions, scan_incremental, stat_files};
+use acego_loaders::stats_file::{self, STATS_FILE, table_dir_name};
+use acego_session::{Session, TriageReport, thresholds_in_force};
 use acego_viewers::deep_link::DeepLink;
 use acego_viewers::workbench::Workbench;
 
@@ -18,19 +19,68 @@ use crate::drop::{Dropped, Drops};
 use crate::target::{Target, target};
 use crate::{fetch, page};
 
-/// What to open inside a target's files.
+/// What to open inside a target's files. A folder is opened from its parent, where its
+/// published statistics table sits beside it.
 fn entry(target: &Target) -> EntryPoint {
     match target {
         Target::Mixture { config, .. } => EntryPoint::Config(config.clone()),
-        Target::Folder { name, .. } => EntryPoint::Folder { root: String::new(), name: name.clone() },
+        Target::Folder { name, .. } => EntryPoint::Folder { root: name.clone(), name: name.clone() },
         Target::Demo => EntryPoint::Config("mixture.toml".into()),
     }
 }
 
-/// Open a mixture and scan it.
-fn open_mixture(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Session, String> {
-    let mixture = Mixture::open_entry(files, entry).map_err(|e| e.to_string())?;
-    Ok(Session::open(mixture, &ScanOptions::default(), &mut |_, _| {}))
+/// The URL the target's files are read under: a folder's parent, a mixture's folder.
+fn files_url(target: &Target) -> Option<&str> {
+    match target {
+        Target::Folder { base_url, .. } => {
+            Some(base_url.rsplit_once('/').map_or(base_url.as_str(), |(p, _)| p))
+        }
+        Target::Mixture { base_url, .. } => Some(base_url),
+        Target::Demo => None,
+    }
+}
+
+/// Where `acego-view scan` puts the target's statistics table, inside its files.
+fn table_path(target: &Target) -> Option<String> {
+    let dir = match target {
+        Target::Folder { name, .. } => table_dir_name(name, true),
+        Target::Mixture { config, .. } => table_dir_name(config, false),
+        Target::Demo => return None,
+    };
+    Some(format!("{dir}/{STATS_FILE}"))
+}
+
+/// The metadata's triage of the mixture at `entry`: what the page lists while it scans.
+fn triage_of(files: &Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<TriageReport, String> {
+    let mixture = Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?;
+    Ok(TriageReport::of(&mixture, &thresholds_in_force(&mixture)))
+}
+
+/// Open a mixture and scan the episodes its statistics table at `table` (when published)
+/// does not hold for their current file sizes: with an up-to-date table no episode data is
+/// fetched. Returns the session and what was wrong with the table.
+fn open_mixture(
+    files: &Arc<dyn ByteSource>,
+    entry: &EntryPoint,
+    table: Option<&str>,
+) -> Result<(Session, Vec<String>), String> {
+    let mixture = Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?;
+    let options = ScanOptions::default();
+    let mut warnings = Vec::new();
+    let stored = table.and_then(|path| match stats_file::read_from(files.as_ref(), path, &mixture) {
+        Ok(stored) => stored,
+        Err(e) => {
+            warnings.push(format!("{e}; every episode is scanned"));
+            None
+        }
+    });
+    if let Some(s) = &stored {
+        warnings.extend(s.stale_sources(&mixture, &options));
+        // Every file's size before the scan compares them: no episode is read for want of one.
+        stat_files(&mixture).map_err(|e| e.to_string())?;
+    }
+    let scanned = scan_incremental(&mixture, &options, stored.as_ref(), &mut |_, _| {});
+    Ok((Session::scanned(mixture, &options, scanned.table), warnings))
 }
 
 pub struct WebApp {
@@ -41,6 +91,9 @@ pub struct WebApp {
     /// Frames drawn while opening (the demo is generated after the first, so the page
     /// shows "loading" instead of a blank canvas).
     opening_frames: usize,
+    /// When the metadata's triage was in (it is tried once per opening): its episodes,
+    /// rejections and the bytes fetched by then, for `window.acegoState`.
+    triaged: Option<serde_json::Value>,
     /// The link the page was opened with, followed once the mixture is in.
     initial_link: DeepLink,
     typed_fragment: Rc<RefCell<Option<String>>>,
@@ -74,8 +127,8 @@ impl WebApp {
             Some(Target::Mixture { base_url, config }) => format!("{base_url}/{config}"),
             _ => "built-in demo (generated in this page)".into(),
         };
-        if let Some(Target::Folder { base_url, .. } | Target::Mixture { base_url, .. }) = &opening {
-            browser.http = Some(Arc::new(HttpSource::new(base_url)));
+        if let Some(url) = opening.as_ref().and_then(files_url) {
+            browser.http = Some(Arc::new(HttpSource::new(url)));
         }
         bench.progress = opening.as_ref().map(|_| (0, 0));
         Self {
@@ -83,6 +136,7 @@ impl WebApp {
             browser,
             opening,
             opening_frames: 0,
+            triaged: None,
             initial_link: DeepLink::parse(&hash),
             typed_fragment: page::watch_fragment(&cc.egui_ctx),
             drops: Drops::new(&cc.egui_ctx),
@@ -105,15 +159,35 @@ impl WebApp {
             return;
         }
         let result = match (t, &self.browser.http) {
-            (Target::Demo, _) => acego_loaders::demo::in_memory()
-                .and_then(|(_, files)| open_mixture(Arc::new(files), &entry(t))),
+            (Target::Demo, _) => acego_loaders::demo::in_memory().and_then(|(_, files)| {
+                open_mixture(&(Arc::new(files) as Arc<dyn ByteSource>), &entry(t), None)
+            }),
             (_, Some(http)) => {
                 if http.in_flight() > 0 {
                     self.bench.progress = Some((0, http.in_flight()));
                     return;
                 }
                 let files: Arc<dyn ByteSource> = http.clone();
-                match http.attempt(|| open_mixture(files, &entry(t))) {
+                if self.triaged.is_none() {
+                    // The triage first: it lists the episodes from metadata alone while
+                    // the scan's fetches run.
+                    match http.attempt(|| triage_of(&files, &entry(t))) {
+                        Some(report) => {
+                            let report = report.ok();
+                            self.triaged = Some(serde_json::json!({
+                                "episodes": report.as_ref().map(|r| r.rows.len()),
+                                "rejected": report.as_ref().map(|r| r.counts().iter().map(|c| c.1).sum::<usize>()),
+                                "fetched_bytes": http.fetched_bytes(),
+                            }));
+                            self.bench.triage = report;
+                        }
+                        None => {
+                            fetch::spawn_misses(http, &self.browser.ctx);
+                            return;
+                        }
+                    }
+                }
+                match http.attempt(|| open_mixture(&files, &entry(t), table_path(t).as_deref())) {
                     Some(r) => r,
                     None => {
                         fetch::spawn_misses(http, &self.browser.ctx);
@@ -125,7 +199,8 @@ impl WebApp {
         };
         self.opening = None;
         match result {
-            Ok(session) => {
+            Ok((session, warnings)) => {
+                self.bench.messages.extend(warnings);
                 self.install(session);
                 self.bench.follow(&self.initial_link);
             }
@@ -172,7 +247,7 @@ impl WebApp {
             let entry = find_entry_point(files.files().map(|(p, _)| p), &name).ok_or_else(|| {
                 format!("{name}: no mixture TOML and no LeRobot folder (meta/info.json) in it")
             })?;
-            open_mixture(Arc::new(files), &entry).map(|i| (name, i))
+            open_mixture(&(Arc::new(files) as Arc<dyn ByteSource>), &entry, None).map(|(s, _)| (name, s))
         });
         match opened {
             Ok((name, session)) => {
@@ -233,6 +308,7 @@ impl WebApp {
             "doctor_pending": b.doctor.job.as_ref().map(acego_session::DoctorJob::pending),
             "shown": self.browser.shown,
             "episodes": b.session.as_ref().map(|s| s.episodes().len()),
+            "triaged": self.triaged,
             "reviews": b.session.as_ref().map(|s| s.reviews().labelled()),
             "messages": b.messages,
             "frame_cpu_ms": cpu_s.map(|s| (s * 1000.0).round()),

@@ -35,12 +35,20 @@ if (haveData) {
   fs.writeFileSync(path.join(mix, "mixture.toml"), ["v30", "v21"].map((v) =>
     `[[source]]\nname = "${v}"\nkind = "robot"\npath = "${v}"\n`).join("\n"));
 }
+// The same mixture under another address, with its statistics table published beside it
+// (`acego-view scan`; $ACEGO_VIEW names the binary, CI sets it).
+const acegoView = process.env.ACEGO_VIEW;
+const published = fs.mkdtempSync(path.join(outDir, "published-"));
+if (haveData && acegoView) {
+  for (const f of ["v21", "v30", "mixture.toml"]) fs.symlinkSync(path.join(mix, f), path.join(published, f));
+  execFileSync(acegoView, ["scan", path.join(published, "mixture.toml")], { stdio: "ignore" });
+} else console.log("skipping the published-table check: set ACEGO_VIEW to the acego-view binary");
 // A hand-pose source with AV1 video three steps behind its data, written by the LeRobot
 // library (tests/lerobot/video_source.py; CI makes it): the doctor's frames come through the
 // browser's decoder.
 const doctorData = process.env.ACEGO_DOCTOR_DATA;
 if (!doctorData) console.log("skipping the doctor check: set ACEGO_DOCTOR_DATA to a lagging AV1 source");
-const { server, stats, port } = await serve({ "/": dist, "/data/": haveData ? data : zips, "/zips/": zips, "/mix/": mix, "/doctor/": doctorData || zips });
+const { server, stats, port } = await serve({ "/": dist, "/data/": haveData ? data : zips, "/zips/": zips, "/mix/": mix, "/published/": published, "/doctor/": doctorData || zips });
 const base = `http://127.0.0.1:${port}`;
 const FLAGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
   "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"];
@@ -198,6 +206,8 @@ try {
       s = await shows(name, episode, frame);
       check(s !== null, `${name}: ?url= + fragment opens episode ${episode} at frame ${frame} (${Date.now() - t1} ms)`);
       check(stats.ranged > ranged, `${name}: read with range requests (${stats.ranged - ranged})`);
+      const t = s && s.triaged;
+      check(t && t.episodes === 3 && t.rejected === 0, `${name}: its episodes were listed from metadata first, ${t && t.fetched_bytes} bytes fetched by then (${JSON.stringify(t)})`);
       if (s) {
         const file = path.join(data, name, video);
         const d = mae(s.shown.thumb, referenceThumb(file, n));
@@ -208,9 +218,21 @@ try {
     }
 
     // A mixture TOML over HTTP: both sources, the link picks one.
+    const dataBytes = (prefix) => Object.entries(stats.paths).filter(([p]) => p.startsWith(prefix) && p.includes("/data/")).reduce((n, [, b]) => n + b, 0);
     await page.goto(`${base}/index.html?url=mix/mixture.toml#source=v21&episode=1&frame=5`);
     s = await shows("v21", 1, 5);
     check(s !== null && s.episodes === 6, `?url= of a mixture TOML opens both sources (${s && s.episodes} episodes) at source v21 episode 1 frame 5`);
+    if (acegoView) {
+      // With its published table the page scans nothing: of the data files it reads one
+      // byte each (their sizes) and the rows of the episode it shows.
+      const scanned = dataBytes("/mix/");
+      await page.goto(`${base}/index.html?url=published/mixture.toml#source=v21&episode=1&frame=5`);
+      s = await shows("v21", 1, 5);
+      const read = dataBytes("/published/");
+      const episodeFile = stats.paths["/published/v21/data/chunk-000/episode_000001.parquet"] || 0;
+      check(s !== null && s.episodes === 6 && read - episodeFile <= 3 && !s.messages.some((m) => m.includes("stats.parquet")),
+        `with its published statistics table the mixture opens reading ${read} bytes of data files (${episodeFile} of them the shown episode's), against ${scanned} without it`);
+    }
     await page.goto(`${base}/index.html?url=data/synthetic_bimanual_v21#episode=2&frame=10&view=plots`);
     await shows("synthetic_bimanual_v21", 2, 10);
 
@@ -344,6 +366,7 @@ try {
 } finally {
   fs.rmSync(zips, { recursive: true, force: true });
   fs.rmSync(mix, { recursive: true, force: true });
+  fs.rmSync(published, { recursive: true, force: true });
   await browser.close();
   server.close();
 }

@@ -1,6 +1,7 @@
 // A static file server with HTTP range requests and no folder listings (like an object
 // store or a dataset hub): the web bundle at /, the shared LeRobot datasets at /data/.
-// It counts what it serves, so the browser test can check that reads were ranged.
+// It counts what it serves (in all and per path), so the browser test can check that reads
+// were ranged and which files were read.
 import http from "node:http";
 import fs from "node:fs";
 import path from "node:path";
@@ -8,7 +9,7 @@ import path from "node:path";
 const TYPES = { ".html": "text/html", ".js": "text/javascript", ".wasm": "application/wasm", ".mp4": "video/mp4", ".json": "application/json" };
 
 export function serve(mounts, port = 0) {
-  const stats = { requests: 0, ranged: 0, bytes: 0, notFound: 0 };
+  const stats = { requests: 0, ranged: 0, bytes: 0, notFound: 0, paths: {} };
   const server = http.createServer((req, res) => {
     stats.requests++;
     const url = new URL(req.url, "http://x");
@@ -38,6 +39,7 @@ export function serve(mounts, port = 0) {
     headers["content-length"] = end - start + 1;
     res.writeHead(status, headers);
     stats.bytes += end - start + 1;
+    stats.paths[pathname] = (stats.paths[pathname] || 0) + end - start + 1;
     if (req.method === "HEAD") return res.end();
     fs.createReadStream(file, { start, end }).pipe(res);
   });

@@ -16,18 +16,27 @@ use acego_viewers::workbench::{Platform, UiState, Workbench};
 
 pub use acego_viewers::layout::{Layouts, Preset, View};
 
-/// A scanned session with what was opened and the review-file problems.
-type Loaded = Result<(Session, PathBuf, Vec<String>), String>;
+/// A scanned session with what was opened and the review-file problems (boxed: a session
+/// is large and crosses the channel once).
+type Loaded = Result<Box<(Session, PathBuf, Vec<String>)>, String>;
 
-/// Open (or generate the demo) and scan on a worker thread, reporting progress; merge the
-/// review files beside what was opened.
-fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loaded> {
+/// What the loading thread reports: the metadata's triage first, then the scanned session.
+enum Loading {
+    Triaged(acego_session::TriageReport),
+    Done(Loaded),
+}
+
+/// Open (or generate the demo) and scan on a worker thread, reporting the triage of the
+/// metadata and the scan's progress; merge the review files beside what was opened.
+fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loading> {
     let (tx, rx) = channel();
     let failed = tx.clone();
     let spawned = std::thread::Builder::new().name("open-and-scan".into()).spawn(move || {
         let open = || -> anyhow::Result<(Session, PathBuf, Vec<String>)> {
             let path = crate::open::resolve(path.as_deref())?;
             let mixture = crate::open::open(Some(&path), None)?;
+            let thresholds = acego_session::thresholds_in_force(&mixture);
+            tx.send(Loading::Triaged(acego_session::TriageReport::of(&mixture, &thresholds))).ok();
             let stats = crate::cli::StatsArgs::default();
             let (session, _, problems) = crate::stats::open_session(
                 mixture,
@@ -42,10 +51,11 @@ fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Rece
             Ok((session, path, problems))
         };
         // The window may be gone already; nobody is left to tell.
-        tx.send(open().map_err(|e| format!("{e:#}"))).ok();
+        let loaded = open().map(Box::new).map_err(|e| format!("{e:#}"));
+        tx.send(Loading::Done(loaded)).ok();
     });
     if let Err(e) = spawned {
-        failed.send(Err(format!("cannot start the loading thread: {e}"))).ok();
+        failed.send(Loading::Done(Err(format!("cannot start the loading thread: {e}")))).ok();
     }
     rx
 }
@@ -138,7 +148,7 @@ impl Platform for Desktop {
 pub struct GuiApp {
     pub bench: Workbench,
     pub desktop: Desktop,
-    loading: Option<Receiver<Loaded>>,
+    loading: Option<Receiver<Loading>>,
     progress: Arc<[AtomicUsize; 2]>,
 }
 
@@ -178,15 +188,21 @@ impl GuiApp {
     fn poll_loading(&mut self, ctx: &egui::Context) {
         let Some(rx) = &self.loading else { return };
         match rx.try_recv() {
-            Ok(Ok((session, opened, problems))) => {
+            Ok(Loading::Triaged(report)) => {
+                self.bench.triage = Some(report);
+                ctx.request_repaint();
+            }
+            Ok(Loading::Done(Ok(loaded))) => {
+                let (session, opened, problems) = *loaded;
                 self.loading = None;
                 self.desktop.opened = Some(opened);
                 self.bench.install(session);
                 self.bench.messages.extend(problems);
             }
-            Ok(Err(e)) => {
+            Ok(Loading::Done(Err(e))) => {
                 self.loading = None;
                 self.bench.progress = None;
+                self.bench.triage = None;
                 self.bench.error(e);
             }
             Err(_) => {
