@@ -629,3 +629,21 @@ fn the_doctor_tab_diagnoses_and_applies_a_fix() {
     };
     assert_eq!(after, "no change");
 }
+
+/// The triage view itself, with the demo's metadata and a scan under way.
+#[test]
+fn triage_view_snapshot() {
+    let mut app = demo_app();
+    let session = app.bench.session.as_ref().unwrap();
+    let thresholds = acego_session::thresholds_in_force(session.mixture());
+    let report = acego_session::TriageReport::of(session.mixture(), &thresholds);
+    app.bench.clear();
+    app.bench.triage = Some(report);
+    app.bench.progress = Some((5, 17));
+    let mut h = harness(app);
+    h.run();
+    for label in ["ego_demo episode 3: reject — duration", "ego_demo episode 11: reject — caption"] {
+        assert!(h.query_by_label_contains(label).is_some(), "{label}");
+    }
+    common::snapshot(&mut h, "triage_while_scanning");
+}

@@ -8,6 +8,11 @@ use acego_session::TriageReport;
 /// Rejections listed at most (the rest are counted).
 const LISTED: usize = 500;
 
+/// Four decimals, or four significant digits for small values (a motion-energy bound).
+fn short(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-3 { format!("{v:.3e}") } else { format!("{v:.4}") }
+}
+
 pub fn ui(ui: &mut egui::Ui, report: &TriageReport, progress: Option<(usize, usize)>) {
     ui.heading("triaged from metadata");
     let scanning = match progress {
@@ -38,7 +43,9 @@ pub fn ui(ui: &mut egui::Ui, report: &TriageReport, progress: Option<(usize, usi
             let reasons: Vec<String> = r
                 .reasons
                 .iter()
-                .map(|x| format!("{}: {:.4} vs {:.4} ({})", x.rule.id(), x.value, x.threshold, x.detail))
+                .map(|x| {
+                    format!("{}: {} vs {} ({})", x.rule.id(), short(x.value), short(x.threshold), x.detail)
+                })
                 .collect();
             ui.label(format!(
                 "{} episode {}: reject — {}",
