@@ -647,3 +647,20 @@ fn triage_view_snapshot() {
     }
     common::snapshot(&mut h, "triage_while_scanning");
 }
+
+/// The loading thread reports the metadata's triage before it scans, then the session.
+#[test]
+fn loading_sends_the_triage_before_the_session() {
+    use acego_view::gui::{Loading, start_loading};
+    use std::sync::atomic::AtomicUsize;
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gui-triage-demo");
+    std::fs::remove_dir_all(&dir).ok();
+    acego_loaders::output::write_tree_atomic(&dir, &acego_loaders::demo::build().unwrap().files).unwrap();
+    let rx =
+        start_loading(Some(dir.join("mixture.toml")), Arc::new([AtomicUsize::new(0), AtomicUsize::new(0)]));
+    let Ok(Loading::Triaged(report)) = rx.recv() else { panic!("the triage comes first") };
+    let static_six = report.rows.iter().find(|r| r.source == 0 && r.episode_index == 6).unwrap();
+    assert_eq!(static_six.reasons[0].rule, Rule::Static);
+    let Ok(Loading::Done(Ok(loaded))) = rx.recv() else { panic!("then the session") };
+    assert_eq!(loaded.0.table().len(), report.rows.len());
+}

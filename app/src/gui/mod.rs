@@ -18,17 +18,18 @@ pub use acego_viewers::layout::{Layouts, Preset, View};
 
 /// A scanned session with what was opened and the review-file problems (boxed: a session
 /// is large and crosses the channel once).
-type Loaded = Result<Box<(Session, PathBuf, Vec<String>)>, String>;
+pub type Loaded = Result<Box<(Session, PathBuf, Vec<String>)>, String>;
 
 /// What the loading thread reports: the metadata's triage first, then the scanned session.
-enum Loading {
+#[derive(Debug)]
+pub enum Loading {
     Triaged(acego_session::TriageReport),
     Done(Loaded),
 }
 
 /// Open (or generate the demo) and scan on a worker thread, reporting the triage of the
 /// metadata and the scan's progress; merge the review files beside what was opened.
-fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loading> {
+pub fn start_loading(path: Option<PathBuf>, progress: Arc<[AtomicUsize; 2]>) -> Receiver<Loading> {
     let (tx, rx) = channel();
     let failed = tx.clone();
     let spawned = std::thread::Builder::new().name("open-and-scan".into()).spawn(move || {
@@ -278,27 +279,4 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
     )
     .map_err(|e| anyhow::anyhow!("cannot start the GUI: {e}"))?;
     Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The loading thread reports the metadata's triage before it scans, then the session.
-    #[test]
-    fn loading_sends_the_triage_before_the_session() {
-        let dir = std::env::temp_dir().join(format!("acego-gui-triage-{}", std::process::id()));
-        std::fs::remove_dir_all(&dir).ok();
-        acego_loaders::output::write_tree_atomic(&dir, &acego_loaders::demo::build().unwrap().files).unwrap();
-        let rx = start_loading(
-            Some(dir.join("mixture.toml")),
-            Arc::new([AtomicUsize::new(0), AtomicUsize::new(0)]),
-        );
-        let Ok(Loading::Triaged(report)) = rx.recv() else { panic!("the triage comes first") };
-        let static_six = report.rows.iter().find(|r| r.source == 0 && r.episode_index == 6).unwrap();
-        assert_eq!(static_six.reasons[0].rule, acego_core::qc::Rule::Static);
-        let Ok(Loading::Done(Ok(loaded))) = rx.recv() else { panic!("then the session") };
-        assert_eq!(loaded.0.table().len(), report.rows.len());
-        std::fs::remove_dir_all(&dir).ok();
-    }
 }
