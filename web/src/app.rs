@@ -5,11 +5,11 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::Arc;
 
-use acego_loaders::ByteSource;
 use acego_loaders::http_source::HttpSource;
 use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
 use acego_loaders::scan::{ScanOptions, scan_incremental, stat_files};
 use acego_loaders::stats_file::{self, STATS_FILE, table_dir_name};
+use acego_loaders::{ByteError, ByteSource, LoadError};
 use acego_session::{Session, TriageReport, thresholds_in_force};
 use acego_viewers::deep_link::DeepLink;
 use acego_viewers::workbench::Workbench;
@@ -67,13 +67,16 @@ fn open_mixture(
     let mixture = Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?;
     let options = ScanOptions::default();
     let mut warnings = Vec::new();
-    let stored = table.and_then(|path| match stats_file::read_from(files.as_ref(), path, &mixture) {
-        Ok(stored) => stored,
-        Err(e) => {
+    let stored = match table.map(|path| stats_file::read_from(files.as_ref(), path, &mixture)) {
+        None | Some(Ok(None)) => None,
+        Some(Ok(Some(stored))) => Some(stored),
+        // Not fetched yet: this attempt ends here, before it scans what the table may hold.
+        Some(Err(e @ LoadError::Bytes(ByteError::Pending { .. }))) => return Err(e.to_string()),
+        Some(Err(e)) => {
             warnings.push(format!("{e}; every episode is scanned"));
             None
         }
-    });
+    };
     if let Some(s) = &stored {
         warnings.extend(s.stale_sources(&mixture, &options));
         // Every file's size before the scan compares them: no episode is read for want of one.
