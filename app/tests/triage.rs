@@ -178,3 +178,34 @@ fn qc_triage_reads_metadata_only() {
         acego(&["qc", dir.join("bare/mixture.toml").to_str().unwrap(), "--triage", "--fail-on", "spike"]);
     assert_eq!(spike.status.code(), Some(0), "spike is never decided from metadata");
 }
+
+/// Hostile recorded statistics (a LeRobot-written v2.1 dataset with its episodes_stats.jsonl
+/// replaced): bare NaN, wrong types, ragged and absurd ranges, deep nesting, an episode that
+/// does not exist. Triage still answers, decides nothing from them, and never panics.
+#[test]
+fn hostile_recorded_statistics_decide_nothing() {
+    let Some(v21) = common::shared("synthetic_bimanual_v21") else { return };
+    let dir = tmp("triage-hostile");
+    copy_dir(&v21, &dir.join("v21"));
+    let deep = format!("{}1{}", "[".repeat(10_000), "]".repeat(10_000));
+    let lines = [
+        r#"{"episode_index": 0, "stats": {"frame_index": {"min": [NaN], "max": [3]}}}"#.to_owned(),
+        r#"{"episode_index": 1, "stats": {"frame_index": {"min": "zero", "max": [1e308, 2]}, "timestamp": {"min": [0], "max": []}}}"#.to_owned(),
+        r#"{"episode_index": 2, "stats": {"action": {"min": [1, 2], "max": [0]}, "timestamp": {"min": [-1e308], "max": [1e308]}}}"#.to_owned(),
+        format!(r#"{{"episode_index": 2, "stats": {deep}}}"#),
+        r#"{"episode_index": 18446744073709551615, "stats": {}}"#.to_owned(),
+        "not json at all".to_owned(),
+    ];
+    std::fs::write(dir.join("v21/meta/episodes_stats.jsonl"), lines.join("\n")).unwrap();
+    let toml = "[[source]]\nname = \"v21\"\nkind = \"human_video\"\npath = \"v21\"\nlayout = \"ace16\"\n";
+    std::fs::write(dir.join("mixture.toml"), toml).unwrap();
+    let out = acego(&["qc", "--triage", "--json", dir.join("mixture.toml").to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for e in v["episodes"].as_array().unwrap() {
+        let open: Vec<&str> = e["open"].as_array().unwrap().iter().filter_map(|r| r.as_str()).collect();
+        assert!(open.contains(&"static") && open.contains(&"complete.contiguous"), "{e}");
+    }
+    // Only the index decides: episode lengths and narrations are fine, so nothing is rejected.
+    assert_eq!(v["sources"][0]["rejected"], 0, "{v}");
+}

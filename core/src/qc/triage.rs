@@ -92,6 +92,9 @@ fn energy_bounds(hand: HandRecord, length: u32, fps_hz: f64) -> Option<Option<[f
         HandRecord::Active { .. } if length < 2 => Some(None),
         HandRecord::Active { box_m } => {
             let diagonal2: f64 = box_m.iter().map(|s| s * s).sum();
+            if !diagonal2.is_finite() {
+                return None;
+            }
             let n = f64::from(length - 1);
             let f2 = fps_hz * fps_hz;
             Some(Some([f2 * diagonal2 / (n * n), f2 * diagonal2]))
@@ -130,7 +133,8 @@ fn contiguous(row: &EpisodeRecord, fps_hz: f64, t: &QcThresholds) -> Triaged {
         return Triaged::Decided(rules::FRAME_INDEX_BROKEN);
     }
     let Some([lo, hi]) = row.timestamp_s else { return Triaged::Open };
-    if row.length < 2 || !(lo.is_finite() && hi.is_finite()) {
+    // A span that overflows is no measurement: absurd metadata decides nothing.
+    if row.length < 2 || !(hi - lo).is_finite() {
         return Triaged::Open;
     }
     let error_lo = ((hi - lo) / f64::from(row.length - 1) - 1.0 / fps_hz).abs() - TIMESTAMP_MARGIN_S;
@@ -269,6 +273,9 @@ mod tests {
             triage([HandRecord::Idle, HandRecord::Idle], 100).check(0, Rule::Static, &t),
             Triaged::Decided(Check::NotApplicable)
         );
+        // A box whose diagonal overflows proves nothing.
+        let absurd = HandRecord::Active { box_m: [f64::MAX, f64::MAX, 0.0] };
+        assert_eq!(triage([absurd, HandRecord::Idle], 100).check(0, Rule::Static, &t), Triaged::Open);
     }
 
     #[test]
