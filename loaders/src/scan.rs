@@ -181,7 +181,8 @@ pub fn episode_stamp(
         h.u64(len);
         timed.u64(len);
         let t = stamp.and_then(|s| s.modified_ns);
-        has_times &= t.is_some();
+        // A file that cannot be stamped leaves the timed digest to say so.
+        has_times &= stamp.is_none_or(|s| s.modified_ns.is_some());
         let t = t.unwrap_or(-1);
         timed.u64(t as u64);
         timed.u64((t >> 64) as u64);
@@ -189,25 +190,26 @@ pub fn episode_stamp(
     EpisodeStamp { timed: timed.finish(), sized: h.finish(), has_times }
 }
 
-/// Read the stamp of every episode file of the mixture once, and fail with the first
-/// error only after asking for all: over a fetching source (HTTP) that records every size
-/// still missing in one go, so an open with a table can stop there instead of reading the
-/// episodes whose stamps could not be compared yet.
+/// Read the stamp of every episode file of the mixture once, and fail when one is still
+/// being fetched, after asking for all: a fetching source (HTTP) then records every size
+/// still missing in one go, and an open with a table stops there instead of reading the
+/// episodes whose stamps could not be compared yet. Other errors are the scan's to report
+/// (a missing file makes its own episodes unreadable).
 pub fn stat_files(mixture: &Mixture) -> Result<(), crate::ByteError> {
-    let mut first = None;
+    let mut pending = None;
     let mut seen = std::collections::HashSet::new();
     for dataset in mixture.sources.iter().filter_map(|s| s.dataset.as_ref().ok()) {
         for meta in &dataset.episodes {
             for path in std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path)) {
                 if seen.insert(path.as_str())
-                    && let Err(e) = dataset.source().stamp(path)
+                    && let Err(e @ crate::ByteError::Pending { .. }) = dataset.source().stamp(path)
                 {
-                    first.get_or_insert(e);
+                    pending.get_or_insert(e);
                 }
             }
         }
     }
-    first.map_or(Ok(()), Err)
+    pending.map_or(Ok(()), Err)
 }
 
 /// What the scan does, in mixture order.

@@ -135,7 +135,7 @@ pub fn triage(mixture: &Mixture) -> (Triage, Vec<String>) {
             out.rows.push(EpisodeRecord {
                 source: s as u16,
                 episode_index: meta.episode_index as u32,
-                length: meta.length as u32,
+                length: u32::try_from(meta.length).unwrap_or(u32::MAX),
                 is_human,
                 task,
                 frame_index: first("frame_index"),

@@ -224,6 +224,15 @@ fn a_published_table_opens_a_remote_dataset_without_its_data() {
             std::fs::write(&video, &bytes[..bytes.len() - 100]).unwrap();
             let changed = open(&mut Server::new(&root));
             assert_eq!(changed.reused, fresh.table.len() - 1, "{name}: only the changed episode rescans");
+            // A video gone (404): its episode is rescanned (and unreadable), the open goes on.
+            std::fs::remove_file(video.with_file_name("episode_000002.mp4")).unwrap();
+            let gone = open(&mut Server::new(&root));
+            assert_eq!(gone.reused, fresh.table.len() - 2, "{name}: episodes 1 and 2 rescan");
+            assert!(
+                gone.table.error(2).is_some_and(|e| e.contains("episode_000002.mp4")),
+                "{:?}",
+                gone.table.error(2)
+            );
         }
     }
 }

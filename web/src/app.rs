@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use acego_loaders::http_source::HttpSource;
 use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
-use acego_loaders::scan::{ScanOptions, scan_incremental, stat_files};
+use acego_loaders::scan::{ScanOptions, scan, scan_incremental, stat_files};
 use acego_loaders::stats_file::{self, STATS_FILE, table_dir_name};
 use acego_loaders::{ByteError, ByteSource, LoadError};
 use acego_session::{Session, TriageReport, thresholds_in_force};
@@ -77,12 +77,15 @@ fn open_mixture(
             None
         }
     };
-    if let Some(s) = &stored {
-        warnings.extend(s.stale_sources(&mixture, &options));
-        // Every file's size before the scan compares them: no episode is read for want of one.
-        stat_files(&mixture).map_err(|e| e.to_string())?;
-    }
-    let scanned = scan_incremental(&mixture, &options, stored.as_ref(), &mut |_, _| {});
+    let Some(stored) = stored else {
+        // Nothing to compare with: no file is stamped.
+        let table = scan(&mixture, &options, &mut |_, _| {});
+        return Ok((Session::scanned(mixture, &options, table), warnings));
+    };
+    warnings.extend(stored.stale_sources(&mixture, &options));
+    // Every file's size before the scan compares them, so no episode is read for want of one.
+    stat_files(&mixture).map_err(|e| e.to_string())?;
+    let scanned = scan_incremental(&mixture, &options, Some(&stored), &mut |_, _| {});
     Ok((Session::scanned(mixture, &options, scanned.table), warnings))
 }
 
@@ -209,6 +212,7 @@ impl WebApp {
             }
             Err(e) => {
                 self.bench.progress = None;
+                self.bench.triage = None;
                 self.bench.error(e);
             }
         }

@@ -7,13 +7,22 @@
 //! `static` both ways from the position box of hands active on every step, and
 //! `complete.contiguous` when the recorded frame_index or timestamp range cannot be that of
 //! L contiguous steps.
+//!
+//! Two limits. An episode whose rows the scan cannot read gets `unreadable` alone there;
+//! triage cannot know that, so its decided rules then differ from the scan's while the
+//! verdict (reject) does not. And the ranges are taken to cover non-finite values the way
+//! LeRobot's writer records them (NaN where the data has NaN); a writer that leaves them out
+//! can make a decided `static` pass that the scan finds not applicable (the episode is then
+//! rejected by `complete.finite`).
 
 use super::rules::{self, Check, Reason, Rule};
 use super::thresholds::QcThresholds;
 
 /// Relative margin kept on the energy bounds, so that rounding in the scan's own sum can
 /// never flip a decided verdict.
-const ENERGY_MARGIN: f64 = 1e-9;
+/// It also covers a configured extrinsic off orthonormal by up to 1e-6 (the config's own
+/// tolerance), which scales step lengths by as much.
+const ENERGY_MARGIN: f64 = 1e-5;
 /// Absolute margin (s) on the timestamp step bound, for the same reason.
 const TIMESTAMP_MARGIN_S: f64 = 1e-9;
 
@@ -128,6 +137,8 @@ fn motion(hands: &[HandRecord; 2], length: u32, fps_hz: f64, t: &QcThresholds) -
 /// |r/n − 1/f| (the steps sum to at most r in magnitude and cover at least r).
 fn contiguous(row: &EpisodeRecord, fps_hz: f64, t: &QcThresholds) -> Triaged {
     if let Some([lo, hi]) = row.frame_index
+        && lo.is_finite()
+        && hi.is_finite()
         && (lo != 0.0 || hi != f64::from(row.length) - 1.0)
     {
         return Triaged::Decided(rules::FRAME_INDEX_BROKEN);

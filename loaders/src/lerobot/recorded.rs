@@ -44,21 +44,24 @@ impl Dataset {
                         parquet_io::read_rows(&Default::default(), &self.source, &path, Some(&wanted), None)?;
                     let data =
                         columns::from_batches(&batches).map_err(|(f, m)| LoadError::field(&file, f, m))?;
-                    let (index, _) = data
-                        .numeric("episode_index")
-                        .ok_or_else(|| LoadError::field(&file, "episode_index", "missing or not numeric"))?;
+                    let Some((index, 1)) = data.numeric("episode_index") else {
+                        let why = "missing or not one number per row";
+                        return Err(LoadError::field(&file, "episode_index", why));
+                    };
                     for f in features {
-                        let (Some((min, w)), Some((max, _))) = (
+                        let (Some((min, w)), Some((max, w_max))) = (
                             data.numeric(&format!("stats/{f}/min")),
                             data.numeric(&format!("stats/{f}/max")),
                         ) else {
                             continue;
                         };
+                        if w != w_max {
+                            continue;
+                        }
                         for (r, i) in index.iter().enumerate() {
                             let rows = r * w..(r + 1) * w;
-                            if let (Some(p), Some(range)) =
-                                (by_index(*i), zip_ranges(&min[rows.clone()], max.get(rows).unwrap_or(&[])))
-                            {
+                            let (Some(lo), Some(hi)) = (min.get(rows.clone()), max.get(rows)) else { break };
+                            if let (Some(p), Some(range)) = (by_index(*i), zip_ranges(lo, hi)) {
                                 out[p].insert((*f).to_owned(), range);
                             }
                         }
