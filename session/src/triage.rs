@@ -53,9 +53,13 @@ impl TriageReport {
         counts
     }
 
-    /// Episodes on which `rule` was decided to fire.
-    pub fn fired(&self, rule: Rule) -> usize {
-        self.rows.iter().filter(|r| r.reasons.iter().any(|x| x.rule == rule)).count()
+    /// Per source: episodes on which `rule` was decided to fire.
+    pub fn fired(&self, rule: Rule) -> Vec<usize> {
+        let mut counts = vec![0; self.sources.len()];
+        for r in self.rows.iter().filter(|r| r.reasons.iter().any(|x| x.rule == rule)) {
+            counts[r.source] += 1;
+        }
+        counts
     }
 
     pub fn json(&self) -> Value {

@@ -176,9 +176,13 @@ fn triage(mixture: &Mixture, json: bool, fail_on: &[Rule]) -> ExitCode {
     if json {
         println!("{}", report.json());
     } else {
-        let fired: Vec<Rule> = Rule::ALL.into_iter().filter(|r| report.fired(*r) > 0).collect();
+        let fired: Vec<(Rule, Vec<usize>)> = Rule::ALL
+            .into_iter()
+            .map(|r| (r, report.fired(r)))
+            .filter(|(_, n)| n.iter().sum::<usize>() > 0)
+            .collect();
         print!("{:<16} {:<12} {:>8} {:>8} {:>8}", "source", "kind", "episodes", "rejected", "pending");
-        for r in &fired {
+        for (r, _) in &fired {
             print!(" {:>w$}", r.id(), w = r.id().len().max(4));
         }
         println!();
@@ -192,13 +196,8 @@ fn triage(mixture: &Mixture, json: bool, fail_on: &[Rule]) -> ExitCode {
                 rejected,
                 episodes - rejected
             );
-            for r in &fired {
-                let n = report
-                    .rows
-                    .iter()
-                    .filter(|x| x.source == s && x.reasons.iter().any(|y| y.rule == *r))
-                    .count();
-                print!(" {:>w$}", n, w = r.id().len().max(4));
+            for (r, n) in &fired {
+                print!(" {:>w$}", n[s], w = r.id().len().max(4));
             }
             println!();
         }
