@@ -356,6 +356,16 @@ fn episode_meta_cases(out: &mut Vec<Case>) {
     ] {
         out.push(case(format!("v3.0 episodes {what}"), Base::Robot, Refused, &["meta/episodes"], edit));
     }
+    for (what, footer) in acego_testkit::CLAIMING_FOOTERS {
+        let edit = write(EPISODES, acego_testkit::footer_only(footer));
+        out.push(case(
+            format!("v3.0 episodes claiming {what}"),
+            Base::Robot,
+            Refused,
+            &["items in the"],
+            edit,
+        ));
+    }
     // One jsonl line per episode: duplicates, holes and nonsense are refused naming the line.
     fn dup(mut l: Vec<String>) -> Vec<String> {
         l.push(l[0].clone());
@@ -444,6 +454,14 @@ fn data_cases(out: &mut Vec<Case>) {
         ("missing", remove(V21_DATA)),
         ("a FIFO", fifo(V21_DATA)),
         ("replaced by JSON", write(V21_DATA, b"{\"not\": \"parquet\"}".to_vec())),
+        (
+            "claiming 2^31 schema elements",
+            write(V21_DATA, acego_testkit::footer_only(acego_testkit::CLAIMING_FOOTERS[0].1)),
+        ),
+        (
+            "claiming 2^31 unknown booleans",
+            write(V21_DATA, acego_testkit::footer_only(acego_testkit::CLAIMING_FOOTERS[1].1)),
+        ),
     ] {
         out.push(case(format!("v2.1 data {what}"), Base::Video, Accepted, &["unreadable"], edit));
     }

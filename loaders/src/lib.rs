@@ -26,6 +26,7 @@ pub mod review;
 pub mod robot;
 pub mod scan;
 pub mod stats_file;
+mod thrift_check;
 pub mod triage;
 #[cfg(feature = "native")]
 pub mod video;

@@ -13,6 +13,7 @@ use parquet::arrow::arrow_reader::{
     ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection, RowSelector,
 };
 use parquet::errors::ParquetError;
+use parquet::file::metadata::{FooterTail, ParquetMetaDataReader};
 use parquet::file::reader::{ChunkReader, Length};
 
 use crate::bytes_source::ByteSource;
@@ -150,7 +151,7 @@ impl FooterCache {
                 return Ok(meta);
             }
         }
-        let meta = ArrowReaderMetadata::load(file, ArrowReaderOptions::default())?;
+        let meta = load_footer(file)?;
         let mut kept = lock();
         if kept.len() >= FOOTERS_KEPT {
             kept.remove(0);
@@ -158,6 +159,23 @@ impl FooterCache {
         kept.push((path.to_owned(), meta.clone()));
         Ok(meta)
     }
+}
+
+/// A file's footer, its Thrift walked by [`crate::thrift_check`] before the parquet crate
+/// decodes it.
+pub(crate) fn load_footer(file: &impl ChunkReader) -> Result<ArrowReaderMetadata, ParquetError> {
+    let len = file.len();
+    let tail_at =
+        len.checked_sub(8).ok_or_else(|| ParquetError::General(format!("{len} bytes, no footer")))?;
+    let tail = FooterTail::try_from(file.get_bytes(tail_at, 8)?.as_ref())?;
+    let footer_len = tail.metadata_length() as u64;
+    let footer_at = tail_at
+        .checked_sub(footer_len)
+        .ok_or_else(|| ParquetError::General(format!("a footer of {footer_len} bytes in a file of {len}")))?;
+    let footer = file.get_bytes(footer_at, footer_len as usize)?;
+    crate::thrift_check::check(&footer).map_err(ParquetError::General)?;
+    let meta = ParquetMetaDataReader::decode_metadata(&footer)?;
+    ArrowReaderMetadata::try_new(Arc::new(meta), ArrowReaderOptions::default())
 }
 
 /// Read the named top-level columns (all when `columns` is `None`; names not in the file are

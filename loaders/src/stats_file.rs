@@ -288,8 +288,10 @@ pub fn decode(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<Stor
 
 fn decode_unguarded(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
     let fail = |m: String| LoadError::file(file, m);
-    let builder = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(bytes)
-        .map_err(|e| fail(format!("not a statistics table: {e}")))?;
+    let meta =
+        crate::parquet_io::load_footer(&bytes).map_err(|e| fail(format!("not a statistics table: {e}")))?;
+    let builder =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::new_with_metadata(bytes, meta);
     let kv = builder.schema().metadata().clone();
     let key = |k: &str| kv.get(k).map(String::as_str);
     let (Some(version), Some(tool)) = (key("acego.stats_version"), key("acego.tool")) else {

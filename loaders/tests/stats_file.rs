@@ -205,6 +205,10 @@ fn a_table_with_a_damaged_footer_is_an_error_never_a_panic() {
     }
     assert!(panics.is_empty(), "panics at footer bytes {panics:?}");
     assert!(errors > footer / 4, "most damage is noticed ({errors} of {footer})");
+    for (what, footer) in acego_testkit::CLAIMING_FOOTERS {
+        let e = stats_file::decode("T", acego_testkit::footer_only(footer).into(), &m).unwrap_err();
+        assert!(e.to_string().contains("items in the"), "{what}: {e}");
+    }
 }
 
 #[test]

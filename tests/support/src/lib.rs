@@ -47,3 +47,17 @@ pub fn program(name: &str, why: &str) -> Option<PathBuf> {
     skip(&format!("`{name}` is not on PATH ({why})"));
     None
 }
+
+/// A parquet file that is a footer alone, whose Thrift is `footer`.
+pub fn footer_only(footer: &[u8]) -> Vec<u8> {
+    let len = u32::try_from(footer.len()).unwrap().to_le_bytes();
+    [b"PAR1", footer, &len, b"PAR1"].concat()
+}
+
+/// Footers claiming 2³¹−1 items in a few bytes: schema elements (the parquet crate sized a
+/// vector from the claim, 25 GB, and aborted) and booleans of an unknown field (it skipped
+/// them without reading a byte each, 2³¹ turns of a loop).
+pub const CLAIMING_FOOTERS: [(&str, &[u8]); 2] = [
+    ("2^31 schema elements", &[0x15, 0x02, 0x19, 0xfc, 0xff, 0xff, 0xff, 0xff, 0x07, 0x00]),
+    ("2^31 unknown booleans", &[0x09, 0xc8, 0x01, 0xf1, 0xff, 0xff, 0xff, 0xff, 0x07, 0x00]),
+];
