@@ -362,7 +362,7 @@ fn episode_meta_cases(out: &mut Vec<Case>) {
             format!("v3.0 episodes claiming {what}"),
             Base::Robot,
             Refused,
-            &["items in the"],
+            &["footer byte"],
             edit,
         ));
     }
@@ -454,16 +454,12 @@ fn data_cases(out: &mut Vec<Case>) {
         ("missing", remove(V21_DATA)),
         ("a FIFO", fifo(V21_DATA)),
         ("replaced by JSON", write(V21_DATA, b"{\"not\": \"parquet\"}".to_vec())),
-        (
-            "claiming 2^31 schema elements",
-            write(V21_DATA, acego_testkit::footer_only(acego_testkit::CLAIMING_FOOTERS[0].1)),
-        ),
-        (
-            "claiming 2^31 unknown booleans",
-            write(V21_DATA, acego_testkit::footer_only(acego_testkit::CLAIMING_FOOTERS[1].1)),
-        ),
     ] {
         out.push(case(format!("v2.1 data {what}"), Base::Video, Accepted, &["unreadable"], edit));
+    }
+    for (what, footer) in acego_testkit::CLAIMING_FOOTERS {
+        let edit = write(V21_DATA, acego_testkit::footer_only(footer));
+        out.push(case(format!("v2.1 data claiming {what}"), Base::Video, Accepted, &["unreadable"], edit));
     }
     // Declared types that the columns do not have: a shape that does not fit is unreadable;
     // a declared string over numbers reads the numbers.

@@ -207,7 +207,7 @@ fn a_table_with_a_damaged_footer_is_an_error_never_a_panic() {
     assert!(errors > footer / 4, "most damage is noticed ({errors} of {footer})");
     for (what, footer) in acego_testkit::CLAIMING_FOOTERS {
         let e = stats_file::decode("T", acego_testkit::footer_only(footer).into(), &m).unwrap_err();
-        assert!(e.to_string().contains("items in the"), "{what}: {e}");
+        assert!(e.to_string().contains("footer byte"), "{what}: {e}");
     }
 }
 

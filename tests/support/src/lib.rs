@@ -55,9 +55,11 @@ pub fn footer_only(footer: &[u8]) -> Vec<u8> {
 }
 
 /// Footers claiming 2³¹−1 items in a few bytes: schema elements (the parquet crate sized a
-/// vector from the claim, 25 GB, and aborted) and booleans of an unknown field (it skipped
-/// them without reading a byte each, 2³¹ turns of a loop).
-pub const CLAIMING_FOOTERS: [(&str, &[u8]); 2] = [
+/// vector from the claim, 25 GB, and aborted), booleans of an unknown field (it skipped
+/// them without reading a byte each, 2³¹ turns of a loop), and key-value metadata declared
+/// an i64 (the crate reads a known field by its id, so the varint became a list header).
+pub const CLAIMING_FOOTERS: [(&str, &[u8]); 3] = [
     ("2^31 schema elements", &[0x15, 0x02, 0x19, 0xfc, 0xff, 0xff, 0xff, 0xff, 0x07, 0x00]),
     ("2^31 unknown booleans", &[0x09, 0xc8, 0x01, 0xf1, 0xff, 0xff, 0xff, 0xff, 0x07, 0x00]),
+    ("a list declared an i64", &[0x56, 0xfb, 0xff, 0xff, 0xff, 0xff, 0x05, 0x00]),
 ];
