@@ -13,7 +13,7 @@ use crate::action::{ARM_DIM, ChannelGroup};
 use crate::chunking::{
     BatchKey, ChunkingParams, horizon_bucket, horizon_steps, padding_overhead_naive_vs_grouped,
 };
-use crate::coverage::{convex_hull, hull_of_sorted, point_order, polygon_area};
+use crate::coverage::{LiveHull, convex_hull, point_order, polygon_area};
 use crate::qc::episode::SourceReliability;
 use crate::qc::{SourceCounts, StatsTable};
 use crate::reliability::sketch::{self, CellSum, HistogramSum};
@@ -102,13 +102,12 @@ pub struct MixtureSummary {
     pub coverage_ratio: [Option<f64>; 2],
 }
 
-/// The kept rows' hull vertices of one block of rows, sorted once so a recomputation is a
-/// filter and one monotone-chain pass.
+/// One block of rows' coverage: every row's hull vertices tagged with the row, sorted once
+/// so a recomputation is a filter and one monotone-chain pass, and the kept rows' hull.
 #[derive(Debug, Clone, Default, PartialEq)]
 struct HullBlock {
     points: Vec<([f64; 2], u32)>,
-    hull: Vec<[f64; 2]>,
-    dirty: bool,
+    hull: LiveHull,
 }
 
 /// One hand's merged sketches.
@@ -130,8 +129,11 @@ struct SourceState {
     horizon_steps: usize,
     /// Task cluster → chunk starts per phase bucket, of kept rows.
     chunk_starts: BTreeMap<u32, Vec<u64>>,
-    /// Per arm: blocks of rows.
+    /// Per arm: blocks of rows, and the hull of their hulls (members: block indices).
     blocks: [Vec<HullBlock>; 2],
+    hull: [LiveHull; 2],
+    /// Per arm: sample points of kept rows.
+    samples_kept: [usize; 2],
 }
 
 /// The per-source sums behind the summaries, for the verdicts last applied.
@@ -214,7 +216,7 @@ impl SummaryState {
                             .collect();
                         points.retain(|(p, _)| p[0].is_finite() && p[1].is_finite());
                         points.sort_by(|a, b| point_order(&a.0, &b.0));
-                        HullBlock { points, hull: Vec::new(), dirty: false }
+                        HullBlock { points, hull: LiveHull::default() }
                     })
                     .collect();
             }
@@ -256,8 +258,11 @@ impl SummaryState {
             });
             hand.cells.apply(row.scales[2], cells, add);
             if let Some(b) = st.blocks[h].get_mut(self.block_of[i] as usize) {
-                b.dirty = true;
+                if add { b.hull.join(i as u32) } else { b.hull.leave(i as u32) }
             }
+            let samples = table.sample(i, h).len();
+            let kept = &mut st.samples_kept[h];
+            *kept = if add { *kept + samples } else { kept.saturating_sub(samples) };
         }
         let frames = u64::from(table.length[i]);
         st.frames_kept = if add { st.frames_kept + frames } else { st.frames_kept.saturating_sub(frames) };
@@ -282,7 +287,7 @@ impl SummaryState {
         params: &ReliabilityParams,
         batch_size: usize,
     ) -> MixtureSummary {
-        self.refresh_hulls();
+        self.refresh_hulls(table);
         let fps = |s: usize| table.source_fps_hz.get(s).copied().unwrap_or(1.0);
         let taus: Vec<([StepThresholds; 2], f64)> = self
             .sources
@@ -335,19 +340,9 @@ impl SummaryState {
             });
             masses.push(mass);
             let coverage = [0, 1].map(|h| {
-                let points: Vec<[f64; 2]> =
-                    st.blocks[h].iter().flat_map(|b| b.hull.iter().copied()).collect();
-                let hull = convex_hull(&points);
+                let hull: Vec<[f64; 2]> = st.hull[h].vertices().collect();
                 let area_m2 = polygon_area(&hull);
-                let all: Vec<[f64; 2]> = st
-                    .rows
-                    .iter()
-                    .filter(|&&r| self.kept[r as usize])
-                    .flat_map(|&r| table.sample(r as usize, h).iter().map(|p| p.map(f64::from)))
-                    .collect();
-                let stride = all.len().div_ceil(MAX_PLOT_POINTS).max(1);
-                let points = all.into_iter().step_by(stride).collect();
-                ArmCoverage { hull, area_m2, points }
+                ArmCoverage { hull, area_m2, points: self.plot_points(table, st, h) }
             });
             let hb = horizon_bucket(st.horizon_steps, self.chunking.horizon_bucket_steps);
             let mut batch_keys = BTreeMap::new();
@@ -411,13 +406,46 @@ impl SummaryState {
         (jump.is_finite() && jerk.is_finite()).then_some([jump, jerk])
     }
 
-    fn refresh_hulls(&mut self) {
+    /// Every MAX_PLOT_POINTS-th sample point of the kept rows, in row order: the points at
+    /// the multiples of the stride, found per row without gathering the others.
+    fn plot_points(&self, table: &StatsTable, st: &SourceState, h: usize) -> Vec<[f64; 2]> {
+        let stride = st.samples_kept[h].div_ceil(MAX_PLOT_POINTS).max(1);
+        let mut points = Vec::with_capacity(st.samples_kept[h].div_ceil(stride));
+        let mut k = 0usize;
+        for &r in st.rows.iter().filter(|&&r| self.kept[r as usize]) {
+            let sample = table.sample(r as usize, h);
+            points.extend(
+                (k.div_ceil(stride) * stride..k + sample.len())
+                    .step_by(stride)
+                    .map(|m| sample[m - k].map(f64::from)),
+            );
+            k += sample.len();
+        }
+        points
+    }
+
+    /// Bring each block's hull and each source's hull of block hulls up to the kept rows.
+    fn refresh_hulls(&mut self, table: &StatsTable) {
+        let kept = &self.kept;
         for st in &mut self.sources {
-            for b in st.blocks.iter_mut().flatten().filter(|b| b.dirty) {
-                let kept: Vec<[f64; 2]> =
-                    b.points.iter().filter(|(_, r)| self.kept[*r as usize]).map(|(p, _)| *p).collect();
-                b.hull = hull_of_sorted(kept);
-                b.dirty = false;
+            for h in 0..2 {
+                let (blocks, source_hull) = (&mut st.blocks[h], &mut st.hull[h]);
+                for (b, HullBlock { points, hull }) in blocks.iter_mut().enumerate() {
+                    let all = || points.iter().filter(|(_, r)| kept[*r as usize]).copied().collect();
+                    let row_points = |r: u32| table.hull(r as usize, h).iter().map(|p| p.map(f64::from));
+                    if hull.refresh(all, row_points) {
+                        source_hull.replace(b as u32);
+                    }
+                }
+                let blocks = &st.blocks[h];
+                let all = || {
+                    let mut all: Vec<([f64; 2], u32)> = (0..blocks.len())
+                        .flat_map(|b| blocks[b].hull.vertices().map(move |v| (v, b as u32)))
+                        .collect();
+                    all.sort_by(|a, b| point_order(&a.0, &b.0));
+                    all
+                };
+                source_hull.refresh(all, |b| blocks[b as usize].hull.vertices().collect::<Vec<_>>());
             }
         }
     }
@@ -500,4 +528,89 @@ fn padding(sources: &[SourceSummary], batch_size: usize) -> (f64, f64) {
     samples.sort_unstable_by_key(|s| s.0);
     let keyed: Vec<(BatchKey, usize)> = samples.into_iter().map(|(_, k, h)| (k, h)).collect();
     padding_overhead_naive_vs_grouped(&keyed, batch_size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::qc::EpisodeStats;
+
+    /// A table of `n` rows over two sources whose hulls and samples are random points, on a
+    /// coarse grid (duplicates and collinear points) or anywhere.
+    fn table(n: usize, rng: &mut impl FnMut() -> f64) -> StatsTable {
+        let mut t = StatsTable { source_fps_hz: vec![30.0, 20.0], ..Default::default() };
+        for k in 0..n {
+            let mut s = EpisodeStats::unreadable(30.0, 10 + (rng() * 90.0) as u32, true);
+            let grid = k % 3 == 0;
+            let spread = if rng() < 0.05 { 4.0 } else { 1.0 };
+            let mut point = || {
+                let mut c = || if grid { (rng() * 8.0).floor() / 8.0 } else { rng() * spread };
+                [c() as f32, c() as f32]
+            };
+            for h in 0..2 {
+                let pts: Vec<[f64; 2]> = (0..1 + k % 9).map(|_| point().map(f64::from)).collect();
+                s.hull[h] = convex_hull(&pts).iter().map(|p| p.map(|x| x as f32)).collect();
+                s.sample[h] = (0..(k % 7) * 3).map(|_| point()).collect();
+            }
+            t.push(u16::from(k % 4 == 3), k as u32, &s);
+        }
+        t
+    }
+
+    #[test]
+    fn coverage_after_any_edits_equals_a_fresh_computation() {
+        let mut seed = 11u64;
+        let mut rng = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let t = table(900, &mut rng);
+        let infos: Vec<SourceInfo> = (0..2)
+            .map(|s| SourceInfo {
+                name: format!("s{s}"),
+                is_robot: s == 1,
+                has_layout: true,
+                weight: 0.5,
+                w_data_override: None,
+            })
+            .collect();
+        let counts = vec![SourceCounts::default(); 2];
+        let params = ReliabilityParams::default();
+        let summarize = |state: &mut SummaryState| state.summary(&t, &infos, &counts, &params, 32);
+        let mut live = SummaryState::new(&t, 2, ChunkingParams::default());
+        let mut kept = vec![false; t.len()];
+        for round in 0..40 {
+            // Flip a random share of rows, sometimes only rows that hold hull vertices, or
+            // several times between two summaries.
+            for _ in 0..1 + round % 3 {
+                let share = rng() * rng();
+                for k in &mut kept {
+                    if rng() < share {
+                        *k = !*k;
+                    }
+                }
+                live.apply(&t, &kept);
+            }
+            let mut fresh = SummaryState::new(&t, 2, ChunkingParams::default());
+            fresh.apply(&t, &kept);
+            let (a, b) = (summarize(&mut live), summarize(&mut fresh));
+            assert!(a == b, "round {round}: the live summary differs from a fresh one");
+            let direct: Vec<[f64; 2]> = (0..t.len())
+                .filter(|&r| kept[r] && t.source[r] == 0)
+                .flat_map(|r| t.hull(r, 1).iter().map(|p| p.map(f64::from)))
+                .collect();
+            assert_eq!(
+                a.sources[0].coverage[1].hull,
+                convex_hull(&direct),
+                "round {round}: the hull of all points"
+            );
+            let samples: Vec<[f64; 2]> = (0..t.len())
+                .filter(|&r| kept[r] && t.source[r] == 1)
+                .flat_map(|r| t.sample(r, 0).iter().map(|p| p.map(f64::from)))
+                .collect();
+            let stride = samples.len().div_ceil(MAX_PLOT_POINTS).max(1);
+            let every: Vec<[f64; 2]> = samples.into_iter().step_by(stride).collect();
+            assert_eq!(a.sources[1].coverage[0].points, every, "round {round}: the plot points");
+        }
+    }
 }
