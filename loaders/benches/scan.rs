@@ -12,49 +12,16 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use acego_loaders::bytes_source::{ByteError, ByteSource, FileStamp, LocalSource};
-use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows};
 use acego_loaders::mixture::Mixture;
-use acego_loaders::output::write_tree_atomic;
 use acego_loaders::scan::{ScanOptions, scan, scan_incremental};
 use acego_loaders::stats_file;
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
+mod synthetic_hands;
+
 const SOURCES: usize = 5;
 const STEPS: usize = 300;
-
-/// A hand that translates along a circle: joints spread around the wrist, thumb opening.
-fn hand(t: f64, side: f64) -> Vec<f32> {
-    let wrist = [side * 0.12 + 0.05 * (t * 1.3).sin(), 0.1 + 0.02 * (t * 0.7).cos(), 0.45 + 0.03 * t.sin()];
-    (0..21)
-        .flat_map(|j| {
-            let f = f64::from(j);
-            let open = if j == 4 { 0.03 * (t * 2.1).sin() } else { 0.0 };
-            [wrist[0] + 0.004 * f * side + open, wrist[1] - 0.006 * f, wrist[2] + 0.001 * (f * 0.7).sin()]
-        })
-        .map(|v| v as f32)
-        .collect()
-}
-
-fn write_source(dir: &Path, episodes: usize, seed: usize) {
-    let features = acego_loaders::lerobot::writer::hand_pose_features();
-    let episodes = (0..episodes)
-        .map(|e| {
-            let mut rows =
-                EpisodeRows { task: "pick up the cube".into(), length: STEPS, ..Default::default() };
-            for (h, side) in [("left", -1.0), ("right", 1.0)] {
-                let joints: Vec<f32> =
-                    (0..STEPS).flat_map(|k| hand((k + e + seed) as f64 / 30.0, side)).collect();
-                rows.floats.insert(format!("action.hand_pose.{h}.joints_cam"), joints);
-                rows.floats.insert(format!("action.hand_pose.{h}.presence"), vec![1.0; STEPS]);
-                rows.floats.insert(format!("action.hand_pose.{h}.visible"), vec![1.0; STEPS]);
-            }
-            rows
-        })
-        .collect();
-    let spec = DatasetSpec { fps: 30.0, robot_type: "bench".into(), features, episodes };
-    write_tree_atomic(dir, &spec.write().expect("synthetic dataset")).expect("write");
-}
 
 /// Local files, counting the bytes read.
 #[derive(Debug)]
@@ -149,7 +116,7 @@ fn main() {
     let t = Instant::now();
     let mut toml = String::new();
     for s in 0..SOURCES {
-        write_source(&dir.join(format!("src{s}")), per_source, s * 7);
+        synthetic_hands::write_source(&dir.join(format!("src{s}")), per_source, STEPS, s * 7);
         toml.push_str(&format!(
             "[[source]]\nname = \"src{s}\"\nkind = \"human_video\"\npath = \"src{s}\"\nlayout = \"hand_pose\"\n\n"
         ));

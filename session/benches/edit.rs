@@ -3,84 +3,17 @@
 //! every summary (τ, w_data, effective supervision, signal share, coverage hulls, chunking,
 //! padding) is re-derived, and the bytes of statistics per episode. Target: < 100 ms.
 
-use std::sync::Arc;
 use std::time::Instant;
 
-use acego_core::action::{ArmBlock, UnifiedAction};
-use acego_core::qc::{EpisodeInput, EpisodeStats, StatsTable, ThresholdValue};
-use acego_loaders::MemorySource;
-use acego_loaders::mixture::Mixture;
+use acego_core::qc::ThresholdValue;
 use acego_session::{Scope, Session};
 
-const CONFIG: &str = r#"
-[[source]]
-name = "human"
-kind = "human_video"
-path = "human"
-layout = "hand_pose"
-weight = 0.3
-[[source]]
-name = "robot"
-kind = "robot"
-path = "robot"
-layout = "eef_cam"
-weight = 0.7
-"#;
-
-/// One synthetic episode: both hands on smooth loops with noise and rare glitches.
-fn episode(k: usize, rng: &mut impl FnMut() -> f64) -> Vec<UnifiedAction> {
-    let len = 120 + (rng() * 300.0) as usize;
-    let r6 = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
-    let speed = 0.5 + 2.0 * rng();
-    (0..len)
-        .map(|t| {
-            let phase = t as f64 * 0.05 * speed + k as f64;
-            let glitch = if rng() < 0.01 { 0.05 } else { 0.0 };
-            let mut arm = |side: f64| ArmBlock {
-                position: [
-                    side * 0.15 + 0.1 * phase.cos() + 0.002 * rng() + glitch,
-                    0.05 * phase.sin(),
-                    0.5 + 0.05 * (2.0 * phase).sin(),
-                ],
-                rot6d: r6,
-                gripper: 0.5,
-                active: true,
-            };
-            UnifiedAction::from_arms(&arm(-1.0), &arm(1.0))
-        })
-        .collect()
-}
+mod synthetic;
 
 fn main() {
     let n: usize = std::env::args().filter_map(|a| a.parse().ok()).next().unwrap_or(100_000);
-    let mut seed = 3u64;
-    let mut rng = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
     let t0 = Instant::now();
-    let mut table = StatsTable { source_fps_hz: vec![30.0, 20.0], ..Default::default() };
-    let tasks: Vec<u32> = ["pick up the cube", "fold the towel", "clip 7", "open the drawer"]
-        .iter()
-        .map(|t| table.task_id(t))
-        .collect();
-    for k in 0..n {
-        let source = u16::from(k % 4 == 3);
-        let actions = episode(k, &mut rng);
-        let fps = table.source_fps_hz[usize::from(source)];
-        let task = tasks[k % tasks.len()];
-        let stats = EpisodeStats::compute(&EpisodeInput {
-            fps_hz: fps,
-            length: actions.len(),
-            is_human: source == 0,
-            actions: Some(&actions),
-            gripper_spread_m: [Some(0.01 + 0.04 * rng()), Some(0.01 + 0.04 * rng())],
-            task,
-            task_cluster: task,
-            ..Default::default()
-        });
-        table.push(source, k as u32, &stats);
-    }
+    let table = synthetic::table(n);
     let bytes: usize = (0..table.len()).map(|i| table.row_bytes(i)).sum();
     println!(
         "built {n} episodes in {:.1} s; statistics {:.0} bytes per episode on average (max {})",
@@ -88,9 +21,7 @@ fn main() {
         bytes as f64 / n as f64,
         (0..table.len()).map(|i| table.row_bytes(i)).max().unwrap_or(0)
     );
-    let mut files = MemorySource::new();
-    files.insert("mixture.toml", CONFIG.as_bytes().to_vec());
-    let mixture = Mixture::open_config(Arc::new(files), "mixture.toml").expect("config");
+    let mixture = synthetic::mixture();
     // The table as a file (`acego-view scan --out`), read back.
     let scanned =
         acego_loaders::scan::Scanned { stamps: vec![Default::default(); table.len()], table, reused: 0 };

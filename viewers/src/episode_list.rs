@@ -79,11 +79,19 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
         .copied()
         .collect();
     if f.sort != SortKey::Index || f.descending {
-        let key = |e: &EpisodeRef| f.sort.value(session, e);
-        v.sort_by(|a, b| key(a).total_cmp(&key(b)));
+        // Each key once, as its total order's bits next to the position (so an unstable
+        // sort of plain integers keeps ties in list order, as a stable sort would).
+        let ordered = |x: f64| {
+            let b = x.to_bits();
+            if b >> 63 == 1 { !b } else { b | 1 << 63 }
+        };
+        let mut keyed: Vec<(u64, u32)> =
+            v.iter().enumerate().map(|(i, e)| (ordered(f.sort.value(session, e)), i as u32)).collect();
+        keyed.sort_unstable();
         if f.descending {
-            v.reverse();
+            keyed.reverse();
         }
+        v = keyed.into_iter().map(|(_, i)| v[i as usize]).collect();
     }
     v
 }

@@ -38,6 +38,28 @@ fn list_filters_order_and_flagged_navigation() {
         },
     );
     assert_eq!(i.table().duration_s[by_duration[0].row], 31.0);
+    // Each order is a stable sort by the column's total order (NaN last, ties by row),
+    // reversed when descending.
+    use acego_viewers::episode_list::SortKey;
+    let t = i.table();
+    for (sort, column) in [
+        (SortKey::Duration, &t.duration_s),
+        (SortKey::MotionEnergy, &t.motion_energy),
+        (SortKey::InterHandDistance, &t.inter_hand_median_m),
+    ] {
+        for descending in [false, true] {
+            let got: Vec<usize> = filtered(&i, &ListFilter { sort, descending, ..Default::default() })
+                .iter()
+                .map(|e| e.row)
+                .collect();
+            let mut want: Vec<usize> = (0..t.len()).collect();
+            want.sort_by(|a, b| column[*a].total_cmp(&column[*b]));
+            if descending {
+                want.reverse();
+            }
+            assert_eq!(got, want, "{sort:?}, descending {descending}");
+        }
+    }
     let first = next_flagged(&i, &all, Some(all[0]), true).unwrap();
     assert_eq!((first.source, first.position), (0, 3), "episodes 0–2 are clean");
     let back = next_flagged(&i, &all, Some(first), false).unwrap();

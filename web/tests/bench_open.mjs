@@ -1,0 +1,62 @@
+// Opening a large remote dataset in the web page: a synthetic `hand_pose` LeRobot v3.0
+// dataset of N episodes (default 10,000 × 20 steps, written by
+// `cargo run --release -p acego-loaders --example synthetic_dataset`) served over HTTP with
+// range requests, opened by URL in headless Chromium. Prints the time until the page has
+// listed every episode from metadata (its triage), the bytes fetched by then and which
+// files they came from, then the time until the first episode shows (or that it did not
+// within 2 minutes).
+// `node web/tests/bench_open.mjs DIST [EPISODES]` (DIST: the bundle from web/build.sh).
+import { chromium } from "playwright-core";
+import { execFileSync } from "node:child_process";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { serve } from "./serve.mjs";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const [dist, n = "10000"] = process.argv.slice(2);
+if (!dist) throw new Error("usage: bench_open.mjs DIST [EPISODES]");
+const root = fs.mkdtempSync(path.join(os.tmpdir(), "acego-bench-open-"));
+const dataset = path.join(root, "synth");
+execFileSync("cargo", ["run", "-q", "--release", "-p", "acego-loaders", "--example", "synthetic_dataset", "--", dataset, n, "20"],
+  { cwd: path.resolve(here, "../.."), stdio: "inherit" });
+const onDisk = (dir) => fs.readdirSync(dir, { withFileTypes: true })
+  .reduce((s, e) => s + (e.isDirectory() ? onDisk(path.join(dir, e.name)) : fs.statSync(path.join(dir, e.name)).size), 0);
+console.log(`dataset: ${n} episodes, ${onDisk(dataset)} bytes on disk`);
+
+const { server, stats, port } = await serve({ "/": path.resolve(dist), "/data/": root });
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--no-first-run",
+    "--enable-unsafe-swiftshader", "--use-angle=swiftshader"],
+});
+const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+const state = () => page.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
+const t0 = Date.now();
+await page.goto(`http://127.0.0.1:${port}/index.html?url=data/synth#episode=0`);
+let s = null, listedMs = null, listedBytes = null, listedPaths = null;
+// Listing gets 10 minutes; showing the first episode 2 more.
+const LIST_MS = 600000, SHOW_MS = 120000;
+while (Date.now() - t0 < (listedMs === null ? LIST_MS : listedMs + SHOW_MS)) {
+  s = await state();
+  if (listedMs === null && s && s.triaged && s.triaged.episodes === Number(n)) {
+    listedMs = Date.now() - t0;
+    listedBytes = stats.bytes;
+    listedPaths = { ...stats.paths };
+  }
+  if (s && s.shown && s.shown.episode === 0) break;
+  if (await page.evaluate(() => window.acegoError)) break;
+  await new Promise((ok) => setTimeout(ok, 20));
+}
+const shown = s && s.shown && s.shown.episode === 0;
+const shownMs = Date.now() - t0;
+await browser.close();
+server.close();
+fs.rmSync(root, { recursive: true, force: true });
+if (listedMs === null) throw new Error(`the page never listed ${n} episodes (last state: ${JSON.stringify(s).slice(0, 400)})`);
+const data = Object.entries(listedPaths).filter(([p]) => p.startsWith("/data/"));
+const fromData = data.filter(([p]) => p.includes("/data/synth/data/")).reduce((a, [, b]) => a + b, 0);
+console.log(`listed ${n} episodes from metadata in ${listedMs} ms (page load included): ${data.reduce((a, [, b]) => a + b, 0)} bytes of the dataset fetched, ${fromData} of them data files`);
+for (const [p, b] of data) console.log(`  ${p}: ${b} bytes`);
+console.log(shown ? `first episode shown after ${shownMs} ms` : `first episode not shown within ${SHOW_MS / 1000} s of the listing`);
