@@ -6,7 +6,7 @@ use acego_core::qc::{StatsTable, Verdict};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, scan};
 use acego_session::Session;
-use acego_viewers::episode_list::{ListFilter, filtered, next_flagged};
+use acego_viewers::episode_list::{ListFilter, SortKey, filtered, next_flagged};
 
 /// The demo is generated and scanned once for all tests; each gets a fresh session.
 fn demo() -> Session {
@@ -29,18 +29,11 @@ fn list_filters_order_and_flagged_navigation() {
     assert_eq!(rejected.len(), 10);
     let robot = filtered(&i, &ListFilter { source: Some(1), ..Default::default() });
     assert_eq!(robot.len(), 4);
-    let by_duration = filtered(
-        &i,
-        &ListFilter {
-            sort: acego_viewers::episode_list::SortKey::Duration,
-            descending: true,
-            ..Default::default()
-        },
-    );
+    let by_duration =
+        filtered(&i, &ListFilter { sort: SortKey::Duration, descending: true, ..Default::default() });
     assert_eq!(i.table().duration_s[by_duration[0].row], 31.0);
     // Each order is a stable sort by the column's total order (NaN last, ties by row),
     // reversed when descending.
-    use acego_viewers::episode_list::SortKey;
     let t = i.table();
     for (sort, column) in [
         (SortKey::Duration, &t.duration_s),
