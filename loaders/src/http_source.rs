@@ -23,6 +23,8 @@ use crate::bytes_source::{ByteError, ByteSource, FileStamp};
 pub const TAIL_BYTES: u64 = 64 * 1024;
 /// Missing ranges are fetched in whole aligned blocks of this size.
 pub const BLOCK_BYTES: u64 = 1 << 20;
+/// Consecutive missing blocks of a file are fetched together, up to this many bytes.
+pub const FETCH_BYTES: u64 = 8 << 20;
 /// Default bound on cached bytes.
 pub const DEFAULT_CAP_BYTES: u64 = 512 << 20;
 
@@ -210,11 +212,31 @@ impl HttpSource {
 
     /// The fetches recorded since they were last taken; they count as in flight until
     /// [`complete`](Self::complete)d.
+    /// Blocks of a file that follow each other go out as one fetch of at most
+    /// [`FETCH_BYTES`].
     pub fn take_misses(&self) -> Vec<Fetch> {
         let mut s = self.state();
-        let queued = std::mem::take(&mut s.queued);
-        s.in_flight.extend(queued.iter().cloned());
-        queued
+        let mut queued = std::mem::take(&mut s.queued);
+        let key = |f: &Fetch| match f {
+            Fetch::Range { path, range } => (0, path.clone(), range.start),
+            _ => (1, String::new(), 0),
+        };
+        queued.sort_by_cached_key(key);
+        let mut out: Vec<Fetch> = Vec::with_capacity(queued.len());
+        for f in queued {
+            if let (Some(Fetch::Range { path: p, range: r }), Fetch::Range { path: q, range: t }) =
+                (out.last_mut(), &f)
+                && p == q
+                && r.end == t.start
+                && t.end - r.start <= FETCH_BYTES
+            {
+                r.end = t.end;
+                continue;
+            }
+            out.push(f);
+        }
+        s.in_flight.extend(out.iter().cloned());
+        out
     }
 
     /// Fetches handed out and not completed yet.
@@ -309,7 +331,13 @@ impl HttpSource {
     fn miss(&self, s: &mut State, fetch: Fetch) -> ByteError {
         s.missed = true;
         let path = self.full_url(fetch.path());
-        if !s.in_flight.contains(&fetch) && !s.queued.contains(&fetch) {
+        let covers = |f: &Fetch| match (f, &fetch) {
+            (Fetch::Range { path: p, range: r }, Fetch::Range { path: q, range: t }) => {
+                p == q && r.start <= t.start && t.end <= r.end
+            }
+            (f, fetch) => f == fetch,
+        };
+        if !s.in_flight.iter().any(covers) && !s.queued.iter().any(covers) {
             s.queued.push(fetch);
         }
         ByteError::Pending { path }
@@ -344,9 +372,12 @@ fn assemble(
                 // Up to the next chunk start (or the end).
                 let next = chunks.iter().map(|c| c.start).filter(|&s| s > at).min().unwrap_or(range.end);
                 let stop = next.min(range.end);
-                let block_start = at / BLOCK_BYTES * BLOCK_BYTES;
-                let block_end = stop.div_ceil(BLOCK_BYTES).saturating_mul(BLOCK_BYTES).min(len);
-                gaps.push(block_start..block_end);
+                // Whole blocks, one by one: two reads sharing a block then fetch it once.
+                let mut block = at / BLOCK_BYTES * BLOCK_BYTES;
+                while block < stop {
+                    gaps.push(block..(block + BLOCK_BYTES).min(len));
+                    block += BLOCK_BYTES;
+                }
                 at = stop;
             }
         }
@@ -439,6 +470,34 @@ mod tests {
         let html = r#"<a href="../">..</a><a href="?C=N">sort</a><a href="chunk-000/">chunk-000/</a>
             <a href="file%20one.parquet">x</a><a href="https://x.org/a">ext</a><a href="/abs">abs</a>"#;
         assert_eq!(parse_listing(html), ["chunk-000", "file one.parquet"]);
+    }
+
+    /// Reads of one attempt whose gaps share blocks fetch each block once, consecutive
+    /// blocks as one range of at most FETCH_BYTES; a block in flight is not asked again.
+    #[test]
+    #[allow(clippy::single_range_in_vec_init)] // lists of reads, some of one
+    fn missing_blocks_are_fetched_once_and_together() {
+        let source = HttpSource::new("http://h");
+        let n = FETCH_BYTES / BLOCK_BYTES;
+        let len = (n + 8) * BLOCK_BYTES;
+        let tail = Fetch::Tail { path: "f".into() };
+        source.complete(&tail, Fetched::Bytes { start: len - 10, total: len, body: vec![0; 10] });
+        let at = |blocks: f64| (blocks * BLOCK_BYTES as f64) as u64;
+        let misses = |reads: &[Range<u64>]| {
+            source.begin();
+            for r in reads {
+                assert!(matches!(source.read_range("f", r.clone()), Err(ByteError::Pending { .. })));
+            }
+            source.take_misses()
+        };
+        let range = |r: Range<u64>| Fetch::Range { path: "f".into(), range: r };
+        assert_eq!(misses(&[at(0.5)..at(1.5), at(1.2)..at(2.5)]), [range(0..at(3.0))]);
+        assert_eq!(misses(&[at(0.5)..at(2.8)]), [], "in flight already");
+        let (from, to) = (3.0, 3.5 + n as f64);
+        assert_eq!(
+            misses(&[at(from)..at(to)]),
+            [range(at(from)..at(from + n as f64)), range(at(from + n as f64)..at(4.0 + n as f64))]
+        );
     }
 
     #[test]

@@ -130,6 +130,49 @@ pub fn scan_incremental(
     run(mixture, options, previous, None, true, progress)
 }
 
+/// A scan in steps (the web page scans between fetches and shows each step's table): a
+/// step scans the next episodes of every source (1, 2, 4, … then at most `most` more) and
+/// takes the earlier steps' rows from memory, so it reads only its own episodes' data.
+/// After a step the table holds the first [`done`](Self::done) episodes of every source.
+#[derive(Debug, Clone)]
+pub struct Steps {
+    options: ScanOptions,
+    most: usize,
+    done: usize,
+    total: usize,
+    so_far: Option<StoredStats>,
+}
+
+impl Steps {
+    pub fn new(mixture: &Mixture, options: &ScanOptions, most: usize) -> Self {
+        let total = mixture.sources.iter().map(|s| episode_count(s, options)).max().unwrap_or(0);
+        Self { options: *options, most: most.max(1), done: 0, total, so_far: None }
+    }
+
+    /// Episodes per source scanned so far, and in all (the most of one source).
+    pub fn progress(&self) -> (usize, usize) {
+        (self.done.min(self.total), self.total)
+    }
+
+    pub fn finished(&self) -> bool {
+        self.so_far.is_some() && self.done >= self.total
+    }
+
+    /// Scan the next step; it counts once [`take`](Self::take)n (an attempt that missed
+    /// bytes is run again).
+    pub fn next(&self, mixture: &Mixture) -> Scanned {
+        let upto = self.done + self.done.clamp(1, self.most);
+        let options = ScanOptions { max_episodes: Some(upto.min(self.total)), ..self.options };
+        scan_incremental(mixture, &options, self.so_far.as_ref(), &mut |_, _| {})
+    }
+
+    /// Count a step's scan: its table is the mixture's so far.
+    pub fn take(&mut self, mixture: &Mixture, scanned: &Scanned) {
+        self.done += self.done.clamp(1, self.most);
+        self.so_far = Some(StoredStats::of_scanned("the scan so far", mixture, &self.options, scanned));
+    }
+}
+
 /// Episodes of a source the scan covers.
 pub fn episode_count(source: &Source, options: &ScanOptions) -> usize {
     let n = source.dataset.as_ref().map_or(1, |d| d.episodes.len());

@@ -9,9 +9,9 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use acego_core::qc::stats::Z_GRID;
-use acego_core::qc::{EpisodeStats, SpikeStat};
+use acego_core::qc::{EpisodeStats, SpikeStat, StatsTable};
 use acego_core::reliability::sketch::{Bin, Cell, Histogram, Scale, StepSketch};
-use arrow_array::builder::{BinaryBuilder, StringBuilder, UInt32Builder};
+use arrow_array::builder::{BinaryBuilder, StringBuilder};
 use arrow_array::{
     Array, ArrayRef, BinaryArray, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array,
     UInt64Array,
@@ -89,6 +89,28 @@ impl StoredSource {
 }
 
 impl StoredStats {
+    /// A scan's rows held as a table read back holds them (`file` names it in messages): a
+    /// scan that goes on in steps takes the rows of its earlier steps from it.
+    pub fn of_scanned(file: &str, mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Self {
+        let t = &scanned.table;
+        let mut sources: Vec<StoredSource> = mixture
+            .sources
+            .iter()
+            .map(|s| StoredSource {
+                name: s.config.name.clone(),
+                config: source_digest(s),
+                rows: HashMap::new(),
+            })
+            .collect();
+        let mut order = Vec::with_capacity(t.len());
+        for (i, stamp) in scanned.stamps.iter().enumerate().take(t.len()) {
+            let s = usize::from(t.source[i]);
+            order.push((s, t.episode_index[i]));
+            sources[s].rows.insert(t.episode_index[i], (*stamp, stored_row(mixture, t, i)));
+        }
+        Self { file: file.to_owned(), video_sync: options.video_sync, sources, order }
+    }
+
     /// The rows usable for mixture source `s`: those of the source of the same name, when
     /// its config and the scan's options are what they were.
     pub fn source_rows(&self, mixture: &Mixture, s: usize, options: &ScanOptions) -> Option<&StoredSource> {
@@ -180,16 +202,27 @@ const FLOATS: [(&str, FloatField); 12] = [
     ("face_conf_max", |s| &mut s.face_conf_max),
 ];
 
+/// Row `i` of a scan's table as a table read back holds it.
+fn stored_row(mixture: &Mixture, t: &StatsTable, i: usize) -> ScannedRow {
+    let source = mixture.sources.get(usize::from(t.source[i]));
+    let clusters_from_column = source.is_some_and(|s| s.config.task_cluster_column.is_some());
+    ScannedRow {
+        episode_index: t.episode_index[i],
+        stats: t.row_stats(i),
+        task: (!t.unreadable[i]).then(|| t.tasks[t.task[i] as usize].clone()),
+        cluster: clusters_from_column.then_some(t.task_cluster[i]),
+        error: t.error(i).map(str::to_owned),
+        window_text: t.detail(i, acego_core::qc::Rule::SyncWindow).map(str::to_owned),
+    }
+}
+
 /// The table of a scan as Parquet bytes.
 pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Result<Vec<u8>, String> {
     let t = &scanned.table;
     let n = t.len();
-    let mut stats: Vec<EpisodeStats> = (0..n).map(|i| t.row_stats(i)).collect();
+    let mut rows: Vec<ScannedRow> = (0..n).map(|i| stored_row(mixture, t, i)).collect();
     let name =
         |i: usize| mixture.sources.get(usize::from(t.source[i])).map_or("", |s| s.config.name.as_str());
-    let clusters_from_column = |i: usize| {
-        mixture.sources.get(usize::from(t.source[i])).is_some_and(|s| s.config.task_cluster_column.is_some())
-    };
     let text = |f: &dyn Fn(usize) -> Option<String>| {
         let mut b = StringBuilder::new();
         (0..n).for_each(|i| b.append_option(f(i)));
@@ -201,24 +234,22 @@ pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Re
         Arc::new(UInt64Array::from_iter_values(scanned.stamps.iter().map(|s| s.timed))),
         Arc::new(UInt64Array::from_iter_values(scanned.stamps.iter().map(|s| s.sized))),
         Arc::new(BooleanArray::from(t.unreadable.clone())),
-        text(&|i| t.error(i).map(str::to_owned)),
+        text(&|i| rows[i].error.clone()),
         Arc::new(UInt32Array::from(t.length.clone())),
         Arc::new(BooleanArray::from(t.is_human.clone())),
         Arc::new(BooleanArray::from(t.frame_index_ok.clone())),
         Arc::new(UInt32Array::from(t.nonfinite.clone())),
     ];
     for (_, field) in FLOATS {
-        columns.push(Arc::new(Float64Array::from_iter_values(stats.iter_mut().map(|s| *field(s)))));
+        columns.push(Arc::new(Float64Array::from_iter_values(rows.iter_mut().map(|r| *field(&mut r.stats)))));
     }
-    columns.push(text(&|i| t.detail(i, acego_core::qc::Rule::SyncWindow).map(str::to_owned)));
-    columns.push(text(&|i| (!t.unreadable[i]).then(|| t.tasks[t.task[i] as usize].clone())));
-    let mut cluster = UInt32Builder::new();
-    (0..n).for_each(|i| cluster.append_option(clusters_from_column(i).then_some(t.task_cluster[i])));
-    columns.push(Arc::new(cluster.finish()));
+    columns.push(text(&|i| rows[i].window_text.clone()));
+    columns.push(text(&|i| rows[i].task.clone()));
+    columns.push(Arc::new(UInt32Array::from_iter(rows.iter().map(|r| r.cluster))));
     columns.push(Arc::new(UInt64Array::from(t.fingerprint.clone())));
     let mut blobs = BinaryBuilder::new();
-    for s in &stats {
-        blobs.append_value(encode_sketches(s));
+    for r in &rows {
+        blobs.append_value(encode_sketches(&r.stats));
     }
     columns.push(Arc::new(blobs.finish()));
     let sources: Vec<serde_json::Value> = mixture

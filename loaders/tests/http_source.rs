@@ -12,7 +12,7 @@ use std::sync::Arc;
 use acego_loaders::bytes_source::LocalSource;
 use acego_loaders::http_source::{Fetch, Fetched, HttpSource, TAIL_BYTES};
 use acego_loaders::mixture::Mixture;
-use acego_loaders::scan::{ScanOptions, Scanned, scan, scan_incremental, stat_files};
+use acego_loaders::scan::{ScanOptions, Scanned, Steps, scan, scan_incremental, stat_files};
 use acego_loaders::stats_file;
 use acego_loaders::{ByteError, ByteSource};
 
@@ -26,6 +26,8 @@ struct Server {
     requests: usize,
     /// Every file fetch: the path and the bytes sent.
     log: Vec<(String, usize)>,
+    /// Every byte range asked for.
+    asked: Vec<(String, std::ops::Range<u64>)>,
 }
 
 impl Server {
@@ -37,6 +39,7 @@ impl Server {
             broken: Vec::new(),
             requests: 0,
             log: Vec::new(),
+            asked: Vec::new(),
         }
     }
 
@@ -59,7 +62,10 @@ impl Server {
                 let (start, end) = match fetch {
                     _ if !self.ranges => (0, total),
                     Fetch::Tail { .. } => (total.saturating_sub(TAIL_BYTES), total),
-                    Fetch::Range { range, .. } => (range.start, range.end.min(total)),
+                    Fetch::Range { range, .. } => {
+                        self.asked.push((path.to_owned(), range.clone()));
+                        (range.start, range.end.min(total))
+                    }
                     Fetch::List { .. } => unreachable!(),
                 };
                 let body = body(start, end);
@@ -130,6 +136,46 @@ fn servers_that_ignore_ranges_and_list_folders() {
         s.ranges = false;
         s.listings = true;
     });
+}
+
+/// The web page's scan in steps over HTTP: each step reads only its own episodes, no byte
+/// range is fetched twice, and the last step's table is a local scan's.
+#[test]
+fn a_scan_in_steps_fetches_each_range_once() {
+    for name in ["synthetic_bimanual_v30", "synthetic_bimanual_v21"] {
+        let Some(root) = shared(name) else { return };
+        let options = ScanOptions::default();
+        let local = Mixture::open_folder(Arc::new(LocalSource::new(&root)), "", "remote").unwrap();
+        let whole = scan_incremental(&local, &options, None, &mut |_, _| {});
+        let http = Arc::new(HttpSource::new("http://h/d"));
+        let mut server = Server::new(&root);
+        let files: Arc<dyn ByteSource> = http.clone();
+        let (m, _) = drive(&http, &mut server, || Mixture::open_folder(files.clone(), "", "remote"));
+        let m = m.unwrap();
+        let mut steps = Steps::new(&m, &options, 1);
+        let mut last = None;
+        while !steps.finished() {
+            let (scanned, _) = drive(&http, &mut server, || steps.next(&m));
+            assert_eq!(scanned.reused, steps.progress().0, "{name}: earlier rows are not read again");
+            steps.take(&m, &scanned);
+            last = Some(scanned);
+        }
+        let last = last.unwrap();
+        assert_eq!(format!("{:?}", last.table), format!("{:?}", whole.table), "{name}");
+        let sized = |s: &Scanned| s.stamps.iter().map(|s| s.sized).collect::<Vec<_>>();
+        assert_eq!(sized(&last), sized(&whole), "{name}: the files' fingerprints");
+        // A file's size costs its first byte (`stamp`); every other range comes once.
+        let asked: Vec<_> = server.asked.iter().filter(|(_, r)| *r != (0..1)).collect();
+        assert!(asked.len() > 2, "{name}: {asked:?}");
+        for (i, (p, a)) in asked.iter().enumerate() {
+            for (q, b) in &asked[i + 1..] {
+                assert!(
+                    p != q || a.end <= b.start || b.end <= a.start,
+                    "{name}: {p} {a:?} and {b:?} overlap"
+                );
+            }
+        }
+    }
 }
 
 #[test]

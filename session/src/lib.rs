@@ -475,6 +475,22 @@ impl Session {
         }
         mixture.sources[s] = mixture.sources[s].reconfigured(config);
         let table = scan(&mixture, &self.options, &mut |_, _| {});
+        self.replace(mixture, table);
+        let shown: Vec<String> = edits.iter().map(|e| format!("{}.{}", before.name, e.display())).collect();
+        self.config_edits.extend(shown.iter().cloned());
+        Ok(shown)
+    }
+
+    /// Take the same mixture's table with more of its episodes scanned (the web page scans
+    /// in steps and shows each): verdicts, counts and summaries follow; the thresholds,
+    /// their history and the reviews stay.
+    pub fn grow(&mut self, table: StatsTable) {
+        self.replace(self.mixture.clone(), table);
+    }
+
+    /// Become a session over `mixture` and `table` that keeps this one's thresholds, their
+    /// history, scan options, unsaved config edits and reviews.
+    fn replace(&mut self, mixture: Mixture, table: StatsTable) {
         let mut next = Session::new(mixture, table);
         next.state = self.state.clone();
         next.saved = self.saved.clone();
@@ -482,14 +498,11 @@ impl Session {
         next.redo = std::mem::take(&mut self.redo);
         next.options = self.options;
         next.generation = self.generation;
-        let shown: Vec<String> = edits.iter().map(|e| format!("{}.{}", before.name, e.display())).collect();
         next.config_edits = std::mem::take(&mut self.config_edits);
-        next.config_edits.extend(shown.iter().cloned());
         let reviews = self.reviews.lines().to_vec();
         *self = next;
         self.rederive();
         self.set_reviews(reviews);
-        Ok(shown)
     }
 
     /// Read an episode and derive it under the thresholds in force.

@@ -5,6 +5,7 @@ mod common;
 
 use acego_core::qc::{THRESHOLDS, ThresholdKind, ThresholdSpec, ThresholdValue};
 use acego_loaders::MemorySource;
+use acego_loaders::scan::{ScanOptions, Steps, episode_count};
 use acego_session::{Episode, Scope, Session};
 use common::{demo_files, gl_files, scanned, session, with_config};
 
@@ -142,6 +143,58 @@ fn random_edits_on_the_demo_equal_a_fresh_session() {
 #[test]
 fn random_edits_with_an_opengl_source_equal_a_fresh_session() {
     edits_equal_a_fresh_session(gl_files(), 11, 80);
+}
+
+/// The web page's scan in steps: a session shown after the first step and grown after each
+/// one, with threshold edits in between, ends equal to a fresh session over the whole
+/// scan; each step reads only its own episodes.
+#[test]
+fn a_session_grown_in_steps_equals_a_fresh_one() {
+    let files = gl_files();
+    let (m, whole) = scanned(files);
+    let options = ScanOptions::default();
+    let mut steps = Steps::new(&m, &options, 4);
+    let counts: Vec<usize> = m.sources.iter().map(|s| episode_count(s, &options)).collect();
+    let mut rng = Rng(5);
+    let mut s: Option<Session> = None;
+    let mut log = Vec::new();
+    let mut rounds = 0;
+    while !steps.finished() {
+        let before = steps.progress().0;
+        let scanned = steps.next(&m);
+        let shown: usize = counts.iter().map(|n| (*n).min(before)).sum();
+        assert_eq!(scanned.reused, shown, "step {rounds}: the rows so far are not read again");
+        steps.take(&m, &scanned);
+        let held: usize = counts.iter().map(|n| (*n).min(steps.progress().0)).sum();
+        assert_eq!(scanned.table.len(), held, "step {rounds}: the first episodes of every source");
+        match &mut s {
+            None => s = Some(Session::new(m.clone(), scanned.table)),
+            Some(s) => s.grow(scanned.table),
+        }
+        let s = s.as_mut().unwrap();
+        for e in s.episodes() {
+            let index = s.mixture().sources[e.source]
+                .dataset
+                .as_ref()
+                .map_or(0, |d| d.episodes[e.position].episode_index);
+            assert_eq!(
+                s.table().episode_index[e.row] as usize,
+                index,
+                "step {rounds}: rows name their episodes"
+            );
+        }
+        log.push(random_edit(&mut rng, s));
+        log.push(random_edit(&mut rng, s));
+        rounds += 1;
+    }
+    assert!(rounds >= 4, "{rounds} steps");
+    let s = s.unwrap();
+    assert_eq!(format!("{:?}", s.table()), format!("{whole:?}"), "the steps' table is the whole scan's");
+    let fresh = Session::new(with_config(files, &s.save_text(None).unwrap()), whole);
+    let sample: Vec<Episode> = s.episodes().iter().step_by(4).map(|e| s.load_episode(*e).unwrap()).collect();
+    for ((name, x), (_, y)) in fingerprint(&s, &sample).iter().zip(&fingerprint(&fresh, &sample)) {
+        assert!(x == y, "{name} differs from a fresh session\nedits:\n{}", log.join("\n"));
+    }
 }
 
 #[test]

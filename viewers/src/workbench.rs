@@ -9,6 +9,7 @@ use acego_loaders::frames::RgbImage;
 use acego_loaders::mixture::{LoadedEpisode, Source};
 use egui::RichText;
 
+use acego_core::qc::StatsTable;
 use acego_session::{Episode, EpisodeRef, Session};
 
 use crate::compare_view::{self, CompareAction, CompareState};
@@ -196,6 +197,30 @@ impl Workbench {
         self.rows_generation = session.generation();
         self.session = Some(session);
         self.reset_episode_view(0);
+    }
+
+    /// Take a table with more of the same mixture's episodes scanned (`progress` says how
+    /// far the scan is): what is selected, loaded and pinned stays, its rows renumbered.
+    pub fn grow(&mut self, table: StatsTable, progress: Option<(usize, usize)>) {
+        let Some(session) = &mut self.session else { return };
+        session.grow(table);
+        let renumber = |e: EpisodeRef| {
+            session.episodes().iter().copied().find(|n| (n.source, n.position) == (e.source, e.position))
+        };
+        self.selected = self.selected.and_then(renumber);
+        match self.episode.as_mut().map(|ep| (renumber(ep.reference), ep)) {
+            Some((Some(e), ep)) => ep.reference = e,
+            Some((None, _)) => self.episode = None,
+            None => {}
+        }
+        self.compare.pinned.retain_mut(|p| renumber(p.reference).map(|e| p.reference = e).is_some());
+        self.frame_textures.clear();
+        self.progress = progress;
+    }
+
+    /// Whether the session holds the episode `link` names (a scan in steps may not yet).
+    pub fn holds(&self, link: &DeepLink) -> bool {
+        link.episode.is_none_or(|i| self.find(link.source.as_deref(), i).is_ok())
     }
 
     /// Forget what is shown (a new mixture is being opened).
@@ -688,7 +713,8 @@ impl Workbench {
                     let fraction = if total == 0 { 0.0 } else { done as f32 / total as f32 };
                     ui.add(egui::ProgressBar::new(fraction).desired_width(200.0));
                     ui.label(format!("scanning {done}/{total}"));
-                } else if let Some(s) = &self.session {
+                }
+                if let Some(s) = &self.session {
                     let kept: usize = s.counts().iter().map(|c| c.kept).sum();
                     let rejected: usize = s.counts().iter().map(|c| c.rejected).sum();
                     ui.label(format!("{} episodes · kept {kept} · rejected {rejected}", s.episodes().len()));

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use acego_loaders::http_source::HttpSource;
 use acego_loaders::mixture::{EntryPoint, Mixture, find_entry_point};
-use acego_loaders::scan::{ScanOptions, scan, scan_incremental, stat_files};
+use acego_loaders::scan::{ScanOptions, Steps, scan, scan_incremental, stat_files};
 use acego_loaders::stats_file::{self, STATS_FILE, table_dir_name};
 use acego_loaders::{ByteError, ByteSource, LoadError};
 use acego_session::{Session, TriageReport, thresholds_in_force};
@@ -56,14 +56,15 @@ fn triage_of(files: &Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<TriageRe
     Ok(TriageReport::of(&mixture, &thresholds_in_force(&mixture)))
 }
 
-/// Open a mixture and scan the episodes its statistics table at `table` (when published)
-/// does not hold for their current file sizes: with an up-to-date table no episode data is
-/// fetched. Returns the session and what was wrong with the table.
+/// Open a mixture with its statistics table at `table` (when published): the session, its
+/// episodes the table does not hold for their current file sizes scanned (with an
+/// up-to-date table no episode data is fetched), or, without a table, the mixture to scan.
+/// Also returns what was wrong with the table.
 fn open_mixture(
     files: &Arc<dyn ByteSource>,
     entry: &EntryPoint,
     table: Option<&str>,
-) -> Result<(Session, Vec<String>), String> {
+) -> Result<(Result<Session, Mixture>, Vec<String>), String> {
     let mixture = Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?;
     let options = ScanOptions::default();
     let mut warnings = Vec::new();
@@ -77,23 +78,36 @@ fn open_mixture(
             None
         }
     };
-    let Some(stored) = stored else {
-        // Nothing to compare with: no file is stamped.
-        let table = scan(&mixture, &options, &mut |_, _| {});
-        return Ok((Session::scanned(mixture, &options, table), warnings));
-    };
+    let Some(stored) = stored else { return Ok((Err(mixture), warnings)) };
     warnings.extend(stored.stale_sources(&mixture, &options));
     // Every file's size before the scan compares them, so no episode is read for want of one.
     stat_files(&mixture).map_err(|e| e.to_string())?;
     let scanned = scan_incremental(&mixture, &options, Some(&stored), &mut |_, _| {});
-    Ok((Session::scanned(mixture, &options, scanned.table), warnings))
+    Ok((Ok(Session::scanned(mixture, &options, scanned.table)), warnings))
 }
+
+/// A session over every episode of a mixture held in memory (the demo, a dropped zip).
+fn open_in_memory(files: Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<Session, String> {
+    let mixture = Mixture::open_entry(files, entry).map_err(|e| e.to_string())?;
+    let options = ScanOptions::default();
+    let table = scan(&mixture, &options, &mut |_, _| {});
+    Ok(Session::scanned(mixture, &options, table))
+}
+
+/// Episodes the scan of a remote mixture without a table adds per step, at most: a step is
+/// one frame's work once its bytes are in, and the page shows the table after each.
+const STEP_EPISODES: usize = 256;
 
 pub struct WebApp {
     bench: Workbench,
     browser: Browser,
     /// What is being opened; `None` once shown (or failed).
     opening: Option<Target>,
+    /// The scan in steps of a remote mixture without a table, once it is open.
+    steps: Option<(Mixture, Steps)>,
+    /// Whether the link the page was opened with has been followed (a scan in steps
+    /// follows it once the episode it names is in).
+    followed: bool,
     /// Frames drawn while opening (the demo is generated after the first, so the page
     /// shows "loading" instead of a blank canvas).
     opening_frames: usize,
@@ -141,6 +155,8 @@ impl WebApp {
             bench,
             browser,
             opening,
+            steps: None,
+            followed: false,
             opening_frames: 0,
             triaged: None,
             initial_link: DeepLink::parse(&hash),
@@ -165,9 +181,9 @@ impl WebApp {
             return;
         }
         let result = match (t, &self.browser.http) {
-            (Target::Demo, _) => acego_loaders::demo::in_memory().and_then(|(_, files)| {
-                open_mixture(&(Arc::new(files) as Arc<dyn ByteSource>), &entry(t), None)
-            }),
+            (Target::Demo, _) => acego_loaders::demo::in_memory()
+                .and_then(|(_, files)| open_in_memory(Arc::new(files), &entry(t)))
+                .map(|s| (s, Vec::new())),
             (_, Some(http)) => {
                 if http.in_flight() > 0 {
                     self.bench.progress = Some((0, http.in_flight()));
@@ -193,8 +209,20 @@ impl WebApp {
                         }
                     }
                 }
+                if self.steps.is_some() {
+                    let http = http.clone();
+                    return self.scan_step(&http);
+                }
                 match http.attempt(|| open_mixture(&files, &entry(t), table_path(t).as_deref())) {
-                    Some(r) => r,
+                    Some(Ok((Err(mixture), warnings))) => {
+                        self.bench.messages.extend(warnings);
+                        let steps = Steps::new(&mixture, &ScanOptions::default(), STEP_EPISODES);
+                        self.steps = Some((mixture, steps));
+                        self.browser.ctx.request_repaint();
+                        return;
+                    }
+                    Some(Ok((Ok(session), warnings))) => Ok((session, warnings)),
+                    Some(Err(e)) => Err(e),
                     None => {
                         fetch::spawn_misses(http, &self.browser.ctx);
                         return;
@@ -209,6 +237,7 @@ impl WebApp {
                 self.bench.messages.extend(warnings);
                 self.install(session);
                 self.bench.follow(&self.initial_link);
+                self.followed = true;
             }
             Err(e) => {
                 self.bench.progress = None;
@@ -216,6 +245,35 @@ impl WebApp {
                 self.bench.error(e);
             }
         }
+    }
+
+    /// One step of a scan in steps, once its bytes are in: the table so far is shown, and
+    /// the opening link followed once its episode is in.
+    fn scan_step(&mut self, http: &Arc<HttpSource>) {
+        let Some((mixture, steps)) = &mut self.steps else { return };
+        let Some(scanned) = http.attempt(|| steps.next(mixture)) else {
+            fetch::spawn_misses(http, &self.browser.ctx);
+            return;
+        };
+        steps.take(mixture, &scanned);
+        let table = scanned.table;
+        let progress = (!steps.finished()).then(|| steps.progress());
+        if self.bench.session.is_none() {
+            let session = Session::scanned(mixture.clone(), &ScanOptions::default(), table);
+            self.install(session);
+            self.bench.progress = progress;
+        } else {
+            self.bench.grow(table, progress);
+        }
+        if progress.is_none() {
+            self.steps = None;
+            self.opening = None;
+        }
+        if !self.followed && (progress.is_none() || self.bench.holds(&self.initial_link)) {
+            self.bench.follow(&self.initial_link);
+            self.followed = true;
+        }
+        self.browser.ctx.request_repaint();
     }
 
     /// Show a session, with the review lines this browser keeps for its location.
@@ -254,7 +312,7 @@ impl WebApp {
             let entry = find_entry_point(files.files().map(|(p, _)| p), &name).ok_or_else(|| {
                 format!("{name}: no mixture TOML and no LeRobot folder (meta/info.json) in it")
             })?;
-            open_mixture(&(Arc::new(files) as Arc<dyn ByteSource>), &entry, None).map(|(s, _)| (name, s))
+            open_in_memory(Arc::new(files), &entry).map(|s| (name, s))
         });
         match opened {
             Ok((name, session)) => {
@@ -289,6 +347,7 @@ impl WebApp {
         let b = &self.bench;
         let state = serde_json::json!({
             "opening": self.opening.is_some(),
+            "scanned": self.steps.as_ref().map(|(_, s)| s.progress()),
             "fragment": self.written,
             "episode_loaded": b.episode.is_some(),
             "frame": b.episode.as_ref().map(|_| b.playback.frame),

@@ -3,8 +3,8 @@
 // `cargo run --release -p acego-loaders --example synthetic_dataset`) served over HTTP with
 // range requests, opened by URL in headless Chromium. Prints the time until the page has
 // listed every episode from metadata (its triage), the bytes fetched by then and which
-// files they came from, then the time until the first episode shows (or that it did not
-// within 2 minutes).
+// files they came from, then the time until the first episode shows (the page scans in
+// steps and shows the table after each) and until every episode is scanned.
 // `node web/tests/bench_open.mjs DIST [EPISODES]` (DIST: the bundle from web/build.sh).
 import { chromium } from "playwright-core";
 import { execFileSync } from "node:child_process";
@@ -35,22 +35,27 @@ const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
 const state = () => page.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
 const t0 = Date.now();
 await page.goto(`http://127.0.0.1:${port}/index.html?url=data/synth#episode=0`);
-let s = null, listedMs = null, listedBytes = null, listedPaths = null;
-// Listing gets 10 minutes; showing the first episode 2 more.
-const LIST_MS = 600000, SHOW_MS = 120000;
-while (Date.now() - t0 < (listedMs === null ? LIST_MS : listedMs + SHOW_MS)) {
+let s = null, listedMs = null, listedBytes = null, listedPaths = null, shownMs = null, shownBytes = null;
+// Listing gets 10 minutes; showing the first episode and the whole scan 10 more.
+const LIST_MS = 600000, SCAN_MS = 600000;
+while (Date.now() - t0 < (listedMs === null ? LIST_MS : listedMs + SCAN_MS)) {
   s = await state();
   if (listedMs === null && s && s.triaged && s.triaged.episodes === Number(n)) {
     listedMs = Date.now() - t0;
     listedBytes = stats.bytes;
     listedPaths = { ...stats.paths };
   }
-  if (s && s.shown && s.shown.episode === 0) break;
+  // The dataset has no video: "shown" is the episode's data loaded into the views.
+  if (shownMs === null && s && s.episode_loaded) {
+    shownMs = Date.now() - t0;
+    shownBytes = stats.bytes;
+  }
+  if (s && !s.opening && s.episodes !== null) break;
   if (await page.evaluate(() => window.acegoError)) break;
   await new Promise((ok) => setTimeout(ok, 20));
 }
-const shown = s && s.shown && s.shown.episode === 0;
-const shownMs = Date.now() - t0;
+const scannedMs = Date.now() - t0;
+const done = s && !s.opening && s.episodes === Number(n);
 await browser.close();
 server.close();
 fs.rmSync(root, { recursive: true, force: true });
@@ -59,4 +64,6 @@ const data = Object.entries(listedPaths).filter(([p]) => p.startsWith("/data/"))
 const fromData = data.filter(([p]) => p.includes("/data/synth/data/")).reduce((a, [, b]) => a + b, 0);
 console.log(`listed ${n} episodes from metadata in ${listedMs} ms (page load included): ${data.reduce((a, [, b]) => a + b, 0)} bytes of the dataset fetched, ${fromData} of them data files`);
 for (const [p, b] of data) console.log(`  ${p}: ${b} bytes`);
-console.log(shown ? `first episode shown after ${shownMs} ms` : `first episode not shown within ${SHOW_MS / 1000} s of the listing`);
+const pageBytes = Object.entries(stats.paths).filter(([p]) => !p.startsWith("/data/")).reduce((a, [, b]) => a + b, 0);
+console.log(shownMs === null ? "the first episode was not shown" : `first episode shown after ${shownMs} ms, ${shownBytes - pageBytes} bytes of the dataset fetched by then`);
+console.log(done ? `every episode scanned after ${scannedMs} ms, ${stats.bytes - pageBytes} bytes of the dataset fetched` : `the scan did not end within ${SCAN_MS / 1000} s of the listing (last state: ${JSON.stringify(s).slice(0, 300)})`);

@@ -79,6 +79,19 @@ async function shows(source, episode, frame, timeoutMs = 120000) {
   return null;
 }
 
+/** Wait until the page has scanned every episode (it shows the first ones before). */
+async function settled(timeoutMs = 120000) {
+  const t0 = Date.now();
+  let s = null;
+  while (Date.now() - t0 < timeoutMs) {
+    s = await state();
+    if (s && !s.opening) return s;
+    await page.waitForTimeout(100);
+  }
+  console.log(`  still opening: ${JSON.stringify(s)}`);
+  return null;
+}
+
 /** Pixels of a PNG for which the JS expression `test` (over r, g, b) holds: their count
  *  and mean x. Decoded in the page, so no PNG library is needed here. */
 function countPixels(p, png, test) {
@@ -221,7 +234,12 @@ try {
     const dataBytes = (prefix) => Object.entries(stats.paths).filter(([p]) => p.startsWith(prefix) && p.includes("/data/")).reduce((n, [, b]) => n + b, 0);
     await page.goto(`${base}/index.html?url=mix/mixture.toml#source=v21&episode=1&frame=5`);
     s = await shows("v21", 1, 5);
-    check(s !== null && s.episodes === 6, `?url= of a mixture TOML opens both sources (${s && s.episodes} episodes) at source v21 episode 1 frame 5`);
+    // Without a table the page scans in steps and shows each: the link's episode can be
+    // shown before the last step.
+    const midScan = s && s.scanned;
+    s = s && (await settled());
+    check(s !== null && s.episodes === 6 && s.shown.episode === 1,
+      `?url= of a mixture TOML opens both sources (${s && s.episodes} episodes) at source v21 episode 1 frame 5 (shown with ${midScan ? midScan[0] + " of " + midScan[1] : "all"} episodes per source scanned)`);
     if (acegoView) {
       // With its published table the page scans nothing: of the data files it reads one
       // byte each (their sizes) and the rows of the episode it shows.
