@@ -186,7 +186,10 @@ impl WebApp {
                 .map(|s| (s, Vec::new())),
             (_, Some(http)) => {
                 if http.in_flight() > 0 {
-                    self.bench.progress = Some((0, http.in_flight()));
+                    // A scan in steps shows its own progress beside its session.
+                    if self.bench.session.is_none() {
+                        self.bench.progress = Some((0, http.in_flight()));
+                    }
                     return;
                 }
                 let files: Arc<dyn ByteSource> = http.clone();
@@ -317,6 +320,7 @@ impl WebApp {
         match opened {
             Ok((name, session)) => {
                 self.opening = None;
+                self.steps = None;
                 self.browser.http = None;
                 self.browser.location = format!("{name} (dropped, in memory)");
                 self.bench.clear();
