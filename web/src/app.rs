@@ -196,7 +196,16 @@ impl WebApp {
                 if self.triaged.is_none() {
                     // The triage first: it lists the episodes from metadata alone while
                     // the scan's fetches run.
-                    match http.attempt(|| triage_of(&files, &entry(t))) {
+                    let table = table_path(t);
+                    let triage = || {
+                        // The published table is asked for in the same rounds, so the open
+                        // after the triage finds it (or its absence) fetched.
+                        if let Some(path) = &table {
+                            files.exists(path);
+                        }
+                        triage_of(&files, &entry(t))
+                    };
+                    match http.attempt(triage) {
                         Some(report) => {
                             let report = report.ok();
                             self.triaged = Some(serde_json::json!({

@@ -74,13 +74,15 @@ impl Dataset {
         let info_file = source.describe(&info_path);
         let info = DatasetInfo::parse(&info_file, &source.read_all(&info_path)?)?;
         let tasks = match info.codebase_version {
-            CodebaseVersion::V3_0 => read_tasks_parquet(&source, &path("meta/tasks.parquet")?)?,
-            _ => read_tasks_jsonl(source.as_ref(), &path("meta/tasks.jsonl")?)?,
+            CodebaseVersion::V3_0 => read_tasks_parquet(&source, &path("meta/tasks.parquet")?),
+            _ => read_tasks_jsonl(source.as_ref(), &path("meta/tasks.jsonl")?),
         };
-        let mut episodes = match info.codebase_version {
-            CodebaseVersion::V3_0 => read_episodes_v3(&source, root, &info)?,
-            _ => read_episodes_v2(source.as_ref(), root, &info)?,
+        // Read even when the tasks failed, so a remote source asks for both files at once.
+        let episodes = match info.codebase_version {
+            CodebaseVersion::V3_0 => read_episodes_v3(&source, root, &info),
+            _ => read_episodes_v2(source.as_ref(), root, &info),
         };
+        let (tasks, mut episodes) = (tasks?, episodes?);
         episodes.sort_by_key(|e| e.episode_index);
         let index_file = match info.codebase_version {
             CodebaseVersion::V3_0 => source.describe(&path("meta/episodes")?),
@@ -362,13 +364,25 @@ fn read_episodes_v2(
 /// The files of a v3.0 `meta/episodes/chunk-*/file-*.parquet` tree, in order.
 fn episode_meta_files(source: &dyn ByteSource, root: &str) -> Result<Vec<String>, LoadError> {
     let dir = join(root, "meta/episodes")?;
-    let mut files = Vec::new();
-    for chunk in source.list(&dir)?.into_iter().filter(|c| c.starts_with("chunk-")) {
-        let chunk_dir = join(&dir, &chunk)?;
-        for f in source.list(&chunk_dir)?.into_iter().filter(|f| f.ends_with(".parquet")) {
-            files.push(join(&chunk_dir, &f)?);
+    let listed = (|| {
+        let mut files = Vec::new();
+        for chunk in source.list(&dir)?.into_iter().filter(|c| c.starts_with("chunk-")) {
+            let chunk_dir = join(&dir, &chunk)?;
+            for f in source.list(&chunk_dir)?.into_iter().filter(|f| f.ends_with(".parquet")) {
+                files.push(join(&chunk_dir, &f)?);
+            }
         }
-    }
+        Ok::<_, LoadError>(files)
+    })();
+    let mut files = match listed {
+        Ok(files) => files,
+        Err(e) => {
+            // A listing a remote source has not fetched yet: the probe asks for its names
+            // in the same round.
+            probe_numbered_files(source, &dir).ok();
+            return Err(e);
+        }
+    };
     if files.is_empty() {
         files = probe_numbered_files(source, &dir)?;
     }
@@ -382,10 +396,15 @@ fn episode_meta_files(source: &dyn ByteSource, root: &str) -> Result<Vec<String>
 /// that list no folders (object stores, dataset hubs).
 fn probe_numbered_files(source: &dyn ByteSource, dir: &str) -> Result<Vec<String>, LoadError> {
     let mut files = Vec::new();
+    let name = |chunk: usize, file: usize| join(dir, &format!("chunk-{chunk:03}/file-{file:03}.parquet"));
     for chunk in 0.. {
         let before = files.len();
         for file in 0.. {
-            let path = join(dir, &format!("chunk-{chunk:03}/file-{file:03}.parquet"))?;
+            let path = name(chunk, file)?;
+            // The names that could come next are asked too: a remote source fetches them
+            // with this one instead of one round each.
+            source.exists(&name(chunk, file + 1)?);
+            source.exists(&name(chunk + 1, 0)?);
             if !source.exists(&path) {
                 break;
             }
