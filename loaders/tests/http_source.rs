@@ -178,6 +178,20 @@ fn a_scan_in_steps_fetches_each_range_once() {
     }
 }
 
+/// Reads that do not depend on each other go out in the same round: on a server without
+/// folder listings a v3.0 dataset opens after `info.json`, then the tasks, the listing and
+/// the probed index names together (each dependent read used to cost its own round).
+#[test]
+fn a_remote_dataset_opens_in_few_rounds() {
+    let Some(root) = shared("synthetic_bimanual_v30") else { return };
+    let http = Arc::new(HttpSource::new("http://h/d"));
+    let mut server = Server::new(&root);
+    let files: Arc<dyn ByteSource> = http.clone();
+    let (m, attempts) = drive(&http, &mut server, || Mixture::open_folder(files.clone(), "", "r"));
+    assert_eq!(m.unwrap().sources[0].dataset.as_ref().unwrap().episodes.len(), 3);
+    assert!(attempts <= 4, "{attempts} attempts");
+}
+
 #[test]
 fn fetched_ranges_stay_under_the_cap() {
     let Some(root) = shared("synthetic_bimanual_v30") else { return };
