@@ -133,7 +133,8 @@ pub fn scan_incremental(
 /// A scan in steps (the web page scans between fetches and shows each step's table): a
 /// step scans the next episodes of every source (1, 2, 4, … then at most `most` more) and
 /// takes the earlier steps' rows from memory, so it reads only its own episodes' data.
-/// After a step the table holds the first [`done`](Self::done) episodes of every source.
+/// After a step the table holds the first [`progress`](Self::progress)`.0` episodes of every
+/// source.
 #[derive(Debug, Clone)]
 pub struct Steps {
     options: ScanOptions,
@@ -161,14 +162,18 @@ impl Steps {
     /// Scan the next step; it counts once [`take`](Self::take)n (an attempt that missed
     /// bytes is run again).
     pub fn next(&self, mixture: &Mixture) -> Scanned {
-        let upto = self.done + self.done.clamp(1, self.most);
-        let options = ScanOptions { max_episodes: Some(upto.min(self.total)), ..self.options };
+        let options = ScanOptions { max_episodes: Some(self.upto().min(self.total)), ..self.options };
         scan_incremental(mixture, &options, self.so_far.as_ref(), &mut |_, _| {})
+    }
+
+    /// Episodes per source once the next step is taken.
+    fn upto(&self) -> usize {
+        self.done + self.done.clamp(1, self.most)
     }
 
     /// Count a step's scan: its table is the mixture's so far.
     pub fn take(&mut self, mixture: &Mixture, scanned: &Scanned) {
-        self.done += self.done.clamp(1, self.most);
+        self.done = self.upto();
         self.so_far = Some(StoredStats::of_scanned("the scan so far", mixture, &self.options, scanned));
     }
 }
