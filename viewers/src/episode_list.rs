@@ -79,21 +79,40 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
         .copied()
         .collect();
     if f.sort != SortKey::Index || f.descending {
-        // Each key once, as its total order's bits next to the position (so an unstable
-        // sort of plain integers keeps ties in list order, as a stable sort would).
-        let ordered = |x: f64| {
-            let b = x.to_bits();
-            if b >> 63 == 1 { !b } else { b | 1 << 63 }
-        };
-        let mut keyed: Vec<(u64, u32)> =
-            v.iter().enumerate().map(|(i, e)| (ordered(f.sort.value(session, e)), i as u32)).collect();
-        keyed.sort_unstable();
+        let keys: Vec<f64> = v.iter().map(|e| f.sort.value(session, e)).collect();
+        let mut order = stable_order(&keys);
         if f.descending {
-            keyed.reverse();
+            order.reverse();
         }
-        v = keyed.into_iter().map(|(_, i)| v[i as usize]).collect();
+        v = order.into_iter().map(|i| v[i as usize]).collect();
     }
     v
+}
+
+/// Positions of `keys` in the keys' total order (NaN last), ties in position order: what a
+/// stable sort gives. A million keys sort as plain integers — each key rounded to f32
+/// (which keeps the order) above its position — and only runs that tie in f32 are then
+/// put in exact order, since a comparison sort of (f64, position) pairs alone spends
+/// most of the list's frame budget.
+fn stable_order(keys: &[f64]) -> Vec<u32> {
+    let rounded = |x: f64| {
+        let b = if x.is_nan() { f32::NAN.copysign(x as f32) } else { x as f32 }.to_bits();
+        if b >> 31 == 1 { !b } else { b | 1 << 31 }
+    };
+    let mut packed: Vec<u64> =
+        keys.iter().enumerate().map(|(i, k)| (u64::from(rounded(*k)) << 32) | i as u64).collect();
+    packed.sort_unstable();
+    let mut order: Vec<u32> = packed.iter().map(|p| *p as u32).collect();
+    let mut start = 0;
+    while start < packed.len() {
+        let high = packed[start] >> 32;
+        let end = start + packed[start..].partition_point(|p| p >> 32 == high);
+        if end - start > 1 {
+            order[start..end].sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
+        }
+        start = end;
+    }
+    order
 }
 
 /// Filter controls; returns true when the filter changed.
@@ -206,4 +225,35 @@ pub fn next_flagged(
         })
         .map(|i| rows[i])
         .find(|e| session.verdict(e) != Verdict::Keep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stable_order;
+
+    #[test]
+    fn stable_order_is_a_stable_sort_by_total_order() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        // Many exact ties; values apart only past f32's precision; NaN of both signs,
+        // infinities, signed zeros, f64 beyond f32's range; any bits at all.
+        let specials = [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e300, -1e-300];
+        let cases: [&dyn Fn(u64) -> f64; 4] = [
+            &|r| (r % 7) as f64,
+            &|r| 1.0 + (r % 1000) as f64 * 1e-12,
+            &|r| specials[(r % 8) as usize],
+            &|r| f64::from_bits(r),
+        ];
+        for case in cases {
+            let keys: Vec<f64> = (0..5000).map(|_| case(next())).collect();
+            let mut want: Vec<u32> = (0..keys.len() as u32).collect();
+            want.sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
+            assert_eq!(stable_order(&keys), want);
+        }
+    }
 }
