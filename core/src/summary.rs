@@ -16,7 +16,7 @@ use crate::chunking::{
 use crate::coverage::{LiveHull, convex_hull, point_order, polygon_area};
 use crate::qc::episode::SourceReliability;
 use crate::qc::{SourceCounts, StatsTable};
-use crate::reliability::sketch::{self, CellSum, HistogramSum};
+use crate::reliability::sketch::{self, CellSum, HistogramSum, KeySlots};
 use crate::reliability::{ReliabilityParams, StepThresholds, dataset_ratio};
 
 /// λ_haux: weight of the human auxiliary loss relative to the robot loss.
@@ -171,38 +171,38 @@ impl SummaryState {
         let mut bin_index = vec![0u32; table.sketch_bins.len()];
         let mut cell_index = vec![0u32; table.sketch_cells.len()];
         let mut block_of = vec![0u32; table.len()];
+        let mut slots = KeySlots::default();
         for st in &mut states {
             for h in 0..2 {
                 let rows = || st.rows.iter().map(|&r| table.sketch[r as usize][h]);
                 let bins = |span: fn(&crate::qc::stats::SketchRow) -> (crate::qc::stats::Span, u8)| {
                     rows().flat_map(move |row| {
                         let (sp, level) = span(&row);
-                        table.sketch_bins[sp.range()].iter().map(move |b| (level, b.code))
+                        sp.range().map(move |b| (b, (level, table.sketch_bins[b].code)))
                     })
                 };
                 let hand = HandSums {
-                    jump: HistogramSum::over(bins(|r| (r.jump, r.scales[0].level))),
-                    jerk: HistogramSum::over(bins(|r| (r.jerk, r.scales[1].level))),
-                    cells: CellSum::over(rows().flat_map(|row| {
-                        table.sketch_cells[row.cells.range()]
-                            .iter()
-                            .map(move |c| (row.scales[2].level, c.jump, c.jerk))
-                    })),
+                    jump: HistogramSum::indexed(
+                        bins(|r| (r.jump, r.scales[0].level)),
+                        &mut slots,
+                        &mut bin_index,
+                    ),
+                    jerk: HistogramSum::indexed(
+                        bins(|r| (r.jerk, r.scales[1].level)),
+                        &mut slots,
+                        &mut bin_index,
+                    ),
+                    cells: CellSum::indexed(
+                        rows().flat_map(|row| {
+                            row.cells.range().map(move |c| {
+                                let cell = &table.sketch_cells[c];
+                                (c, (row.scales[2].level, cell.jump, cell.jerk))
+                            })
+                        }),
+                        &mut slots,
+                        &mut cell_index,
+                    ),
                 };
-                for row in rows() {
-                    for (sum, span, level) in [
-                        (&hand.jump, row.jump, row.scales[0].level),
-                        (&hand.jerk, row.jerk, row.scales[1].level),
-                    ] {
-                        for b in span.range() {
-                            bin_index[b] = sum.index(&(level, table.sketch_bins[b].code));
-                        }
-                    }
-                    for c in row.cells.range() {
-                        let cell = &table.sketch_cells[c];
-                        cell_index[c] = hand.cells.index(&(row.scales[2].level, cell.jump, cell.jerk));
-                    }
-                }
                 st.hands[h] = hand;
                 st.blocks[h] = st
                     .rows

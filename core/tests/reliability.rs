@@ -126,7 +126,9 @@ fn smoothing_window_three() {
 
 #[test]
 fn merged_step_sketches_give_percentiles_within_their_bound() {
-    use acego_core::reliability::sketch::{HistogramSum, StepSketch, percentile as sketched, relative_bound};
+    use acego_core::reliability::sketch::{
+        HistogramSum, KeySlots, StepSketch, percentile as sketched, relative_bound,
+    };
     // 400 episodes of log-normal step sizes with per-episode scales, some long.
     let mut seed = 9u64;
     let mut unit = || {
@@ -147,13 +149,22 @@ fn merged_step_sketches_give_percentiles_within_their_bound() {
         all.extend(v.iter().flatten());
         sketches.push(StepSketch::of(&v, &v, &vec![true; n]));
     }
-    let mut sum = HistogramSum::over(
-        sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))),
-    );
-    for s in &sketches {
-        let idx: Vec<(u32, u8, u8)> =
-            s.jump.bins.iter().map(|b| (sum.index(&(s.jump.scale.level, b.code)), b.count, 0)).collect();
-        sum.apply(s.jump.scale, idx.into_iter(), true);
+    // Every bin of every sketch, numbered in order; `index` gets each bin's key index.
+    let entries =
+        || sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))).enumerate();
+    let mut index = vec![u32::MAX; entries().count()];
+    let empty = HistogramSum::indexed(entries(), &mut KeySlots::default(), &mut index);
+    assert!(index.iter().all(|i| *i != u32::MAX), "every entry gets its key's index");
+    let mut starts = vec![0];
+    sketches.iter().for_each(|s| starts.push(starts.last().unwrap() + s.jump.bins.len()));
+    let apply = |sum: &mut HistogramSum, k: usize, add: bool| {
+        let s = &sketches[k];
+        let idx = s.jump.bins.iter().zip(&index[starts[k]..]).map(|(b, i)| (*i, b.count, 0));
+        sum.apply(s.jump.scale, idx, add);
+    };
+    let mut sum = empty.clone();
+    for (k, s) in sketches.iter().enumerate() {
+        apply(&mut sum, k, true);
         assert!(s.bytes() <= 6 + 3 * 64 + 6 * 32, "bounded size");
     }
     let bound = relative_bound(sum.max_level());
@@ -166,18 +177,8 @@ fn merged_step_sketches_give_percentiles_within_their_bound() {
     }
     // Removing episodes again leaves exactly the sum of the others.
     let mut partial = sum.clone();
-    for s in &sketches[..200] {
-        let idx: Vec<(u32, u8, u8)> =
-            s.jump.bins.iter().map(|b| (partial.index(&(s.jump.scale.level, b.code)), b.count, 0)).collect();
-        partial.apply(s.jump.scale, idx.into_iter(), false);
-    }
-    let mut fresh = HistogramSum::over(
-        sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))),
-    );
-    for s in &sketches[200..] {
-        let idx: Vec<(u32, u8, u8)> =
-            s.jump.bins.iter().map(|b| (fresh.index(&(s.jump.scale.level, b.code)), b.count, 0)).collect();
-        fresh.apply(s.jump.scale, idx.into_iter(), true);
-    }
+    (0..200).for_each(|k| apply(&mut partial, k, false));
+    let mut fresh = empty;
+    (200..sketches.len()).for_each(|k| apply(&mut fresh, k, true));
     assert_eq!(sketched(&[(&partial, 1.0)], 95.0).to_bits(), sketched(&[(&fresh, 1.0)], 95.0).to_bits());
 }

@@ -262,8 +262,10 @@ pub fn stat_files(mixture: &Mixture) -> Result<(), crate::ByteError> {
 
 /// What the scan does, in mixture order.
 enum Part {
-    /// A row known without scanning (a source that did not open, a reused row).
-    Ready { source: u16, row: Box<ScannedRow>, stamp: EpisodeStamp, reused: bool },
+    /// The one row of a source that did not open.
+    Unreadable { source: u16, row: Box<ScannedRow> },
+    /// A row of the previous table, still valid for the episode's files.
+    Stored { source: u16, row: usize, stamp: EpisodeStamp },
     /// Consecutive positions of a source to scan.
     Block { source: usize, positions: Range<usize>, stamps: Vec<EpisodeStamp> },
 }
@@ -293,12 +295,7 @@ fn plan(
                 // The whole source is unreadable: one row says why.
                 let row =
                     ScannedRow::unreadable(1.0, 0, 0, source.kind() == SourceKind::HumanVideo, e.to_string());
-                parts.push(Part::Ready {
-                    source: si as u16,
-                    row: Box::new(row),
-                    stamp: EpisodeStamp::default(),
-                    reused: false,
-                });
+                parts.push(Part::Unreadable { source: si as u16, row: Box::new(row) });
                 continue;
             }
         };
@@ -312,7 +309,7 @@ fn plan(
                 if let Some((positions, stamps)) = pending.take() {
                     parts.push(Part::Block { source: si, positions, stamps });
                 }
-                parts.push(Part::Ready { source: si as u16, row: Box::new(row), stamp: s, reused: true });
+                parts.push(Part::Stored { source: si as u16, row, stamp: s });
                 continue;
             }
             let (positions, stamps) = pending.get_or_insert_with(|| (pos..pos, Vec::new()));
@@ -344,8 +341,8 @@ fn run(
     let total: usize = plan
         .iter()
         .map(|p| match p {
-            Part::Ready { .. } => 1,
             Part::Block { positions, .. } => positions.len(),
+            _ => 1,
         })
         .sum();
     // Only for the sources with episodes to scan: a re-open from the table, or a cluster
@@ -367,7 +364,7 @@ fn run(
         let mut window = Vec::new();
         let mut blocks = 0;
         while let Some(part) =
-            parts.next_if(|p| blocks < 2 * workers.count() || matches!(p, Part::Ready { .. }))
+            parts.next_if(|p| blocks < 2 * workers.count() || !matches!(p, Part::Block { .. }))
         {
             blocks += usize::from(matches!(part, Part::Block { .. }));
             window.push(part);
@@ -376,7 +373,7 @@ fn run(
             .iter()
             .filter_map(|p| match p {
                 Part::Block { source, positions, .. } => Some((*source, positions.clone())),
-                Part::Ready { .. } => None,
+                _ => None,
             })
             .collect();
         let mut scanned = workers
@@ -388,10 +385,19 @@ fn run(
             .into_iter();
         for part in window {
             match part {
-                Part::Ready { source, row, stamp, reused } => {
+                Part::Unreadable { source, row } => {
                     row.push_into(&mut out.table, source);
+                    out.stamps.push(EpisodeStamp::default());
+                    done += 1;
+                }
+                Part::Stored { source, row, stamp } => {
+                    previous.expect("stored rows come from a previous table").push_row(
+                        row,
+                        &mut out.table,
+                        source,
+                    );
                     out.stamps.push(stamp);
-                    out.reused += usize::from(reused);
+                    out.reused += 1;
                     done += 1;
                 }
                 Part::Block { source, stamps, .. } => {

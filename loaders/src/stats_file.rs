@@ -8,9 +8,8 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use acego_core::qc::stats::Z_GRID;
-use acego_core::qc::{EpisodeStats, SpikeStat, StatsTable};
-use acego_core::reliability::sketch::{Bin, Cell, Histogram, Scale, StepSketch};
+use acego_core::qc::{EpisodeStats, StatsTable};
+use acego_core::reliability::sketch::{Bin, Cell, Scale};
 use arrow_array::builder::{BinaryBuilder, StringBuilder};
 use arrow_array::{
     Array, ArrayRef, BinaryArray, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array,
@@ -61,30 +60,40 @@ pub fn source_digest(source: &Source) -> u64 {
     d.finish()
 }
 
-/// A table read back.
+/// A table read back: its rows as one statistics table, with their files' fingerprints.
 #[derive(Debug, Clone)]
 pub struct StoredStats {
     file: String,
     video_sync: bool,
     sources: Vec<StoredSource>,
-    /// (index into `sources`, episode index) of every row, in the file's order.
-    order: Vec<(usize, u32)>,
+    /// The rows in the file's order; `source` indexes `sources`.
+    rows: StatsTable,
+    stamps: Vec<EpisodeStamp>,
+    /// Per row: its task cluster was read from a column (else it is its task's id).
+    own_cluster: Vec<bool>,
 }
 
-/// One source's rows in a stored table.
+/// One source of a stored table.
 #[derive(Debug, Clone)]
 pub struct StoredSource {
     pub name: String,
     config: u64,
-    /// By episode index: the files' fingerprints and the row.
-    rows: HashMap<u32, (EpisodeStamp, ScannedRow)>,
+    /// By episode index: its row.
+    rows: HashMap<u32, u32>,
 }
 
-impl StoredSource {
+/// The rows of a stored table usable for one source of a mixture.
+#[derive(Debug, Clone, Copy)]
+pub struct Reuse<'a> {
+    stored: &'a StoredStats,
+    source: &'a StoredSource,
+}
+
+impl Reuse<'_> {
     /// The stored row of an episode, when its files still match `stamp`.
-    pub fn row(&self, episode_index: usize, stamp: &EpisodeStamp) -> Option<ScannedRow> {
-        let (s, row) = self.rows.get(&u32::try_from(episode_index).ok()?)?;
-        stamp.matches(s).then(|| row.clone())
+    pub fn row(&self, episode_index: usize, stamp: &EpisodeStamp) -> Option<usize> {
+        let row = *self.source.rows.get(&u32::try_from(episode_index).ok()?)? as usize;
+        stamp.matches(&self.stored.stamps[row]).then_some(row)
     }
 }
 
@@ -102,26 +111,44 @@ impl StoredStats {
                 rows: HashMap::new(),
             })
             .collect();
-        let mut order = Vec::with_capacity(t.len());
-        for (i, stamp) in scanned.stamps.iter().enumerate().take(t.len()) {
-            let s = usize::from(t.source[i]);
-            order.push((s, t.episode_index[i]));
-            sources[s].rows.insert(t.episode_index[i], (*stamp, stored_row(mixture, t, i)));
+        for i in 0..t.len() {
+            sources[usize::from(t.source[i])].rows.insert(t.episode_index[i], i as u32);
         }
-        Self { file: file.to_owned(), video_sync: options.video_sync, sources, order }
+        let own_cluster = (0..t.len()).map(|i| clusters_from_column(mixture, t, i)).collect();
+        Self {
+            file: file.to_owned(),
+            video_sync: options.video_sync,
+            sources,
+            rows: t.clone(),
+            stamps: scanned.stamps[..t.len()].to_vec(),
+            own_cluster,
+        }
     }
 
     /// The rows usable for mixture source `s`: those of the source of the same name, when
     /// its config and the scan's options are what they were.
-    pub fn source_rows(&self, mixture: &Mixture, s: usize, options: &ScanOptions) -> Option<&StoredSource> {
+    pub fn source_rows(&self, mixture: &Mixture, s: usize, options: &ScanOptions) -> Option<Reuse<'_>> {
         let source = mixture.sources.get(s)?;
         let stored = self.sources.iter().find(|t| t.name == source.config.name)?;
-        (stored.config == source_digest(source) && self.video_sync == options.video_sync).then_some(stored)
+        (stored.config == source_digest(source) && self.video_sync == options.video_sync)
+            .then_some(Reuse { stored: self, source: stored })
+    }
+
+    /// The rows in the file's order, their `source` indexing the table's sources (the
+    /// mixture's, in its order, for a table [`encode`] wrote for it): what a tool that
+    /// reads a table without its datasets works on.
+    pub fn into_table(self) -> StatsTable {
+        self.rows
+    }
+
+    /// Append stored row `i` to `table` as a row of source `source`.
+    pub fn push_row(&self, i: usize, table: &mut StatsTable, source: u16) {
+        stored_row(&self.rows, i, self.own_cluster[i]).push_into(table, source);
     }
 
     /// Rows in the table.
     pub fn len(&self) -> usize {
-        self.sources.iter().map(|s| s.rows.len()).sum()
+        self.rows.len()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -202,15 +229,19 @@ const FLOATS: [(&str, FloatField); 12] = [
     ("face_conf_max", |s| &mut s.face_conf_max),
 ];
 
-/// Row `i` of a scan's table as a table read back holds it.
-fn stored_row(mixture: &Mixture, t: &StatsTable, i: usize) -> ScannedRow {
-    let source = mixture.sources.get(usize::from(t.source[i]));
-    let clusters_from_column = source.is_some_and(|s| s.config.task_cluster_column.is_some());
+/// Whether row `i`'s task cluster comes from its source's column.
+fn clusters_from_column(mixture: &Mixture, t: &StatsTable, i: usize) -> bool {
+    mixture.sources.get(usize::from(t.source[i])).is_some_and(|s| s.config.task_cluster_column.is_some())
+}
+
+/// Row `i` of a table as a row to push into another (its task as text, its cluster kept
+/// only when `own_cluster`).
+fn stored_row(t: &StatsTable, i: usize, own_cluster: bool) -> ScannedRow {
     ScannedRow {
         episode_index: t.episode_index[i],
         stats: t.row_stats(i),
         task: (!t.unreadable[i]).then(|| t.tasks[t.task[i] as usize].clone()),
-        cluster: clusters_from_column.then_some(t.task_cluster[i]),
+        cluster: own_cluster.then_some(t.task_cluster[i]),
         error: t.error(i).map(str::to_owned),
         window_text: t.detail(i, acego_core::qc::Rule::SyncWindow).map(str::to_owned),
     }
@@ -220,7 +251,8 @@ fn stored_row(mixture: &Mixture, t: &StatsTable, i: usize) -> ScannedRow {
 pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Result<Vec<u8>, String> {
     let t = &scanned.table;
     let n = t.len();
-    let mut rows: Vec<ScannedRow> = (0..n).map(|i| stored_row(mixture, t, i)).collect();
+    let mut rows: Vec<ScannedRow> =
+        (0..n).map(|i| stored_row(t, i, clusters_from_column(mixture, t, i))).collect();
     let name =
         |i: usize| mixture.sources.get(usize::from(t.source[i])).map_or("", |s| s.config.name.as_str());
     let text = |f: &dyn Fn(usize) -> Option<String>| {
@@ -255,11 +287,12 @@ pub fn encode(mixture: &Mixture, options: &ScanOptions, scanned: &Scanned) -> Re
     let sources: Vec<serde_json::Value> = mixture
         .sources
         .iter()
-        .map(|s| {
+        .enumerate()
+        .map(|(i, s)| {
             serde_json::json!({
                 "name": s.config.name,
                 "config": format!("{:016x}", source_digest(s)),
-                "fps_hz": s.dataset.as_ref().map_or(1.0, crate::lerobot::Dataset::fps),
+                "fps_hz": t.source_fps_hz.get(i).copied().unwrap_or(1.0),
             })
         })
         .collect();
@@ -294,15 +327,14 @@ pub fn merge(mixture: &Mixture, options: &ScanOptions, parts: &[bytes::Bytes]) -
         if part.video_sync != options.video_sync {
             return Err(LoadError::file(&file, "scanned with other options (video checks) than the merge"));
         }
-        for (s, episode) in part.order {
-            let stored = &part.sources[s];
+        for i in 0..part.len() {
+            let stored = &part.sources[usize::from(part.rows.source[i])];
             let source =
                 mixture.sources.iter().position(|m| m.config.name == stored.name).ok_or_else(|| {
                     LoadError::file(&file, format!("source `{}` is not in the mixture", stored.name))
                 })?;
-            let (stamp, row) = stored.rows[&episode].clone();
-            row.push_into(&mut scanned.table, source as u16);
-            scanned.stamps.push(stamp);
+            part.push_row(i, &mut scanned.table, source as u16);
+            scanned.stamps.push(part.stamps[i]);
         }
     }
     encode(mixture, options, &scanned).map_err(|e| LoadError::file("merged table", e))
@@ -334,7 +366,7 @@ fn decode_unguarded(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Resul
              (version {STATS_VERSION}): rescan with `acego-view scan --out`"
         )));
     }
-    let sources: Vec<(String, u64)> = key("acego.sources")
+    let sources: Vec<(String, u64, f64)> = key("acego.sources")
         .and_then(|s| serde_json::from_str::<serde_json::Value>(s).ok())
         .and_then(|v| {
             v.as_array()?
@@ -343,14 +375,15 @@ fn decode_unguarded(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Resul
                     Some((
                         s["name"].as_str()?.to_owned(),
                         u64::from_str_radix(s["config"].as_str()?, 16).ok()?,
+                        s["fps_hz"].as_f64().filter(|f| f.is_finite() && *f > 0.0)?,
                     ))
                 })
                 .collect()
         })
-        .ok_or_else(|| fail("key `acego.sources` is not a list of {name, config}".into()))?;
+        .ok_or_else(|| fail("key `acego.sources` is not a list of {name, config, fps_hz}".into()))?;
     let ours: Vec<&str> = mixture.sources.iter().map(|s| s.config.name.as_str()).collect();
-    if !sources.iter().any(|(n, _)| ours.contains(&n.as_str())) {
-        let theirs: Vec<&str> = sources.iter().map(|(n, _)| n.as_str()).collect();
+    if !sources.iter().any(|(n, ..)| ours.contains(&n.as_str())) {
+        let theirs: Vec<&str> = sources.iter().map(|(n, ..)| n.as_str()).collect();
         return Err(fail(format!(
             "written for another mixture (sources {}; this one has {}): not used",
             theirs.join(", "),
@@ -360,11 +393,13 @@ fn decode_unguarded(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Resul
     let mut out = StoredStats {
         file: file.to_owned(),
         video_sync: key("acego.video_sync") == Some("true"),
+        rows: StatsTable { source_fps_hz: sources.iter().map(|s| s.2).collect(), ..Default::default() },
         sources: sources
             .into_iter()
-            .map(|(name, config)| StoredSource { name, config, rows: HashMap::new() })
+            .map(|(name, config, _)| StoredSource { name, config, rows: HashMap::new() })
             .collect(),
-        order: Vec::new(),
+        stamps: Vec::new(),
+        own_cluster: Vec::new(),
     };
     let reader = builder.build().map_err(|e| fail(e.to_string()))?;
     for batch in reader {
@@ -396,38 +431,45 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
     let cluster = col::<UInt32Array>(batch, "task_cluster")?;
     let content = col::<UInt64Array>(batch, "content_fingerprint")?;
     let sketches = col::<BinaryArray>(batch, "sketches")?;
-    let text = |a: &StringArray, i: usize| a.is_valid(i).then(|| a.value(i).to_owned());
+    // One row's statistics, refilled for every row (its vectors keep their capacity).
+    let mut stats = EpisodeStats::unreadable(1.0, 0, false);
+    let mut task_ids: HashMap<&str, u32> = HashMap::new();
     for i in 0..batch.num_rows() {
         let at = |m: String| format!("row {i}: {m}");
-        let mut stats = EpisodeStats::unreadable(1.0, length.value(i), is_human.value(i));
-        stats.frame_index_ok = frame_index_ok.value(i);
-        stats.nonfinite = nonfinite.value(i);
-        for ((_, field), values) in FLOATS.iter().zip(&floats) {
-            *field(&mut stats) = values.value(i);
-        }
-        stats.fingerprint = content.value(i);
-        let stored_cluster = cluster.is_valid(i).then(|| cluster.value(i));
-        stats.task_cluster = stored_cluster.unwrap_or_default();
-        decode_sketches(sketches.value(i), &mut stats).map_err(at)?;
-        let row = ScannedRow {
-            episode_index: episode.value(i),
-            cluster: stored_cluster,
-            task: text(task, i),
-            error: text(error, i),
-            window_text: text(window, i),
-            stats,
-        };
         let name = source.value(i);
         let s = out
             .sources
             .iter()
             .position(|s| s.name == name)
             .ok_or_else(|| at(format!("source `{name}` is not in `acego.sources`")))?;
-        out.order.push((s, row.episode_index));
-        let stamp = EpisodeStamp { timed: timed.value(i), sized: sized.value(i), has_times: false };
-        if out.sources[s].rows.insert(row.episode_index, (stamp, row)).is_some() {
+        let row = out.rows.len() as u32;
+        if out.sources[s].rows.insert(episode.value(i), row).is_some() {
             return Err(at(format!("episode {} of source `{name}` is in the table twice", episode.value(i))));
         }
+        stats.length = length.value(i);
+        stats.is_human = is_human.value(i);
+        stats.frame_index_ok = frame_index_ok.value(i);
+        stats.nonfinite = nonfinite.value(i);
+        for ((_, field), values) in FLOATS.iter().zip(&floats) {
+            *field(&mut stats) = values.value(i);
+        }
+        stats.fingerprint = content.value(i);
+        stats.task = match task.is_valid(i) {
+            true => *task_ids.entry(task.value(i)).or_insert_with_key(|t| out.rows.task_id(t)),
+            false => 0,
+        };
+        let own_cluster = cluster.is_valid(i);
+        stats.task_cluster = if own_cluster { cluster.value(i) } else { stats.task };
+        decode_sketches(sketches.value(i), &mut stats).map_err(at)?;
+        out.rows.push(s as u16, episode.value(i), &stats);
+        if error.is_valid(i) {
+            out.rows.set_unreadable(row as usize, error.value(i).to_owned());
+        }
+        if window.is_valid(i) {
+            out.rows.window_findings.insert(row, window.value(i).to_owned());
+        }
+        out.own_cluster.push(own_cluster);
+        out.stamps.push(EpisodeStamp { timed: timed.value(i), sized: sized.value(i), has_times: false });
     }
     Ok(())
 }
@@ -484,40 +526,46 @@ impl Blob<'_> {
     fn f32(&mut self) -> Result<f32, String> {
         self.take().map(f32::from_le_bytes)
     }
-    fn list<T>(&mut self, mut item: impl FnMut(&mut Self) -> Result<T, String>) -> Result<Vec<T>, String> {
+    /// A count, then that many items, into `out` (cleared first).
+    fn list<T>(
+        &mut self,
+        out: &mut Vec<T>,
+        mut item: impl FnMut(&mut Self) -> Result<T, String>,
+    ) -> Result<(), String> {
         let n = self.u16()?;
-        (0..n).map(|_| item(self)).collect()
+        out.clear();
+        for _ in 0..n {
+            out.push(item(self)?);
+        }
+        Ok(())
     }
     fn scale(&mut self) -> Result<Scale, String> {
         Ok(Scale { level: self.u8()?, shift: self.u8()? })
     }
 }
 
+/// Fill `s`'s bounded structures from a blob, reusing their vectors.
 fn decode_sketches(bytes: &[u8], s: &mut EpisodeStats) -> Result<(), String> {
     let mut b = Blob(bytes);
     for h in &mut s.spike {
-        let steps = u32::from_le_bytes(b.take()?);
-        let top_z = b.list(Blob::f32)?;
-        let mut above = [0u16; Z_GRID];
-        for a in &mut above {
+        h.steps = u32::from_le_bytes(b.take()?);
+        b.list(&mut h.top_z, Blob::f32)?;
+        for a in &mut h.above {
             *a = b.u16()?;
         }
-        *h = SpikeStat { steps, top_z, above };
     }
     for k in &mut s.steps {
-        let hist = |b: &mut Blob| -> Result<Histogram, String> {
-            let scale = b.scale()?;
-            let bins = b.list(|b| Ok(Bin { code: b.u16()?, count: b.u8()? }))?;
-            Ok(Histogram { scale, bins })
-        };
-        let (jump, jerk) = (hist(&mut b)?, hist(&mut b)?);
-        let scale = b.scale()?;
-        let cells =
-            b.list(|b| Ok(Cell { jump: b.u16()?, jerk: b.u16()?, steps: b.u8()?, valid: b.u8()? }))?;
-        *k = StepSketch { jump, jerk, scale, cells };
+        for hist in [&mut k.jump, &mut k.jerk] {
+            hist.scale = b.scale()?;
+            b.list(&mut hist.bins, |b| Ok(Bin { code: b.u16()?, count: b.u8()? }))?;
+        }
+        k.scale = b.scale()?;
+        b.list(&mut k.cells, |b| {
+            Ok(Cell { jump: b.u16()?, jerk: b.u16()?, steps: b.u8()?, valid: b.u8()? })
+        })?;
     }
     for points in s.hull.iter_mut().chain(&mut s.sample) {
-        *points = b.list(|b| Ok([b.f32()?, b.f32()?]))?;
+        b.list(points, |b| Ok([b.f32()?, b.f32()?]))?;
     }
     if b.0.is_empty() { Ok(()) } else { Err(format!("`sketches` has {} bytes too many", b.0.len())) }
 }

@@ -47,6 +47,7 @@ fn a_table_read_back_gives_the_fresh_scan_bit_for_bit() {
     assert!(fresh.table.len() > 10);
     let stored = round_trip(&m, &options, &fresh);
     assert_eq!(stored.len(), fresh.table.len());
+    assert!(same(&stored.clone().into_table(), &fresh.table), "the file's rows are the scan's table");
     let again = scan_incremental(&m, &options, Some(&stored), &mut |_, _| {});
     assert_eq!(again.reused, fresh.table.len(), "every episode comes from the table");
     assert!(same(&again.table, &fresh.table), "the reused table differs from the fresh scan");

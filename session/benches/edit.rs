@@ -22,25 +22,41 @@ fn main() {
         (0..table.len()).map(|i| table.row_bytes(i)).max().unwrap_or(0)
     );
     let mixture = synthetic::mixture();
-    // The table as a file (`acego-view scan --out`), read back.
+    // The table as a file (`acego-view scan --out`), then everything dropped: the session
+    // opens from the file alone, and the peak RSS printed is that of the open and the edits.
     let scanned =
         acego_loaders::scan::Scanned { stamps: vec![Default::default(); table.len()], table, reused: 0 };
     let options = acego_loaders::scan::ScanOptions::default();
     let bytes = acego_loaders::stats_file::encode(&mixture, &options, &scanned).expect("encode");
+    let fresh = Session::new(mixture.clone(), scanned.table);
+    let want = (fresh.evaluation().clone(), fresh.summary().clone());
+    drop(fresh);
+    let file_bytes = bytes.len();
+    let file = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("acego-edit-bench-{}.parquet", std::process::id()));
+    std::fs::write(&file, &bytes).expect("write the table");
+    drop(bytes);
+    // Peak RSS from here on (Linux: writing 5 to clear_refs resets VmHWM).
+    std::fs::write("/proc/self/clear_refs", "5").ok();
     let t = Instant::now();
-    let stored =
-        acego_loaders::stats_file::decode("stats.parquet", bytes.clone().into(), &mixture).expect("decode");
+    let read = std::fs::read(&file).expect("read the table");
+    std::fs::remove_file(&file).ok();
+    let stored = acego_loaders::stats_file::decode("stats.parquet", read.into(), &mixture).expect("decode");
+    let read_s = t.elapsed().as_secs_f64();
+    let mut session = Session::new(mixture, stored.into_table());
     println!(
-        "statistics file: {} bytes ({} per episode), read back in {:.0} ms ({} rows)",
-        bytes.len(),
-        bytes.len() / n,
-        t.elapsed().as_secs_f64() * 1e3,
-        stored.len()
+        "open from the file ({file_bytes} bytes, {} per episode): read {:.0} ms, session (first evaluation and summaries) {:.0} ms, in all {:.0} ms",
+        file_bytes / n,
+        read_s * 1e3,
+        (t.elapsed().as_secs_f64() - read_s) * 1e3,
+        t.elapsed().as_secs_f64() * 1e3
     );
-    drop(stored);
-    let t = Instant::now();
-    let mut session = Session::new(mixture, scanned.table);
-    println!("open (first evaluation and summaries): {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
+    // Debug text, so that NaN fields compare equal to themselves.
+    assert_eq!(
+        format!("{:?}", (session.evaluation(), session.summary())),
+        format!("{:?}", (&want.0, &want.1)),
+        "the session opened from the file is the one of the scanned table"
+    );
     let mut edit = |key: &str, scope: Scope, values: &[f64]| {
         let mut times = Vec::new();
         let mut flipped = 0;

@@ -216,20 +216,74 @@ pub struct Sum<K> {
     levels: [u64; MAX_LEVEL as usize + 1],
 }
 
-impl<K: Ord + Copy> Sum<K> {
-    /// An empty sum over these keys.
-    pub fn over(keys: impl IntoIterator<Item = K>) -> Self {
-        let mut keys: Vec<K> = keys.into_iter().collect();
-        keys.sort_unstable();
-        keys.dedup();
+/// A key with a place in a dense table of every possible key, in key order: a sum over
+/// tens of millions of entries is then built in two passes over them, not a sort. Keys
+/// outside the grid (only a damaged table has them) share the last place.
+pub trait DenseKey: Ord + Copy {
+    const SLOTS: usize;
+    fn slot(&self) -> usize;
+}
+
+/// Codes a histogram can hold: the special ones and every fine bin.
+const CODES: usize = FIRST as usize + FINE_BINS as usize;
+const LEVELS: usize = MAX_LEVEL as usize + 1;
+
+impl DenseKey for (u8, u16) {
+    const SLOTS: usize = LEVELS * CODES;
+    fn slot(&self) -> usize {
+        (usize::from(self.0) * CODES + usize::from(self.1)).min(Self::SLOTS - 1)
+    }
+}
+
+impl DenseKey for (u8, u16, u16) {
+    const SLOTS: usize = LEVELS * CODES * CODES;
+    fn slot(&self) -> usize {
+        ((usize::from(self.0) * CODES + usize::from(self.1)) * CODES + usize::from(self.2))
+            .min(Self::SLOTS - 1)
+    }
+}
+
+/// The scratch table [`Sum::indexed`] places keys in (empty between calls).
+#[derive(Debug, Default)]
+pub struct KeySlots(Vec<u32>);
+
+impl<K: DenseKey> Sum<K> {
+    /// An empty sum over the keys of `entries` (position in its arena, key), with each
+    /// entry's index in the sum written at its position in `index`.
+    pub fn indexed(
+        entries: impl Iterator<Item = (usize, K)> + Clone,
+        slots: &mut KeySlots,
+        index: &mut [u32],
+    ) -> Self {
+        const FREE: u32 = u32::MAX;
+        if slots.0.len() < K::SLOTS {
+            slots.0.resize(K::SLOTS, FREE);
+        }
+        let place = &mut slots.0;
+        let mut seen: Vec<(usize, K)> = Vec::new();
+        for (_, key) in entries.clone() {
+            let slot = key.slot();
+            if place[slot] == FREE {
+                place[slot] = 0;
+                seen.push((slot, key));
+            }
+        }
+        seen.sort_unstable_by_key(|s| s.0);
+        for (i, (slot, _)) in seen.iter().enumerate() {
+            place[*slot] = i as u32;
+        }
+        for (at, key) in entries {
+            if let Some(x) = index.get_mut(at) {
+                *x = place[key.slot()];
+            }
+        }
+        seen.iter().for_each(|(slot, _)| place[*slot] = FREE);
+        let keys: Vec<K> = seen.into_iter().map(|(_, k)| k).collect();
         Self { counts: vec![(0, 0); keys.len()], keys, levels: Default::default() }
     }
+}
 
-    /// The index of a key given to [`over`](Self::over).
-    pub fn index(&self, key: &K) -> u32 {
-        self.keys.binary_search(key).unwrap_or(0) as u32
-    }
-
+impl<K: Ord + Copy> Sum<K> {
     /// Add or remove one episode's counts (`(index, count, second count)` in units of
     /// 2^shift), binned at `scale`.
     pub fn apply(&mut self, scale: Scale, entries: impl Iterator<Item = (u32, u8, u8)>, add: bool) {
