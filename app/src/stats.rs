@@ -39,9 +39,10 @@ pub fn load(
         return None;
     }
     let shown = file.display().to_string();
-    let stored = acego_loaders::bytes_source::read_regular_file(&file)
+    // Read from the file as it decodes: the table's bytes are never all in memory at once.
+    let stored = acego_loaders::bytes_source::open_regular_file(&file)
         .map_err(|e| format!("{shown}: {e}"))
-        .and_then(|b| stats_file::decode(&shown, b.into(), mixture).map_err(|e| e.to_string()));
+        .and_then(|f| stats_file::decode(&shown, f, mixture).map_err(|e| e.to_string()));
     match stored {
         Ok(s) => {
             warnings.extend(s.stale_sources(mixture, options));

@@ -102,11 +102,13 @@ pub struct MixtureSummary {
     pub coverage_ratio: [Option<f64>; 2],
 }
 
-/// One block of rows' coverage: every row's hull vertices tagged with the row, sorted once
-/// so a recomputation is a filter and one monotone-chain pass, and the kept rows' hull.
+/// One block of rows' coverage: every row's hull vertices (their places in the table's
+/// `points`, 8 bytes each instead of the 24 of the points themselves) tagged with the row,
+/// sorted once so a recomputation is a filter and one monotone-chain pass, and the kept
+/// rows' hull.
 #[derive(Debug, Clone, Default, PartialEq)]
 struct HullBlock {
-    points: Vec<([f64; 2], u32)>,
+    points: Vec<(u32, u32)>,
     hull: LiveHull,
 }
 
@@ -136,13 +138,17 @@ struct SourceState {
     samples_kept: [usize; 2],
 }
 
+// Every bin sum's key index fits `SummaryState::bin_index`'s two bytes.
+const _: () = assert!(<(u8, u16) as sketch::DenseKey>::SLOTS <= 1 << 16);
+
 /// The per-source sums behind the summaries, for the verdicts last applied.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SummaryState {
     chunking: ChunkingParams,
     kept: Vec<bool>,
-    /// Per sketch bin and cell of the table: the index of its key in its source's sum.
-    bin_index: Vec<u32>,
+    /// Per sketch bin and cell of the table: the index of its key in its source's sum (a
+    /// bin sum has at most `HistogramSum`'s few thousand keys, so two bytes hold it).
+    bin_index: Vec<u16>,
     cell_index: Vec<u32>,
     /// Per row: its block within its source.
     block_of: Vec<u32>,
@@ -168,7 +174,7 @@ impl SummaryState {
             st.frames_all += u64::from(table.length[i]);
             st.has_steps |= table.sketch[i].iter().any(|k| k.cells.len > 0);
         }
-        let mut bin_index = vec![0u32; table.sketch_bins.len()];
+        let mut bin_index = vec![0u16; table.sketch_bins.len()];
         let mut cell_index = vec![0u32; table.sketch_cells.len()];
         let mut block_of = vec![0u32; table.len()];
         let mut slots = KeySlots::default();
@@ -208,14 +214,13 @@ impl SummaryState {
                     .rows
                     .chunks(HULL_BLOCK)
                     .map(|rows| {
-                        let mut points: Vec<([f64; 2], u32)> = rows
+                        let at = |p: &(u32, u32)| table.points[p.0 as usize].map(f64::from);
+                        let mut points: Vec<(u32, u32)> = rows
                             .iter()
-                            .flat_map(|&r| {
-                                table.hull(r as usize, h).iter().map(move |p| (p.map(f64::from), r))
-                            })
+                            .flat_map(|&r| table.hull[r as usize][h].range().map(move |p| (p as u32, r)))
                             .collect();
-                        points.retain(|(p, _)| p[0].is_finite() && p[1].is_finite());
-                        points.sort_by(|a, b| point_order(&a.0, &b.0));
+                        points.retain(|p| at(p).iter().all(|v| v.is_finite()));
+                        points.sort_by(|a, b| point_order(&at(a), &at(b)));
                         HullBlock { points, hull: LiveHull::default() }
                     })
                     .collect();
@@ -248,7 +253,7 @@ impl SummaryState {
             let row = table.sketch[i][h];
             let hand = &mut st.hands[h];
             let bins = |span: crate::qc::stats::Span| {
-                span.range().map(|b| (self.bin_index[b], table.sketch_bins[b].count, 0))
+                span.range().map(|b| (u32::from(self.bin_index[b]), table.sketch_bins[b].count, 0))
             };
             hand.jump.apply(row.scales[0], bins(row.jump), add);
             hand.jerk.apply(row.scales[1], bins(row.jerk), add);
@@ -431,7 +436,10 @@ impl SummaryState {
             for h in 0..2 {
                 let (blocks, source_hull) = (&mut st.blocks[h], &mut st.hull[h]);
                 for (b, HullBlock { points, hull }) in blocks.iter_mut().enumerate() {
-                    let all = || points.iter().filter(|(_, r)| kept[*r as usize]).copied().collect();
+                    let all = || {
+                        let kept = points.iter().filter(|(_, r)| kept[*r as usize]);
+                        kept.map(|(p, r)| (table.points[*p as usize].map(f64::from), *r)).collect()
+                    };
                     let row_points = |r: u32| table.hull(r as usize, h).iter().map(|p| p.map(f64::from));
                     if hull.refresh(all, row_points) {
                         source_hull.replace(b as u32);

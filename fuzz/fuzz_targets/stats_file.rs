@@ -25,7 +25,7 @@ fn valid() -> &'static (Mixture, Vec<u8>) {
 
 fuzz_target!(|data: &[u8]| {
     let (m, table) = valid();
-    let _ = stats_file::decode("raw", data.to_vec().into(), m);
+    let _ = stats_file::decode("raw", bytes::Bytes::copy_from_slice(data), m);
     // First 4 bytes: where to cut; then (offset u32, xor byte) edits.
     let Some((cut, mut edits)) = data.split_first_chunk::<4>() else { return };
     let mut bytes = table.clone();
@@ -37,5 +37,5 @@ fuzz_target!(|data: &[u8]| {
         }
         edits = rest;
     }
-    let _ = stats_file::decode("edited", bytes.into(), m);
+    let _ = stats_file::decode("edited", bytes::Bytes::from(bytes), m);
 });

@@ -183,7 +183,7 @@ fn main() {
     let t = Instant::now();
     let reopened = Mixture::open_config(counted.clone(), "mixture.toml").expect("reopen");
     let metadata = counted.1.load(Ordering::Relaxed);
-    let stored = stats_file::decode("stats.parquet", std::fs::read(&table).expect("read").into(), &reopened)
+    let stored = stats_file::decode("stats.parquet", std::fs::File::open(&table).expect("open"), &reopened)
         .expect("decode");
     let again = scan_incremental(&reopened, &options, Some(&stored), &mut |_, _| {});
     let secs = t.elapsed().as_secs_f64();

@@ -185,17 +185,26 @@ impl ByteSource for MemorySource {
 #[cfg(feature = "native")]
 pub use local::LocalSource;
 
-/// A local file the user named (a config, a review file): refused unless it is a regular
-/// file, so a FIFO or a device cannot block or flood the reader.
+/// A local file the user named (a config, a review file, a statistics table), opened:
+/// refused unless it is a regular file, so a FIFO or a device cannot block or flood the
+/// reader.
 #[cfg(feature = "native")]
-pub fn read_regular_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+pub fn open_regular_file(path: &std::path::Path) -> std::io::Result<std::fs::File> {
     if !std::fs::metadata(path)?.is_file() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             "not a regular file (a directory, FIFO or device)",
         ));
     }
-    std::fs::read(path)
+    std::fs::File::open(path)
+}
+
+/// [`open_regular_file`], read whole.
+#[cfg(feature = "native")]
+pub fn read_regular_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut open_regular_file(path)?, &mut bytes)?;
+    Ok(bytes)
 }
 
 #[cfg(feature = "native")]

@@ -16,6 +16,7 @@ use arrow_array::{
     UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
+use parquet::file::reader::ChunkReader;
 
 use crate::bytes_source::{ByteError, ByteSource};
 use crate::error::LoadError;
@@ -48,7 +49,7 @@ pub fn read_from(
     match files.read_all(path) {
         Err(ByteError::NotFound { .. }) => Ok(None),
         Err(e) => Err(e.into()),
-        Ok(bytes) => decode(&files.describe(path), bytes.into(), mixture).map(Some),
+        Ok(bytes) => decode(&files.describe(path), bytes::Bytes::from(bytes), mixture).map(Some),
     }
 }
 
@@ -343,18 +344,26 @@ pub fn merge(mixture: &Mixture, options: &ScanOptions, parts: &[bytes::Bytes]) -
 /// Read a table (`file` names it in messages) for `mixture`: refused when another version
 /// of acego-view wrote it, or it holds none of the mixture's sources. A panic of the parquet
 /// reader on a damaged footer is this file's error.
-pub fn decode(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
-    crate::guard::guarded(|| decode_unguarded(file, bytes, mixture)).unwrap_or_else(|panic| {
+pub fn decode<R: ChunkReader + 'static>(
+    file: &str,
+    reader: R,
+    mixture: &Mixture,
+) -> Result<StoredStats, LoadError> {
+    crate::guard::guarded(|| decode_unguarded(file, reader, mixture)).unwrap_or_else(|panic| {
         Err(LoadError::file(file, format!("not a statistics table (the parquet reader gave up: {panic})")))
     })
 }
 
-fn decode_unguarded(file: &str, bytes: bytes::Bytes, mixture: &Mixture) -> Result<StoredStats, LoadError> {
+fn decode_unguarded<R: ChunkReader + 'static>(
+    file: &str,
+    reader: R,
+    mixture: &Mixture,
+) -> Result<StoredStats, LoadError> {
     let fail = |m: String| LoadError::file(file, m);
     let meta =
-        crate::parquet_io::load_footer(&bytes).map_err(|e| fail(format!("not a statistics table: {e}")))?;
+        crate::parquet_io::load_footer(&reader).map_err(|e| fail(format!("not a statistics table: {e}")))?;
     let builder =
-        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::new_with_metadata(bytes, meta);
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::new_with_metadata(reader, meta);
     let kv = builder.schema().metadata().clone();
     let key = |k: &str| kv.get(k).map(String::as_str);
     let (Some(version), Some(tool)) = (key("acego.stats_version"), key("acego.tool")) else {

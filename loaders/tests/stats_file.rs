@@ -22,7 +22,7 @@ fn same(a: &acego_core::qc::StatsTable, b: &acego_core::qc::StatsTable) -> bool 
 
 fn round_trip(m: &Mixture, options: &ScanOptions, scanned: &Scanned) -> StoredStats {
     let bytes = stats_file::encode(m, options, scanned).unwrap();
-    stats_file::decode("stats.parquet", bytes.into(), m).unwrap()
+    stats_file::decode("stats.parquet", bytes::Bytes::from(bytes), m).unwrap()
 }
 
 fn scratch() -> PathBuf {
@@ -144,7 +144,7 @@ fn a_table_of_another_version_or_mixture_is_refused_and_a_damaged_one_is_an_erro
     let scanned = scan_incremental(&m, &options, None, &mut |_, _| {});
     let bytes = stats_file::encode(&m, &options, &scanned).unwrap();
     let decode = |b: Vec<u8>, m: &Mixture| {
-        stats_file::decode("T.parquet", b.into(), m).map(|_| ()).unwrap_err().to_string()
+        stats_file::decode("T.parquet", bytes::Bytes::from(b), m).map(|_| ()).unwrap_err().to_string()
     };
 
     let old = decode(with_key(bytes.clone(), "acego.tool", "0.0.1"), &m);
@@ -163,7 +163,10 @@ fn a_table_of_another_version_or_mixture_is_refused_and_a_damaged_one_is_an_erro
     assert!(garbage.contains("not a statistics table"), "{garbage}");
     // Every truncation of the file is an error, never a panic.
     for cut in (0..bytes.len()).step_by(bytes.len() / 23 + 1) {
-        assert!(stats_file::decode("T", bytes[..cut].to_vec().into(), &m).is_err(), "cut at {cut}");
+        assert!(
+            stats_file::decode("T", bytes::Bytes::copy_from_slice(&bytes[..cut]), &m).is_err(),
+            "cut at {cut}"
+        );
     }
 }
 
@@ -198,7 +201,9 @@ fn a_table_with_a_damaged_footer_is_an_error_never_a_panic() {
     for at in start..bytes.len() - 8 {
         let mut damaged = bytes.clone();
         damaged[at] ^= 0xFF;
-        let decode = std::panic::AssertUnwindSafe(|| stats_file::decode("T", damaged.into(), &m).map(|_| ()));
+        let decode = std::panic::AssertUnwindSafe(|| {
+            stats_file::decode("T", bytes::Bytes::from(damaged), &m).map(|_| ())
+        });
         match std::panic::catch_unwind(decode) {
             Ok(r) => errors += usize::from(r.is_err()),
             Err(_) => panics.push(at),
@@ -207,7 +212,8 @@ fn a_table_with_a_damaged_footer_is_an_error_never_a_panic() {
     assert!(panics.is_empty(), "panics at footer bytes {panics:?}");
     assert!(errors > footer / 4, "most damage is noticed ({errors} of {footer})");
     for (what, footer) in acego_testkit::CLAIMING_FOOTERS {
-        let e = stats_file::decode("T", acego_testkit::footer_only(footer).into(), &m).unwrap_err();
+        let e =
+            stats_file::decode("T", bytes::Bytes::from(acego_testkit::footer_only(footer)), &m).unwrap_err();
         assert!(e.to_string().contains("footer byte"), "{what}: {e}");
     }
 }

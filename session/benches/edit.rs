@@ -11,7 +11,13 @@ use acego_session::{Scope, Session};
 mod synthetic;
 
 fn main() {
-    let n: usize = std::env::args().filter_map(|a| a.parse().ok()).next().unwrap_or(100_000);
+    let args: Vec<String> = std::env::args().collect();
+    if let [_, flag, file, digest] = args.as_slice()
+        && flag == "--open"
+    {
+        return open_and_edit(std::path::Path::new(file), digest.parse().expect("a digest"));
+    }
+    let n: usize = args.iter().filter_map(|a| a.parse().ok()).next().unwrap_or(100_000);
     let t0 = Instant::now();
     let table = synthetic::table(n);
     let bytes: usize = (0..table.len()).map(|i| table.row_bytes(i)).sum();
@@ -22,41 +28,51 @@ fn main() {
         (0..table.len()).map(|i| table.row_bytes(i)).max().unwrap_or(0)
     );
     let mixture = synthetic::mixture();
-    // The table as a file (`acego-view scan --out`), then everything dropped: the session
-    // opens from the file alone, and the peak RSS printed is that of the open and the edits.
+    // The table as a file (`acego-view scan --out`), opened by a process of its own: its
+    // peak RSS is the open's alone.
     let scanned =
         acego_loaders::scan::Scanned { stamps: vec![Default::default(); table.len()], table, reused: 0 };
     let options = acego_loaders::scan::ScanOptions::default();
     let bytes = acego_loaders::stats_file::encode(&mixture, &options, &scanned).expect("encode");
-    let fresh = Session::new(mixture.clone(), scanned.table);
-    let want = (fresh.evaluation().clone(), fresh.summary().clone());
-    drop(fresh);
-    let file_bytes = bytes.len();
     let file = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join(format!("acego-edit-bench-{}.parquet", std::process::id()));
     std::fs::write(&file, &bytes).expect("write the table");
+    println!("statistics file: {} bytes ({} per episode)", bytes.len(), bytes.len() / n);
     drop(bytes);
-    // Peak RSS from here on (Linux: writing 5 to clear_refs resets VmHWM).
-    std::fs::write("/proc/self/clear_refs", "5").ok();
-    let t = Instant::now();
-    let read = std::fs::read(&file).expect("read the table");
+    let want = digest(&Session::new(mixture, scanned.table));
+    let status = std::process::Command::new(std::env::current_exe().expect("this bench"))
+        .args(["--open", &file.display().to_string(), &want.to_string()])
+        .status();
     std::fs::remove_file(&file).ok();
-    let stored = acego_loaders::stats_file::decode("stats.parquet", read.into(), &mixture).expect("decode");
+    assert!(status.expect("run the open").success(), "the open failed");
+}
+
+/// The evaluation and summaries of a session, as a number (their Debug text hashed, so
+/// that NaN fields compare equal to themselves).
+fn digest(session: &Session) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    format!("{:?}", (session.evaluation(), session.summary())).hash(&mut h);
+    h.finish()
+}
+
+/// Open the session from the table's file alone (as `qc` and the GUI do: read as it
+/// decodes), check it is the one of the scanned table, and time the edits.
+fn open_and_edit(file: &std::path::Path, want: u64) {
+    let t = Instant::now();
+    let read = std::fs::File::open(file).expect("open the table");
+    let stored =
+        acego_loaders::stats_file::decode("stats.parquet", read, &synthetic::mixture()).expect("decode");
     let read_s = t.elapsed().as_secs_f64();
-    let mut session = Session::new(mixture, stored.into_table());
+    let mut session = Session::new(synthetic::mixture(), stored.into_table());
     println!(
-        "open from the file ({file_bytes} bytes, {} per episode): read {:.0} ms, session (first evaluation and summaries) {:.0} ms, in all {:.0} ms",
-        file_bytes / n,
+        "open from the file: read {:.0} ms, session (first evaluation and summaries) {:.0} ms, in all {:.0} ms; peak RSS {} kB",
         read_s * 1e3,
         (t.elapsed().as_secs_f64() - read_s) * 1e3,
-        t.elapsed().as_secs_f64() * 1e3
+        t.elapsed().as_secs_f64() * 1e3,
+        status_kb("VmHWM"),
     );
-    // Debug text, so that NaN fields compare equal to themselves.
-    assert_eq!(
-        format!("{:?}", (session.evaluation(), session.summary())),
-        format!("{:?}", (&want.0, &want.1)),
-        "the session opened from the file is the one of the scanned table"
-    );
+    assert_eq!(digest(&session), want, "the session opened from the file is the one of the scanned table");
     let mut edit = |key: &str, scope: Scope, values: &[f64]| {
         let mut times = Vec::new();
         let mut flipped = 0;
@@ -82,10 +98,11 @@ fn main() {
     edit("duration_min_s", Scope::Global, &[5.0, 6.0, 8.0, 10.0, 12.0, 4.0, 3.0]);
     edit("gripper_spread_min_m", Scope::Source(0), &[0.02, 0.03, 0.04, 0.015, 0.01, 0.025, 0.015]);
     edit("static_energy", Scope::Source(1), &[1e-3, 1e-2, 1e-1, 1e-4, 3e-2, 1e-3, 1e-4]);
-    let peak = std::fs::read_to_string("/proc/self/status").ok().and_then(|s| {
-        s.lines()
-            .find(|l| l.starts_with("VmHWM"))
-            .map(|l| l.split_whitespace().nth(1).unwrap_or("?").to_owned())
-    });
-    println!("peak RSS: {} kB", peak.unwrap_or_else(|| "?".into()));
+}
+
+/// A line of /proc/self/status in kB (VmRSS: now, VmHWM: the peak).
+fn status_kb(key: &str) -> String {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let line = status.lines().find(|l| l.starts_with(key));
+    line.and_then(|l| l.split_whitespace().nth(1)).unwrap_or("?").to_owned()
 }

@@ -106,7 +106,7 @@ fn stable_order(keys: &[f64]) -> Vec<u32> {
     let mut start = 0;
     while start < packed.len() {
         let high = packed[start] >> 32;
-        let end = start + packed[start..].partition_point(|p| p >> 32 == high);
+        let end = start + packed[start..].iter().take_while(|p| **p >> 32 == high).count();
         if end - start > 1 {
             order[start..end].sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
         }

@@ -249,11 +249,12 @@ pub struct KeySlots(Vec<u32>);
 
 impl<K: DenseKey> Sum<K> {
     /// An empty sum over the keys of `entries` (position in its arena, key), with each
-    /// entry's index in the sum written at its position in `index`.
-    pub fn indexed(
+    /// entry's index in the sum written at its position in `index` (an index type that
+    /// holds `K::SLOTS` values).
+    pub fn indexed<I: TryFrom<usize>>(
         entries: impl Iterator<Item = (usize, K)> + Clone,
         slots: &mut KeySlots,
-        index: &mut [u32],
+        index: &mut [I],
     ) -> Self {
         const FREE: u32 = u32::MAX;
         if slots.0.len() < K::SLOTS {
@@ -273,8 +274,8 @@ impl<K: DenseKey> Sum<K> {
             place[*slot] = i as u32;
         }
         for (at, key) in entries {
-            if let Some(x) = index.get_mut(at) {
-                *x = place[key.slot()];
+            if let (Some(x), Ok(i)) = (index.get_mut(at), I::try_from(place[key.slot()] as usize)) {
+                *x = i;
             }
         }
         seen.iter().for_each(|(slot, _)| place[*slot] = FREE);
