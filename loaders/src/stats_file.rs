@@ -463,9 +463,10 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
             *field(&mut stats) = values.value(i);
         }
         stats.fingerprint = content.value(i);
-        stats.task = match task.is_valid(i) {
-            true => *task_ids.entry(task.value(i)).or_insert_with_key(|t| out.rows.task_id(t)),
-            false => 0,
+        stats.task = if task.is_valid(i) {
+            *task_ids.entry(task.value(i)).or_insert_with_key(|t| out.rows.task_id(t))
+        } else {
+            0
         };
         let own_cluster = cluster.is_valid(i);
         stats.task_cluster = if own_cluster { cluster.value(i) } else { stats.task };

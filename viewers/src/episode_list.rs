@@ -104,10 +104,9 @@ fn stable_order(keys: &[f64]) -> Vec<u32> {
     packed.sort_unstable();
     let mut order: Vec<u32> = packed.iter().map(|p| *p as u32).collect();
     let mut start = 0;
-    while start < packed.len() {
-        let high = packed[start] >> 32;
-        let end = start + packed[start..].iter().take_while(|p| **p >> 32 == high).count();
-        if end - start > 1 {
+    for run in packed.chunk_by(|a, b| a >> 32 == b >> 32) {
+        let end = start + run.len();
+        if run.len() > 1 {
             order[start..end].sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
         }
         start = end;
