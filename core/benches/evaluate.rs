@@ -8,7 +8,7 @@ use acego_core::qc::{EpisodeStats, LiveEvaluation, QcThresholds, SpikeStat, Stat
 fn main() {
     let rows = 1_000_000;
     let mut table = StatsTable { source_fps_hz: vec![30.0, 20.0], ..Default::default() };
-    table.tasks = vec!["pick up the red cube".into(), "clip 7".into(), "fold the towel".into()];
+    table.tasks = vec!["pick up the red cube".to_owned(), "clip 7".into(), "fold the towel".into()].into();
     let mut seed = 1u64;
     let mut next = || {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -74,4 +74,30 @@ fn main() {
     report("spike_sigma", &|t, k| t.spike_sigma = 2.5 + 0.1 * k);
     report("spike_fraction", &|t, k| t.spike_fraction = 0.02 + 0.01 * k);
     report("duration_min_s", &|t, k| t.duration_min_s = 3.0 + 0.2 * k);
+    narrations(rows);
+}
+
+/// A narration per episode (egocentric clips are often narrated one by one): the table's
+/// interning of `rows` distinct texts, next to the search per row it replaced, timed on a
+/// fiftieth of the texts (it grows with their square).
+fn narrations(rows: usize) {
+    let texts: Vec<String> = (0..rows).map(|i| format!("clip {i}: the left hand opens the drawer")).collect();
+    let t = Instant::now();
+    let mut table = StatsTable::default();
+    let ids: Vec<u32> = texts.iter().map(|text| table.task_id(text)).collect();
+    let interned_ms = t.elapsed().as_secs_f64() * 1e3;
+    assert!(ids.iter().enumerate().all(|(i, id)| *id as usize == i), "one id per text");
+    let few = &texts[..rows / 50];
+    let t = Instant::now();
+    let mut searched: Vec<&str> = Vec::new();
+    for text in few {
+        if !searched.contains(&text.as_str()) {
+            searched.push(text);
+        }
+    }
+    println!(
+        "{rows} distinct narrations interned in {interned_ms:.0} ms; a search per row over {}: {:.0} ms",
+        few.len(),
+        t.elapsed().as_secs_f64() * 1e3
+    );
 }

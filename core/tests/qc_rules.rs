@@ -26,7 +26,7 @@ fn table_of(inputs: &[EpisodeInput<'_>]) -> StatsTable {
     for (i, input) in inputs.iter().enumerate() {
         t.push(0, i as u32, &EpisodeStats::compute(input));
     }
-    t.tasks.push("pick up the cube".into());
+    t.task_id("pick up the cube");
     t
 }
 
@@ -188,7 +188,7 @@ fn timing_sync_caption_face() {
         EpisodeInput { sync_offset_s: Some(0.5 / f + 1e-9), face_conf_max: Some(0.51), task: 1, ..e(exact) },
     ];
     let mut table = table_of(&inputs);
-    table.tasks.push("clip 0042".into());
+    table.task_id("clip 0042");
     let t = QcThresholds::default();
     assert_eq!(fired(&table, &t, Rule::CompleteContiguous), [false, true, true, false, false]);
     assert_eq!(fired(&table, &t, Rule::Sync), [false, false, false, false, true]);

@@ -442,7 +442,6 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
     let sketches = col::<BinaryArray>(batch, "sketches")?;
     // One row's statistics, refilled for every row (its vectors keep their capacity).
     let mut stats = EpisodeStats::unreadable(1.0, 0, false);
-    let mut task_ids: HashMap<&str, u32> = HashMap::new();
     for i in 0..batch.num_rows() {
         let at = |m: String| format!("row {i}: {m}");
         let name = source.value(i);
@@ -463,11 +462,7 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
             *field(&mut stats) = values.value(i);
         }
         stats.fingerprint = content.value(i);
-        stats.task = if task.is_valid(i) {
-            *task_ids.entry(task.value(i)).or_insert_with_key(|t| out.rows.task_id(t))
-        } else {
-            0
-        };
+        stats.task = if task.is_valid(i) { out.rows.task_id(task.value(i)) } else { 0 };
         let own_cluster = cluster.is_valid(i);
         stats.task_cluster = if own_cluster { cluster.value(i) } else { stats.task };
         decode_sketches(sketches.value(i), &mut stats).map_err(at)?;

@@ -7,12 +7,14 @@
 
 pub mod calibrate;
 pub mod episode;
+mod narrations;
 pub mod rules;
 pub mod stats;
 mod thresholds;
 pub mod triage;
 
 pub use episode::{EpisodeActionsRef, EpisodeDerived, Marker, SourceReliability, derive_episode};
+pub use narrations::Narrations;
 pub use rules::{
     Check, Evaluation, LiveEvaluation, Reason, RowVerdict, Rule, SourceCounts, Verdict, caption_ok,
     counts_of, evaluate,

@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 
+use super::narrations::Narrations;
 use super::rules::Rule;
 use crate::action::{Arm, UnifiedAction};
 use crate::camera::CameraModel;
@@ -434,7 +435,7 @@ pub struct StatsTable {
     /// Per source: control frequency.
     pub source_fps_hz: Vec<f64>,
     /// Narrations, indexed by `task`.
-    pub tasks: Vec<String>,
+    pub tasks: Narrations,
     pub source: Vec<u16>,
     pub episode_index: Vec<u32>,
     /// The episode could not be read (its statistics are defaults); the error is in `errors`.
@@ -477,17 +478,6 @@ pub struct StatsTable {
     pub points: Vec<[f32; 2]>,
 }
 
-/// Index of `task` in a table's narrations, adding it when new.
-pub(crate) fn task_index(tasks: &mut Vec<String>, task: &str) -> u32 {
-    match tasks.iter().position(|t| t == task) {
-        Some(i) => i as u32,
-        None => {
-            tasks.push(task.to_owned());
-            (tasks.len() - 1) as u32
-        }
-    }
-}
-
 impl StatsTable {
     pub fn len(&self) -> usize {
         self.source.len()
@@ -499,7 +489,7 @@ impl StatsTable {
 
     /// Index of a narration in `tasks`, adding it when new.
     pub fn task_id(&mut self, task: &str) -> u32 {
-        task_index(&mut self.tasks, task)
+        self.tasks.id(task)
     }
 
     pub fn push(&mut self, source: u16, episode_index: u32, s: &EpisodeStats) {

@@ -15,6 +15,7 @@
 //! can make a decided `static` pass that the scan finds not applicable (the episode is then
 //! rejected by `complete.finite`).
 
+use super::narrations::Narrations;
 use super::rules::{self, Check, Reason, Rule};
 use super::thresholds::QcThresholds;
 
@@ -87,7 +88,7 @@ impl TriageVerdict {
 pub struct Triage {
     /// Per source: control frequency.
     pub source_fps_hz: Vec<f64>,
-    pub tasks: Vec<String>,
+    pub tasks: Narrations,
     pub rows: Vec<EpisodeRecord>,
 }
 
@@ -166,7 +167,7 @@ impl Triage {
 
     /// The id of a narration, added on first sight.
     pub fn task_id(&mut self, task: &str) -> u32 {
-        super::stats::task_index(&mut self.tasks, task)
+        self.tasks.id(task)
     }
 
     fn fps(&self, row: &EpisodeRecord) -> f64 {
@@ -249,7 +250,7 @@ mod tests {
     fn triage(hands: [HandRecord; 2], length: u32) -> Triage {
         Triage {
             source_fps_hz: vec![10.0],
-            tasks: vec!["pick up the cup".into()],
+            tasks: vec!["pick up the cup".to_owned()].into(),
             rows: vec![EpisodeRecord {
                 source: 0,
                 episode_index: 0,

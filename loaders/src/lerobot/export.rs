@@ -180,7 +180,7 @@ pub fn export(
         features.insert(f.name.clone(), json!({"dtype": "float32", "shape": [f.width], "names": f.names}));
     }
     let feature_names: Vec<String> = features.keys().cloned().collect();
-    let mut tasks: Vec<String> = Vec::new();
+    let mut tasks = acego_core::qc::Narrations::default();
     let mut entries = Vec::new();
     let mut groups: Vec<Vec<RecordBatch>> = Vec::new();
     let mut schema: Option<Arc<Schema>> = None;
@@ -199,10 +199,7 @@ pub fn export(
         let len = rows.len();
         let batches = slice_rows(&ds.read_episode_batches(e.position)?, &rows);
         let task = meta.tasks.first().cloned().unwrap_or_default();
-        if !tasks.contains(&task) {
-            tasks.push(task.clone());
-        }
-        let task_index = tasks.iter().position(|t| *t == task).unwrap_or(0) as i64;
+        let task_index = i64::from(tasks.id(&task));
         let mut out_batches = Vec::new();
         let mut done = 0usize;
         let mut first_ts = None;
