@@ -146,6 +146,11 @@ pub struct ReportArgs {
     /// Kept episodes shown per source, so reviewers see good data too.
     #[arg(long, value_name = "N", default_value_t = 2)]
     pub kept_samples: usize,
+    /// Flagged episodes with pictures per source and rule (the first ones, in episode
+    /// order); every flagged episode is still in the table, the manifest and summary.json.
+    /// Reviewed episodes and those `--episodes` names always get pictures.
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    pub pages_per_rule: usize,
     /// Also write the findings as SARIF 2.1.0 (code-scanning UIs).
     #[arg(long, value_name = "FILE")]
     pub sarif: Option<PathBuf>,

@@ -102,6 +102,37 @@ fn report_on_the_demo() {
     assert!(!out.join("stale.png").exists());
 }
 
+/// Pictures are bounded: with `--pages-per-rule 1` a flagged episode has pictures only when
+/// it is the first of its source to fire one of its rules; the others are in the table
+/// without a link, and the page says how many.
+#[test]
+fn flagged_pictures_are_capped_per_source_and_rule() {
+    let out = out_dir("report-capped");
+    let dir = out.to_str().unwrap();
+    let run = acego(&["--headless", "report", "--out", dir, "--pages-per-rule", "1", "--kept-samples", "0"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    let (mut paged, mut unpaged) = (0, 0);
+    for e in summary["episodes"].as_array().unwrap() {
+        let source = e["source"].as_str().unwrap();
+        let stem = format!("episodes/{source}_{:06}", e["episode_index"].as_u64().unwrap());
+        let rules: Vec<&str> =
+            e["reasons"].as_array().unwrap().iter().map(|r| r["rule"].as_str().unwrap()).collect();
+        let first = e["verdict"] != "keep" && rules.iter().any(|r| !seen.contains(&(source, *r)));
+        seen.extend(rules.iter().map(|r| (source, *r)));
+        assert_eq!(out.join(format!("{stem}_sheet.png")).is_file(), first, "{stem}'s pictures");
+        assert_eq!(html.contains(&format!("href=\"#{stem}\"")), first, "{stem}'s link");
+        if e["verdict"] != "keep" {
+            if first { paged += 1 } else { unpaged += 1 }
+        }
+    }
+    assert!(paged > 0 && unpaged > 0, "the demo has flagged episodes on both sides of the cap");
+    assert!(html.contains(&format!("{unpaged} more flagged episodes have no pictures")));
+}
+
 #[test]
 fn report_bad_input_and_lerobot_datasets() {
     let bad = acego(&[

@@ -116,7 +116,7 @@ fn main() {
     let t = Instant::now();
     let mut toml = String::new();
     for s in 0..SOURCES {
-        synthetic_hands::write_source(&dir.join(format!("src{s}")), per_source, STEPS, s * 7);
+        synthetic_hands::write_source(&dir.join(format!("src{s}")), per_source, STEPS, s * 7, None);
         toml.push_str(&format!(
             "[[source]]\nname = \"src{s}\"\nkind = \"human_video\"\npath = \"src{s}\"\nlayout = \"hand_pose\"\n\n"
         ));

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows};
+use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows, FeatureDef, FeatureKind, video_file};
 use acego_loaders::output::write_tree_atomic;
 
 /// A hand that translates along a circle: joints spread around the wrist, thumb opening.
@@ -21,9 +21,21 @@ fn hand(t: f64, side: f64) -> Vec<f32> {
 }
 
 /// A v3.0 `hand_pose` dataset of `episodes` × `steps` written to `dir`; `seed` shifts the
-/// motion.
-pub fn write_source(dir: &Path, episodes: usize, steps: usize, seed: usize) {
-    let features = acego_loaders::lerobot::writer::hand_pose_features();
+/// motion. `video`: an H.264 mp4 of (height, width) holding every episode's frames back to
+/// back, as the camera `observation.images.cam`.
+pub fn write_source(
+    dir: &Path,
+    episodes: usize,
+    steps: usize,
+    seed: usize,
+    video: Option<(Vec<u8>, usize, usize)>,
+) {
+    let mut features = acego_loaders::lerobot::writer::hand_pose_features();
+    let camera = "observation.images.cam";
+    if let Some((_, height, width)) = &video {
+        let kind = FeatureKind::Video { height: *height, width: *width, codec: "h264" };
+        features.push(FeatureDef { name: camera.into(), kind, names: None });
+    }
     let episodes = (0..episodes)
         .map(|e| {
             let mut rows =
@@ -39,5 +51,7 @@ pub fn write_source(dir: &Path, episodes: usize, steps: usize, seed: usize) {
         })
         .collect();
     let spec = DatasetSpec { fps: 30.0, robot_type: "bench".into(), features, episodes };
-    write_tree_atomic(dir, &spec.write().expect("synthetic dataset")).expect("write");
+    let mut files = spec.write().expect("synthetic dataset");
+    files.extend(video.map(|(mp4, _, _)| (video_file(camera), mp4)));
+    write_tree_atomic(dir, &files).expect("write");
 }

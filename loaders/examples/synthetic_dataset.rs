@@ -14,6 +14,6 @@ fn main() {
         eprintln!("EPISODES and STEPS are counts");
         std::process::exit(2);
     };
-    synthetic_hands::write_source(std::path::Path::new(dir), episodes, steps, 0);
+    synthetic_hands::write_source(std::path::Path::new(dir), episodes, steps, 0, None);
     println!("wrote {dir}: {episodes} episodes × {steps} steps");
 }

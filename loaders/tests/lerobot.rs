@@ -234,24 +234,29 @@ fn lerobot_windows_are_frame_exact() {
     }
 }
 
+/// Episode `e` of a `hand_pose` dataset: `length` steps of both hands.
+fn hand_rows(e: usize, length: usize) -> acego_loaders::lerobot::writer::EpisodeRows {
+    let mut rows = acego_loaders::lerobot::writer::EpisodeRows {
+        task: "pick up the cube".into(),
+        length,
+        ..Default::default()
+    };
+    for h in ["left", "right"] {
+        let joints: Vec<f32> = (0..length * 63).map(|k| ((k + e) % 97) as f32 * 0.001).collect();
+        rows.floats.insert(format!("action.hand_pose.{h}.joints_cam"), joints);
+        rows.floats.insert(format!("action.hand_pose.{h}.presence"), vec![1.0; length]);
+        rows.floats.insert(format!("action.hand_pose.{h}.visible"), vec![1.0; length]);
+    }
+    rows
+}
+
 /// Reading every episode of a v3.0 file that holds many (one row group each) reads the file
 /// about once: its footer, which grows with the episodes, is parsed once, not per episode.
 #[test]
 fn reading_every_episode_of_a_consolidated_file_reads_it_about_once() {
-    use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows, hand_pose_features};
+    use acego_loaders::lerobot::writer::{DatasetSpec, hand_pose_features};
     const EPISODES: usize = 300;
-    let episodes = (0..EPISODES)
-        .map(|e| {
-            let mut rows = EpisodeRows { task: "pick up the cube".into(), length: 10, ..Default::default() };
-            for h in ["left", "right"] {
-                let joints: Vec<f32> = (0..10 * 63).map(|k| ((k + e) % 97) as f32 * 0.001).collect();
-                rows.floats.insert(format!("action.hand_pose.{h}.joints_cam"), joints);
-                rows.floats.insert(format!("action.hand_pose.{h}.presence"), vec![1.0; 10]);
-                rows.floats.insert(format!("action.hand_pose.{h}.visible"), vec![1.0; 10]);
-            }
-            rows
-        })
-        .collect();
+    let episodes = (0..EPISODES).map(|e| hand_rows(e, 10)).collect();
     let spec = DatasetSpec { fps: 30.0, robot_type: "test".into(), features: hand_pose_features(), episodes };
     let mut files = MemorySource::new();
     for (path, bytes) in spec.write().unwrap() {
@@ -266,4 +271,51 @@ fn reading_every_episode_of_a_consolidated_file_reads_it_about_once() {
     }
     let read = counting.data_bytes.load(Ordering::Relaxed);
     assert!(read < 2 * file_len, "read {read} bytes for a {file_len}-byte file");
+}
+
+/// A `video` feature from the writer: the episodes' windows in the camera's one mp4 follow
+/// each other, and the scan's sync check finds every episode's frames where its rows are.
+#[test]
+fn a_written_video_feature_gives_each_episode_its_window() {
+    use acego_loaders::lerobot::writer::{
+        DatasetSpec, FeatureDef, FeatureKind, hand_pose_features, video_file,
+    };
+    use acego_loaders::mixture::Mixture;
+    use acego_loaders::scan::{ScanOptions, scan};
+    // The committed H.264 clip: 30 frames of 64x48 at 30 fps, for three episodes of 10.
+    let clip =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/h264_bframes.mp4")).unwrap();
+    let camera = "observation.images.cam";
+    let mut features = hand_pose_features();
+    let kind = FeatureKind::Video { height: 48, width: 64, codec: "h264" };
+    features.push(FeatureDef { name: camera.into(), kind, names: None });
+    let episodes = (0..3).map(|e| hand_rows(e, 10)).collect();
+    let spec = DatasetSpec { fps: 30.0, robot_type: "test".into(), features, episodes };
+    let mut files = MemorySource::new();
+    for (path, bytes) in spec.write().unwrap() {
+        files.insert(&format!("ds/{path}"), bytes);
+    }
+    files.insert(&format!("ds/{}", video_file(camera)), clip);
+    let config =
+        "[[source]]\nname = \"hands\"\nkind = \"human_video\"\npath = \"ds\"\nlayout = \"hand_pose\"\n";
+    files.insert("mixture.toml", config.as_bytes().to_vec());
+    let m = Mixture::open_config(Arc::new(files), "mixture.toml").unwrap();
+    let ds = m.sources[0].dataset.as_ref().unwrap();
+    assert!(ds.info.features.iter().any(|(k, f)| k == camera && f.dtype == "video"));
+    for (k, ep) in ds.episodes.iter().enumerate() {
+        let w = &ep.videos[camera];
+        assert_eq!(w.path, format!("ds/{}", video_file(camera)));
+        assert_eq!(
+            (w.from_timestamp_s, w.to_timestamp_s),
+            (k as f64 / 3.0, (k + 1) as f64 / 3.0),
+            "episode {k}"
+        );
+    }
+    let table = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    assert_eq!(table.len(), 3);
+    for i in 0..3 {
+        assert!(!table.unreadable[i], "episode {i}: {:?}", table.error(i));
+        let offset_s = table.sync_offset_s[i];
+        assert!(offset_s.abs() < 0.5 / 30.0, "episode {i}: video {offset_s} s off its data");
+    }
 }

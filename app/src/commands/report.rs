@@ -315,6 +315,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let keep = episode_filter(args.episodes.as_deref());
     let mut frames = FrameReader::new();
     let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
+    // Pictures given per (source, rule), and which rows have them.
+    let mut pages: BTreeMap<(usize, Rule), usize> = BTreeMap::new();
+    let mut paged = vec![false; rows.len()];
     let mut sections = String::new();
     let total = session.episodes().len();
     let mut progress = crate::progress::Progress::new("rendering");
@@ -325,20 +328,40 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         if !keep(&name, index) {
             continue;
         }
-        let verdict = session.verdict(&e);
-        // Flagged and reviewed episodes always; a few kept ones per source so reviewers see
-        // good data.
-        if verdict == Verdict::Keep && session.review_of(e.row).is_none() {
-            let n = kept_samples.entry(e.source).or_default();
-            if *n >= args.kept_samples {
-                continue;
+        // Reviewed and named episodes always; the first flagged ones per source and rule; a
+        // few kept ones per source so reviewers see good data. Rendering is the report's
+        // cost, so it is bounded however many episodes are flagged.
+        if session.review_of(e.row).is_none() && args.episodes.is_none() {
+            let fired = session.fired(&e);
+            if session.verdict(&e) == Verdict::Keep {
+                let n = kept_samples.entry(e.source).or_default();
+                if *n >= args.kept_samples {
+                    continue;
+                }
+                *n += 1;
+            } else {
+                let given = |r: &Rule| pages.get(&(e.source, *r)).copied().unwrap_or(0);
+                if !fired.iter().any(|r| given(r) < args.pages_per_rule) {
+                    continue;
+                }
+                for r in fired {
+                    *pages.entry((e.source, r)).or_default() += 1;
+                }
             }
-            *n += 1;
         }
+        paged[e.row] = true;
         sections += &episode_section(&mut off, &session, e, &rows[e.row], &mut frames, &mut files)?;
     }
     let doctor = doctor_section(&mut off, &session, &mut frames, &mut files)?;
-    files.add("index.html", index_html(&session, &rows, &doctor, &sections).as_bytes())?;
+    let unpaged = (0..rows.len()).filter(|&i| !paged[i] && rows[i].verdict != "keep").count();
+    if unpaged > 0 && args.episodes.is_none() {
+        sections = format!(
+            "<p>{unpaged} more flagged episodes have no pictures (at most {} per source and rule: \
+             <code>--pages-per-rule</code>); the table above and the manifest list them all.</p>{sections}",
+            args.pages_per_rule
+        );
+    }
+    files.add("index.html", index_html(&session, &rows, &paged, &doctor, &sections).as_bytes())?;
     if let Some(path) = &args.sarif {
         acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;
     }
@@ -599,7 +622,14 @@ fn robot_imgs(session: &Session) -> String {
     out
 }
 
-fn index_html(session: &Session, rows: &[manifest::ManifestRow], doctor: &str, sections: &str) -> String {
+/// `paged[row]`: the episode has a section (the table links it).
+fn index_html(
+    session: &Session,
+    rows: &[manifest::ManifestRow],
+    paged: &[bool],
+    doctor: &str,
+    sections: &str,
+) -> String {
     let mut cards = String::new();
     for (s, c) in session.counts().iter().enumerate() {
         let summary = &session.summary().sources[s];
@@ -631,15 +661,22 @@ fn index_html(session: &Session, rows: &[manifest::ManifestRow], doctor: &str, s
     let mut table = String::from(
         "<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>from</th><th>rules</th><th>hours</th><th>reasons</th><th>review</th></tr></thead><tbody>",
     );
-    for r in rows {
+    for (r, paged) in rows.iter().zip(paged) {
         let reasons: Vec<&str> = r.reasons.iter().map(|x| x.rule).collect();
-        let link = format!("episodes/{}_{:06}", r.source, r.episode_index);
+        let episode = if *paged {
+            format!(
+                "<a href=\"#{}\">{}</a>",
+                esc(&format!("episodes/{}_{:06}", r.source, r.episode_index)),
+                r.episode_index
+            )
+        } else {
+            r.episode_index.to_string()
+        };
         write!(
             table,
-            "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td class=\"{}\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>",
             esc(&r.source),
-            esc(&link),
-            r.episode_index,
+            episode,
             r.verdict,
             r.verdict,
             r.verdict_source,

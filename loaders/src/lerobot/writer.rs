@@ -2,7 +2,9 @@
 //! datasets. It writes what the LeRobot library writes and reads (meta/info.json,
 //! meta/tasks.parquet, meta/episodes/chunk-000/file-000.parquet with per-episode statistics,
 //! meta/stats.json, data/chunk-000/file-000.parquet with one row group per episode), camera
-//! frames as `image` features in the `{bytes, path}` struct layout.
+//! frames as `image` features in the `{bytes, path}` struct layout, or as `video` features
+//! whose one mp4 per camera ([`video_file`], written by the caller) holds every episode's
+//! frames back to back.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -14,6 +16,7 @@ use serde_json::{Value, json};
 
 use super::stats::FeatureStats;
 use super::write::{self, EpisodeEntry, InfoTotals, float_column, float_type};
+use acego_core::qc::Narrations;
 
 /// A feature of the dataset besides the five bookkeeping columns the writer adds.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,6 +54,15 @@ pub enum FeatureKind {
     Float32(usize),
     /// PNG/JPEG frames of this (height, width).
     Image { height: usize, width: usize },
+    /// Frames of this (height, width) in the camera's mp4 ([`video_file`]), `codec` as
+    /// LeRobot names it (`av1`, `h264`).
+    Video { height: usize, width: usize, codec: &'static str },
+}
+
+/// Where a `video` feature's frames are: one file, every episode in order at the
+/// dataset's fps.
+pub fn video_file(key: &str) -> String {
+    format!("videos/{key}/chunk-000/file-000.mp4")
 }
 
 /// One episode's rows.
@@ -81,12 +93,10 @@ pub struct DatasetSpec {
 
 impl DatasetSpec {
     /// Task strings in first-seen order; their position is the task_index.
-    fn tasks(&self) -> Vec<String> {
-        let mut tasks: Vec<String> = Vec::new();
+    fn tasks(&self) -> Narrations {
+        let mut tasks = Narrations::default();
         for e in &self.episodes {
-            if !tasks.contains(&e.task) {
-                tasks.push(e.task.clone());
-            }
+            tasks.id(&e.task);
         }
         tasks
     }
@@ -97,6 +107,7 @@ impl DatasetSpec {
             fields.push(match f.kind {
                 FeatureKind::Float32(w) => Field::new(&f.name, float_type(w), true),
                 FeatureKind::Image { .. } => Field::new(&f.name, DataType::Struct(image_fields()), true),
+                FeatureKind::Video { .. } => continue,
             });
         }
         fields.push(Field::new("timestamp", DataType::Float32, true));
@@ -108,7 +119,7 @@ impl DatasetSpec {
 
     /// Every file of the dataset as `(relative path, bytes)`.
     pub fn write(&self) -> Result<Vec<(String, Vec<u8>)>, String> {
-        let tasks = self.tasks();
+        let mut tasks = self.tasks();
         let schema = self.data_schema();
         let mut batches = Vec::new();
         let mut entries = Vec::new();
@@ -116,6 +127,7 @@ impl DatasetSpec {
         for (ep, e) in self.episodes.iter().enumerate() {
             let mut cols: Vec<ArrayRef> = Vec::new();
             let mut stats = BTreeMap::new();
+            let mut videos = BTreeMap::new();
             for f in &self.features {
                 cols.push(match f.kind {
                     FeatureKind::Float32(w) => {
@@ -145,6 +157,17 @@ impl DatasetSpec {
                         }
                         image_struct(frames, &f.name, ep)?
                     }
+                    FeatureKind::Video { .. } => {
+                        if let Some(s) = e.camera_stats.get(&f.name) {
+                            stats.insert(f.name.clone(), s.clone());
+                        }
+                        let at = |frame: usize| frame as f64 / self.fps;
+                        let (from_timestamp, to_timestamp) = (at(start), at(start + e.length));
+                        let window =
+                            write::VideoRef { chunk_index: 0, file_index: 0, from_timestamp, to_timestamp };
+                        videos.insert(f.name.clone(), window);
+                        continue;
+                    }
                 });
             }
             let ts: Vec<f32> = e
@@ -152,7 +175,7 @@ impl DatasetSpec {
                 .clone()
                 .unwrap_or_else(|| (0..e.length).map(|k| (k as f64 / self.fps) as f32).collect());
             let fi: Vec<i64> = e.frame_indices.clone().unwrap_or_else(|| (0..e.length as i64).collect());
-            let task_index = tasks.iter().position(|t| *t == e.task).unwrap_or(0) as i64;
+            let task_index = i64::from(tasks.id(&e.task));
             let index: Vec<i64> = (start as i64..(start + e.length) as i64).collect();
             let as_f64 = |v: &[i64]| v.iter().map(|x| *x as f64).collect::<Vec<_>>();
             stats.insert(
@@ -176,7 +199,7 @@ impl DatasetSpec {
                 data_file: (0, 0),
                 dataset_from_index: start as i64,
                 dataset_to_index: (start + e.length) as i64,
-                videos: BTreeMap::new(),
+                videos,
                 stats,
             });
             start += e.length;
@@ -191,7 +214,7 @@ impl DatasetSpec {
             ("data/chunk-000/file-000.parquet".to_owned(), write::parquet_bytes(&batches, schema)?),
             (
                 "meta/episodes/chunk-000/file-000.parquet".to_owned(),
-                write::episodes_parquet(&entries, &feature_names, &[])?,
+                write::episodes_parquet(&entries, &feature_names, &self.video_keys())?,
             ),
             ("meta/tasks.parquet".to_owned(), write::tasks_parquet(&tasks)?),
             (
@@ -207,6 +230,11 @@ impl DatasetSpec {
         Ok(files)
     }
 
+    fn video_keys(&self) -> Vec<String> {
+        let videos = self.features.iter().filter(|f| matches!(f.kind, FeatureKind::Video { .. }));
+        videos.map(|f| f.name.clone()).collect()
+    }
+
     fn info_json(&self, total_tasks: usize, total_frames: usize) -> Value {
         let mut features = serde_json::Map::new();
         for f in &self.features {
@@ -215,6 +243,21 @@ impl DatasetSpec {
                 FeatureKind::Image { height, width } => {
                     json!({"dtype": "image", "shape": [height, width, 3], "names": ["height", "width", "channels"]})
                 }
+                FeatureKind::Video { height, width, codec } => json!({
+                    "dtype": "video",
+                    "shape": [height, width, 3],
+                    "names": ["height", "width", "channels"],
+                    "info": {
+                        "video.height": height,
+                        "video.width": width,
+                        "video.codec": codec,
+                        "video.pix_fmt": "yuv420p",
+                        "video.is_depth_map": false,
+                        "video.fps": self.fps,
+                        "video.channels": 3,
+                        "has_audio": false,
+                    },
+                }),
             };
             features.insert(f.name.clone(), v);
         }
@@ -225,7 +268,7 @@ impl DatasetSpec {
             total_episodes: self.episodes.len(),
             total_frames,
             total_tasks,
-            has_video: false,
+            has_video: !self.video_keys().is_empty(),
         };
         write::info_json(&totals, &features)
     }
