@@ -56,18 +56,28 @@ fn mp4(episodes: usize, steps: usize, out: &Path) -> Option<Vec<u8>> {
     bytes
 }
 
-/// The dataset of `episodes` × `steps`, written once.
+/// The dataset of `episodes` × `steps`, written once, by a process of its own: a child
+/// starts with its parent's peak RSS on the kernel's count, so this one stays small.
 fn dataset(root: &Path, episodes: usize, steps: usize) -> Option<PathBuf> {
     let dir = root.join(format!("hands-{episodes}x{steps}"));
-    if dir.join("meta/info.json").is_file() {
-        return Some(dir);
+    if !dir.join("meta/info.json").is_file() {
+        let me = std::env::current_exe().expect("this bench");
+        let args = [dir.display().to_string(), episodes.to_string(), steps.to_string()];
+        let status = Command::new(me).arg("--write").args(args).status().expect("run the writer");
+        if !status.success() {
+            return None;
+        }
     }
-    let t = Instant::now();
-    let video = mp4(episodes, steps, &root.join("encode.mp4"))?;
-    let bytes = video.len();
-    synthetic_hands::write_source(&dir, episodes, steps, 0, Some((video, HEIGHT, WIDTH)));
-    println!("wrote {} ({bytes} bytes of video) in {:.0} s", dir.display(), t.elapsed().as_secs_f64());
     Some(dir)
+}
+
+/// `--write DIR EPISODES STEPS`: encode the video and write the dataset.
+fn write(dir: &Path, episodes: usize, steps: usize) {
+    let t = Instant::now();
+    let Some(video) = mp4(episodes, steps, &dir.with_extension("mp4")) else { std::process::exit(1) };
+    let bytes = video.len();
+    synthetic_hands::write_source(dir, episodes, steps, 0, Some((video, HEIGHT, WIDTH)));
+    println!("wrote {} ({bytes} bytes of video) in {:.0} s", dir.display(), t.elapsed().as_secs_f64());
 }
 
 /// Run `acego-view ARGS`: (seconds, peak RSS in MB, exit status). The peak is the kernel's
@@ -94,6 +104,13 @@ fn measure(args: &[&str]) -> (f64, f64, i32) {
 }
 
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let [_, flag, dir, episodes, steps] = args.as_slice()
+        && flag == "--write"
+    {
+        let count = |n: &str| n.parse().expect("a count");
+        return write(Path::new(dir), count(episodes), count(steps));
+    }
     let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("acego-memory-bench");
     std::fs::create_dir_all(&root).expect("bench folder");
     let steps = env_list("ACEGO_BENCH_STEPS", "20")[0];

@@ -319,3 +319,35 @@ fn a_written_video_feature_gives_each_episode_its_window() {
         assert!(offset_s.abs() < 0.5 / 30.0, "episode {i}: video {offset_s} s off its data");
     }
 }
+
+/// Past 10,000 episodes the writer starts a new data file (Parquet allows 32,767 row groups
+/// a file, one per episode), and each episode is read from its own file.
+#[test]
+fn a_large_written_dataset_spans_several_data_files() {
+    use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows, FeatureDef};
+    let episodes = (0..10_001)
+        .map(|e| {
+            let mut rows = EpisodeRows { task: "pick up the cube".into(), length: 1, ..Default::default() };
+            rows.floats.insert("observation.state".into(), vec![e as f32]);
+            rows
+        })
+        .collect();
+    let features = vec![FeatureDef::float("observation.state", 1)];
+    let spec = DatasetSpec { fps: 30.0, robot_type: "test".into(), features, episodes };
+    let mut files = MemorySource::new();
+    for (path, bytes) in spec.write().unwrap() {
+        files.insert(&path, bytes);
+    }
+    let ds = Dataset::open(Arc::new(files), "").unwrap();
+    assert!(ds.problems.is_empty(), "{:?}", ds.problems);
+    assert_eq!(ds.episodes[9_999].data_path, "data/chunk-000/file-000.parquet");
+    assert_eq!(ds.episodes[10_000].data_path, "data/chunk-000/file-001.parquet");
+    for pos in [0, 9_999, 10_000] {
+        let ep = ds.read_episode(pos, None).unwrap();
+        assert_eq!(ep.len, 1);
+        let Some(Column::Numeric { values, .. }) = ep.columns.get("observation.state") else {
+            panic!("episode {pos}: no state")
+        };
+        assert_eq!(values, &[pos as f64], "episode {pos}");
+    }
+}

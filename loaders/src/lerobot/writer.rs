@@ -1,10 +1,10 @@
 //! A LeRobot v3.0 writer, used for the demo mixture and the large synthetic benchmark
 //! datasets. It writes what the LeRobot library writes and reads (meta/info.json,
 //! meta/tasks.parquet, meta/episodes/chunk-000/file-000.parquet with per-episode statistics,
-//! meta/stats.json, data/chunk-000/file-000.parquet with one row group per episode), camera
-//! frames as `image` features in the `{bytes, path}` struct layout, or as `video` features
-//! whose one mp4 per camera ([`video_file`], written by the caller) holds every episode's
-//! frames back to back.
+//! meta/stats.json, data/chunk-000/file-NNN.parquet with one row group per episode and
+//! 10,000 episodes a file), camera frames as `image` features in the `{bytes, path}` struct
+//! layout, or as `video` features whose one mp4 per camera ([`video_file`], written by the
+//! caller) holds every episode's frames back to back.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -58,6 +58,9 @@ pub enum FeatureKind {
     /// LeRobot names it (`av1`, `h264`).
     Video { height: usize, width: usize, codec: &'static str },
 }
+
+/// Episodes per data file: each is a row group, and Parquet allows 32,767 per file.
+const EPISODES_PER_DATA_FILE: usize = 10_000;
 
 /// Where a `video` feature's frames are: one file, every episode in order at the
 /// dataset's fps.
@@ -196,7 +199,7 @@ impl DatasetSpec {
                 episode_index: ep as i64,
                 tasks: vec![e.task.clone()],
                 length: e.length as i64,
-                data_file: (0, 0),
+                data_file: (0, (ep / EPISODES_PER_DATA_FILE) as i64),
                 dataset_from_index: start as i64,
                 dataset_to_index: (start + e.length) as i64,
                 videos,
@@ -210,8 +213,14 @@ impl DatasetSpec {
             .map(|f| f.name.clone())
             .chain(write::index_features().into_iter().map(|(n, _)| n))
             .collect();
-        let files = vec![
-            ("data/chunk-000/file-000.parquet".to_owned(), write::parquet_bytes(&batches, schema)?),
+        let mut files = Vec::new();
+        for (k, part) in batches.chunks(EPISODES_PER_DATA_FILE).enumerate() {
+            files.push((
+                format!("data/chunk-000/file-{k:03}.parquet"),
+                write::parquet_bytes(part, schema.clone())?,
+            ));
+        }
+        files.extend([
             (
                 "meta/episodes/chunk-000/file-000.parquet".to_owned(),
                 write::episodes_parquet(&entries, &feature_names, &self.video_keys())?,
@@ -226,7 +235,7 @@ impl DatasetSpec {
                 serde_json::to_vec_pretty(&write::stats_json(&entries, &feature_names))
                     .map_err(|e| e.to_string())?,
             ),
-        ];
+        ]);
         Ok(files)
     }
 
