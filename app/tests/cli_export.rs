@@ -108,6 +108,22 @@ fn lerobot_frames(dataset: &Path) -> Option<Value> {
     Some(serde_json::from_slice(&std::fs::read(&out_json).unwrap()).unwrap())
 }
 
+/// LeRobot decodes the frames we decoded: `ours[episode][frame]` per-channel means, equal
+/// within decoder rounding (a wrong frame differs by far more).
+fn lerobot_decodes_our_frames(dataset: &Path, ours: &[Vec<[f64; 3]>]) {
+    let Some(frames) = lerobot_frames(dataset) else { return };
+    for (k, means) in ours.iter().enumerate() {
+        let theirs = frames[k.to_string()].as_array().unwrap();
+        assert_eq!(theirs.len(), means.len(), "episode {k}");
+        for (n, (a, b)) in means.iter().zip(theirs).enumerate() {
+            for c in 0..3 {
+                let d = (a[c] - b[c].as_f64().unwrap()).abs();
+                assert!(d < 2.0, "episode {k} frame {n} channel {c}: ours {} LeRobot {}", a[c], b[c]);
+            }
+        }
+    }
+}
+
 fn channel_means(rgb: &[u8]) -> [f64; 3] {
     let n = (rgb.len() / 3).max(1) as f64;
     let mut m = [0.0; 3];
@@ -257,24 +273,7 @@ fn a_subset_of_a_shared_mp4_plays_the_right_frames_without_reencoding() {
             }
             ours.push(means);
         }
-        // LeRobot decodes the same frames (means per channel within decoder rounding).
-        if let Some(frames) = lerobot_frames(&exported) {
-            for (k, means) in ours.iter().enumerate() {
-                let theirs = frames[k.to_string()].as_array().unwrap();
-                assert_eq!(theirs.len(), means.len(), "episode {k}");
-                for (n, (a, b)) in means.iter().zip(theirs).enumerate() {
-                    for c in 0..3 {
-                        let d = (a[c] - b[c].as_f64().unwrap()).abs();
-                        assert!(
-                            d < 2.0,
-                            "episode {k} frame {n} channel {c}: ours {} LeRobot {} (a wrong frame differs by far more)",
-                            a[c],
-                            b[c]
-                        );
-                    }
-                }
-            }
-        }
+        lerobot_decodes_our_frames(&exported, &ours);
     }
     assert_eq!(common::file_count(&data), before, "the source dataset is untouched");
     // Writing inside the dataset is refused.
@@ -315,4 +314,52 @@ fn a_v21_dataset_exports_as_v30_and_as_v21() {
             lerobot_frames(&exported);
         }
     }
+}
+
+/// The writer's `video` feature (the memory bench's datasets): the LeRobot library opens three
+/// episodes that share the committed H.264 clip and decodes the frames acego-view decodes.
+#[test]
+fn a_written_video_dataset_loads_in_lerobot_with_our_frames() {
+    use acego_loaders::lerobot::writer::{DatasetSpec, EpisodeRows, FeatureDef, FeatureKind, video_file};
+    let dir = tmp("written-video").join("ds");
+    let clip = concat!(env!("CARGO_MANIFEST_DIR"), "/../loaders/tests/data/h264_bframes.mp4");
+    let camera = "observation.images.cam";
+    let kind = FeatureKind::Video { height: 48, width: 64, codec: "h264" };
+    let features = vec![
+        FeatureDef::float("observation.state", 2),
+        FeatureDef { name: camera.into(), kind, names: None },
+    ];
+    let episodes = (0..3)
+        .map(|e| {
+            let mut rows = EpisodeRows { task: "pick up the cube".into(), length: 10, ..Default::default() };
+            rows.floats.insert("observation.state".into(), (0..20).map(|k| (e * 20 + k) as f32).collect());
+            rows
+        })
+        .collect();
+    let mut files = DatasetSpec { fps: 30.0, robot_type: "test".into(), features, episodes }.write().unwrap();
+    files.push((video_file(camera), std::fs::read(clip).unwrap()));
+    acego_loaders::output::write_tree_atomic(&dir, &files).unwrap();
+    let m = open_path(&dir).unwrap();
+    let mut reader = FrameReader::new();
+    let mut ours: Vec<Vec<[f64; 3]>> = Vec::new();
+    for k in 0..3 {
+        let ep = m.sources[0].load_episode(k).unwrap();
+        let mut means = Vec::new();
+        for n in 0..10 {
+            let rgb = reader.frame(&m.sources[0], &ep, camera, n).unwrap().image.rgb;
+            // The clip's frame N has a flat top half of luma 20 + 7N (loaders/tests/data):
+            // episode k's frame n is the clip's frame 10k + n.
+            let top = rgb[2 * 64 * 3..20 * 64 * 3].iter().step_by(3).map(|v| f64::from(*v)).sum::<f64>()
+                / (18.0 * 64.0);
+            let want = f64::from(4 + 7 * (10 * k as u32 + n as u32)) * 255.0 / 219.0;
+            assert!(
+                (top - want).abs() < 3.0,
+                "episode {k} frame {n}: top half {top}, the clip's frame {} is {want}",
+                10 * k + n
+            );
+            means.push(channel_means(&rgb));
+        }
+        ours.push(means);
+    }
+    lerobot_decodes_our_frames(&dir, &ours);
 }

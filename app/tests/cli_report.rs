@@ -130,7 +130,8 @@ fn flagged_pictures_are_capped_per_source_and_rule() {
         }
     }
     assert!(paged > 0 && unpaged > 0, "the demo has flagged episodes on both sides of the cap");
-    assert!(html.contains(&format!("{unpaged} more flagged episodes have no pictures")));
+    let what = if unpaged == 1 { "episode has" } else { "episodes have" };
+    assert!(html.contains(&format!("{unpaged} more flagged {what} no pictures")), "the page counts them");
 }
 
 #[test]

@@ -355,8 +355,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let doctor = doctor_section(&mut off, &session, &mut frames, &mut files)?;
     let unpaged = (0..rows.len()).filter(|&i| !paged[i] && rows[i].verdict != "keep").count();
     if unpaged > 0 && args.episodes.is_none() {
+        let what = if unpaged == 1 { "episode has" } else { "episodes have" };
         sections = format!(
-            "<p>{unpaged} more flagged episodes have no pictures (at most {} per source and rule: \
+            "<p>{unpaged} more flagged {what} no pictures (at most {} per source and rule: \
              <code>--pages-per-rule</code>); the table above and the manifest list them all.</p>{sections}",
             args.pages_per_rule
         );
