@@ -332,7 +332,6 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         // few kept ones per source so reviewers see good data. Rendering is the report's
         // cost, so it is bounded however many episodes are flagged.
         if session.review_of(e.row).is_none() && args.episodes.is_none() {
-            let fired = session.fired(&e);
             if session.verdict(&e) == Verdict::Keep {
                 let n = kept_samples.entry(e.source).or_default();
                 if *n >= args.kept_samples {
@@ -340,6 +339,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
                 }
                 *n += 1;
             } else {
+                let fired = session.fired(&e);
                 let given = |r: &Rule| pages.get(&(e.source, *r)).copied().unwrap_or(0);
                 if !fired.iter().any(|r| given(r) < args.pages_per_rule) {
                     continue;

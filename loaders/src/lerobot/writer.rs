@@ -95,15 +95,6 @@ pub struct DatasetSpec {
 }
 
 impl DatasetSpec {
-    /// Task strings in first-seen order; their position is the task_index.
-    fn tasks(&self) -> Narrations {
-        let mut tasks = Narrations::default();
-        for e in &self.episodes {
-            tasks.id(&e.task);
-        }
-        tasks
-    }
-
     fn data_schema(&self) -> Arc<Schema> {
         let mut fields: Vec<Field> = Vec::new();
         for f in &self.features {
@@ -122,7 +113,8 @@ impl DatasetSpec {
 
     /// Every file of the dataset as `(relative path, bytes)`.
     pub fn write(&self) -> Result<Vec<(String, Vec<u8>)>, String> {
-        let mut tasks = self.tasks();
+        // Task strings in first-seen order; their position is the task_index.
+        let mut tasks = Narrations::default();
         let schema = self.data_schema();
         let mut batches = Vec::new();
         let mut entries = Vec::new();
@@ -132,6 +124,12 @@ impl DatasetSpec {
             let mut stats = BTreeMap::new();
             let mut videos = BTreeMap::new();
             for f in &self.features {
+                // A camera's statistics are the caller's (of the frames LeRobot samples).
+                if let (FeatureKind::Image { .. } | FeatureKind::Video { .. }, Some(s)) =
+                    (f.kind, e.camera_stats.get(&f.name))
+                {
+                    stats.insert(f.name.clone(), s.clone());
+                }
                 cols.push(match f.kind {
                     FeatureKind::Float32(w) => {
                         let v = e
@@ -155,15 +153,9 @@ impl DatasetSpec {
                             .images
                             .get(&f.name)
                             .ok_or_else(|| format!("episode {ep}: no frames for `{}`", f.name))?;
-                        if let Some(s) = e.camera_stats.get(&f.name) {
-                            stats.insert(f.name.clone(), s.clone());
-                        }
                         image_struct(frames, &f.name, ep)?
                     }
                     FeatureKind::Video { .. } => {
-                        if let Some(s) = e.camera_stats.get(&f.name) {
-                            stats.insert(f.name.clone(), s.clone());
-                        }
                         let at = |frame: usize| frame as f64 / self.fps;
                         let (from_timestamp, to_timestamp) = (at(start), at(start + e.length));
                         let window =
