@@ -6,113 +6,270 @@ pub fn point_order(a: &[f64; 2], b: &[f64; 2]) -> std::cmp::Ordering {
     a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]))
 }
 
-/// Convex hull (Andrew's monotone chain), counter-clockwise, without collinear points.
-/// Non-finite points are ignored.
+/// Convex hull (Andrew's monotone chain), counter-clockwise from the first point in
+/// [`point_order`], without collinear points. Non-finite points are ignored.
 pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut p: Vec<[f64; 2]> =
         points.iter().copied().filter(|q| q[0].is_finite() && q[1].is_finite()).collect();
     p.sort_by(point_order);
-    hull_of_sorted(p)
+    let (mut lower, mut upper) = (Vec::new(), Vec::new());
+    chain(p.iter().map(|q| (*q, ())), &mut lower);
+    chain(p.iter().rev().map(|q| (*q, ())), &mut upper);
+    counter_clockwise(&lower, &upper).map(|q| q.0).collect()
 }
 
-/// [`convex_hull`] of finite points already sorted by [`point_order`].
-pub fn hull_of_sorted(p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    tagged_hull_of_sorted(p.into_iter().map(|q| (q, ())).collect()).into_iter().map(|(q, ())| q).collect()
+/// A hull's vertices counter-clockwise from its two chains (the upper one from the last
+/// point back to the first).
+fn counter_clockwise<'a, P>(lower: &'a [P], upper: &'a [P]) -> impl Iterator<Item = &'a P> {
+    let (lower, upper) = if lower.len() < 2 {
+        (lower, &[][..])
+    } else {
+        (&lower[..lower.len() - 1], &upper[..upper.len() - 1])
+    };
+    lower.iter().chain(upper)
 }
 
-/// [`hull_of_sorted`] of points tagged with where each came from: each vertex keeps its
-/// tag (the first one's, among equal points).
-pub fn tagged_hull_of_sorted<T: Copy>(mut p: Vec<([f64; 2], T)>) -> Vec<([f64; 2], T)> {
-    p.dedup_by(|q, kept| q.0 == kept.0);
-    if p.len() < 3 {
-        return p;
+/// A point the monotone chain can take.
+trait Point: Copy + PartialEq {
+    fn xy(self) -> [f64; 2];
+}
+
+impl Point for [f64; 2] {
+    fn xy(self) -> [f64; 2] {
+        self
     }
-    let mut hull = Vec::with_capacity(2 * p.len());
-    chain(p.iter().copied(), &mut hull);
-    chain(p.iter().rev().copied(), &mut hull);
-    hull
 }
 
-/// One half of the monotone chain, appended to `hull`.
-fn chain<T: Copy>(points: impl Iterator<Item = ([f64; 2], T)>, hull: &mut Vec<([f64; 2], T)>) {
-    let cross =
-        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    let start = hull.len();
-    for q in points {
-        while hull.len() >= start + 2 && cross(hull[hull.len() - 2].0, hull[hull.len() - 1].0, q.0) <= 0.0 {
-            hull.pop();
-        }
-        hull.push(q);
+impl Point for [f32; 2] {
+    fn xy(self) -> [f64; 2] {
+        self.map(f64::from)
     }
-    hull.pop();
 }
 
-/// The hull of the points of a set's members (tagged `u32`), kept up to date as members
-/// join and leave. A member leaving that holds no vertex leaves the hull as it was (every
-/// vertex is still some kept member's point); joining members' points are merged with the
-/// hull's vertices (the hull of a hull's vertices and more points is the hull of all). Only
-/// a vertex holder leaving makes it recompute from every kept member. The result is the
-/// hull a fresh computation gives wherever the orientation test is exact.
+/// Rows per block of [`LiveCoverage`]: a block's kept rows are the bits of a `u64`.
+const BLOCK_ROWS: usize = 64;
+
+/// A hull as its two monotone chains, each in [`point_order`]: the lower one and the upper
+/// one, both from the first point to the last. A point on a chain of a union lies on that
+/// chain of the part it comes from, so the chains of a union are the chains of its parts'
+/// chains merged: no sort, and nothing but the parts' vertices is read.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub(crate) struct LiveHull {
-    hull: Vec<([f64; 2], u32)>,
-    /// Members joined since the last refresh.
-    joined: Vec<u32>,
-    /// A vertex holder left: recompute from every kept member.
-    stale: bool,
+struct Chains {
+    lower: Vec<[f32; 2]>,
+    upper: Vec<[f32; 2]>,
 }
 
-impl LiveHull {
-    pub(crate) fn join(&mut self, member: u32) {
-        self.joined.push(member);
+/// One chain side of every block: the points on that chain of each row's own hull (the
+/// only points that can be on that chain of any set of its rows), in [`point_order`],
+/// block after block, with each point's row within its block; block `b`'s are at
+/// `starts[b]..starts[b + 1]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Side {
+    xy: Vec<[f32; 2]>,
+    row: Vec<u8>,
+    starts: Vec<u32>,
+}
+
+impl Side {
+    /// Sort block `block` (already appended) and close it.
+    fn close(&mut self, block: &mut [([f32; 2], u8)]) {
+        block.sort_unstable_by(|a, b| order(&a.0, &b.0).then(a.1.cmp(&b.1)));
+        self.xy.extend(block.iter().map(|p| p.0));
+        self.row.extend(block.iter().map(|p| p.1));
+        self.starts.push(self.xy.len() as u32);
     }
 
-    pub(crate) fn leave(&mut self, member: u32) {
-        if let Some(i) = self.joined.iter().position(|m| *m == member) {
-            self.joined.swap_remove(i);
+    /// The chain of block `b`'s kept rows (`mask`) into `out`: its points gathered without a
+    /// branch per point into `kept` first.
+    fn chain(
+        &self,
+        b: usize,
+        mask: u64,
+        upper: bool,
+        kept: &mut Vec<([f32; 2], u8)>,
+        out: &mut Vec<([f32; 2], u8)>,
+    ) {
+        let (from, to) = (self.starts[b] as usize, self.starts[b + 1] as usize);
+        kept.clear();
+        kept.resize(to - from, ([0.0; 2], 0));
+        let mut n = 0;
+        for (xy, row) in self.xy[from..to].iter().zip(&self.row[from..to]) {
+            kept[n] = (*xy, *row);
+            n += (mask >> row & 1) as usize;
+        }
+        kept.truncate(n);
+        if upper { chain(kept.iter().rev().copied(), out) } else { chain(kept.iter().copied(), out) }
+    }
+}
+
+/// The coverage hull of the kept rows of a set, kept up to date as rows are kept and
+/// dropped. Rows are grouped in blocks of [`BLOCK_ROWS`]; a block's points are sorted once,
+/// so its hull is one filtered pass; the blocks are the leaves of a binary tree whose
+/// nodes hold the hull of their leaves, so a change re-merges only the nodes above the
+/// blocks it touched, up to the first that stays the same. A row leaving that holds none
+/// of its block's vertices changes nothing. The result is the hull a fresh computation
+/// gives wherever the orientation test is exact.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct LiveCoverage {
+    lower: Side,
+    upper: Side,
+    /// Per block: its kept rows, and the kept rows holding a vertex of its hull.
+    kept: Vec<u64>,
+    holders: Vec<u64>,
+    /// Blocks whose hull may have changed since the last refresh.
+    dirty: Vec<u32>,
+    /// The tree, heap order (node 1 the root, node `width + b` block `b`'s hull).
+    nodes: Vec<Chains>,
+    width: usize,
+}
+
+impl LiveCoverage {
+    /// No row kept yet; `points(k)` gives row `k`'s points, for `rows` rows.
+    pub(crate) fn new<'a>(rows: usize, points: impl Fn(usize) -> &'a [[f32; 2]]) -> Self {
+        let blocks = rows.div_ceil(BLOCK_ROWS);
+        let side = || Side { starts: vec![0], ..Default::default() };
+        let mut out = Self { lower: side(), upper: side(), ..Default::default() };
+        let (mut lower, mut upper, mut row, mut scratch) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for b in 0..blocks {
+            lower.clear();
+            upper.clear();
+            for k in b * BLOCK_ROWS..rows.min((b + 1) * BLOCK_ROWS) {
+                let tag = (k - b * BLOCK_ROWS) as u8;
+                row.clear();
+                row.extend(points(k).iter().filter(|q| q.iter().all(|v| v.is_finite())).map(|q| (*q, tag)));
+                row.sort_unstable_by(|a, b| order(&a.0, &b.0));
+                chain(row.iter().copied(), &mut scratch);
+                lower.extend_from_slice(&scratch);
+                chain(row.iter().rev().copied(), &mut scratch);
+                upper.extend_from_slice(&scratch);
+            }
+            out.lower.close(&mut lower);
+            out.upper.close(&mut upper);
+        }
+        out.kept = vec![0; blocks];
+        out.holders = vec![0; blocks];
+        out.width = blocks.next_power_of_two();
+        out.nodes = vec![Chains::default(); 2 * out.width];
+        out
+    }
+
+    /// Row `k` is kept now, or not.
+    pub(crate) fn set(&mut self, k: usize, kept: bool) {
+        let (b, bit) = (k / BLOCK_ROWS, 1u64 << (k % BLOCK_ROWS));
+        let Some(mask) = self.kept.get_mut(b) else { return };
+        if kept {
+            *mask |= bit;
+            self.dirty.push(b as u32);
         } else {
-            self.stale |= self.holds(member);
+            *mask &= !bit;
+            if self.holders[b] & bit != 0 {
+                self.dirty.push(b as u32);
+            }
         }
     }
 
-    /// A kept member's points changed: as leaving and joining again.
-    pub(crate) fn replace(&mut self, member: u32) {
-        self.stale |= self.holds(member);
-        self.joined.push(member);
-    }
-
-    fn holds(&self, member: u32) -> bool {
-        self.hull.iter().any(|v| v.1 == member)
-    }
-
-    /// Bring the hull up to date: `all()` gives every kept member's finite points sorted by
-    /// [`point_order`], `points(m)` one member's. Returns whether it was out of date.
-    pub(crate) fn refresh<P: IntoIterator<Item = [f64; 2]>>(
-        &mut self,
-        all: impl FnOnce() -> Vec<([f64; 2], u32)>,
-        points: impl Fn(u32) -> P,
-    ) -> bool {
-        if self.stale {
-            self.hull = tagged_hull_of_sorted(all());
-        } else if !self.joined.is_empty() {
-            let mut merged = std::mem::take(&mut self.hull);
-            for &m in &self.joined {
-                merged.extend(
-                    points(m).into_iter().filter(|q| q[0].is_finite() && q[1].is_finite()).map(|q| (q, m)),
-                );
-            }
-            merged.sort_by(|a, b| point_order(&a.0, &b.0));
-            self.hull = tagged_hull_of_sorted(merged);
-        } else {
+    /// Bring the hull up to the rows kept now; whether it was out of date.
+    pub(crate) fn refresh(&mut self) -> bool {
+        if self.dirty.is_empty() {
             return false;
         }
-        self.stale = false;
-        self.joined.clear();
+        let mut dirty = std::mem::take(&mut self.dirty);
+        dirty.sort_unstable();
+        dirty.dedup();
+        let (mut kept, mut scratch) = (Vec::new(), Vec::new());
+        let mut changed: Vec<usize> = Vec::with_capacity(dirty.len());
+        for &b in &dirty {
+            let b = b as usize;
+            let mask = self.kept[b];
+            self.lower.chain(b, mask, false, &mut kept, &mut scratch);
+            let mut holders = scratch.iter().fold(0u64, |m, p| m | 1 << p.1);
+            let lower: Vec<[f32; 2]> = scratch.iter().map(|p| p.0).collect();
+            self.upper.chain(b, mask, true, &mut kept, &mut scratch);
+            holders |= scratch.iter().fold(0u64, |m, p| m | 1 << p.1);
+            let upper: Vec<[f32; 2]> = scratch.iter().rev().map(|p| p.0).collect();
+            self.holders[b] = holders;
+            let node = &mut self.nodes[self.width + b];
+            if node.lower != lower || node.upper != upper {
+                *node = Chains { lower, upper };
+                changed.push(self.width + b);
+            }
+        }
+        self.dirty = dirty;
+        self.dirty.clear();
+        let (mut merged, mut lower, mut upper) = (Vec::new(), Vec::new(), Vec::new());
+        while changed.first().is_some_and(|n| *n > 1) {
+            let mut parents: Vec<usize> = changed.iter().map(|n| n / 2).collect();
+            parents.dedup();
+            changed.clear();
+            for n in parents {
+                let (left, right) = (&self.nodes[2 * n], &self.nodes[2 * n + 1]);
+                merge(&left.lower, &right.lower, &mut merged);
+                chain(merged.iter().map(|p| (*p, ())), &mut lower);
+                merge(&left.upper, &right.upper, &mut merged);
+                chain(merged.iter().rev().map(|p| (*p, ())), &mut upper);
+                upper.reverse();
+                let node = &mut self.nodes[n];
+                let same = |old: &[[f32; 2]], new: &[([f32; 2], ())]| old.iter().eq(new.iter().map(|p| &p.0));
+                if !same(&node.lower, &lower) || !same(&node.upper, &upper) {
+                    node.lower.clear();
+                    node.lower.extend(lower.iter().map(|p| p.0));
+                    node.upper.clear();
+                    node.upper.extend(upper.iter().map(|p| p.0));
+                    changed.push(n);
+                }
+            }
+        }
         true
     }
 
-    pub(crate) fn vertices(&self) -> impl Iterator<Item = [f64; 2]> + '_ {
-        self.hull.iter().map(|v| v.0)
+    /// The hull of the kept rows' points, counter-clockwise from the first in
+    /// [`point_order`] (as [`convex_hull`] gives it).
+    pub(crate) fn vertices(&self) -> Vec<[f64; 2]> {
+        let Some(root) = self.nodes.get(1) else { return Vec::new() };
+        let upper: Vec<[f32; 2]> = root.upper.iter().rev().copied().collect();
+        counter_clockwise(&root.lower, &upper).map(|p| p.xy()).collect()
+    }
+}
+
+/// [`point_order`] of f32 points (the same order: widening keeps it).
+fn order(a: &[f32; 2], b: &[f32; 2]) -> std::cmp::Ordering {
+    a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]))
+}
+
+/// Two runs in [`point_order`] merged into `out`.
+fn merge(a: &[[f32; 2]], b: &[[f32; 2]], out: &mut Vec<[f32; 2]>) {
+    out.clear();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if order(&b[j], &a[i]).is_lt() {
+            out.push(b[j]);
+            j += 1;
+        } else {
+            out.push(a[i]);
+            i += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+}
+
+/// One monotone chain (the lower one for points in [`point_order`], the upper one for them
+/// reversed) into `out`, both ends included; equal points count once (the first's tag).
+fn chain<P: Point, T: Copy>(points: impl Iterator<Item = (P, T)>, out: &mut Vec<(P, T)>) {
+    out.clear();
+    for q in points {
+        if out.last().is_some_and(|p| p.0 == q.0) {
+            continue;
+        }
+        let b = q.0.xy();
+        while let [.., o, a] = out.as_slice() {
+            let (o, a) = (o.0.xy(), a.0.xy());
+            if (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]) > 0.0 {
+                break;
+            }
+            out.pop();
+        }
+        out.push(q);
     }
 }
 
@@ -165,4 +322,107 @@ pub fn bounded_hull(points: &[[f64; 2]], cap: usize) -> Vec<[f64; 2]> {
         hull.remove(smallest);
     }
     hull
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Twice the signed area of (o, a, b): exact for the small integers used here.
+    fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    }
+
+    /// Checked from the definition, not from another hull algorithm: the vertices are
+    /// distinct input points, start at the first in point order, turn strictly left, and
+    /// leave every point on their left or on their edges; a set on one line gives its ends.
+    fn assert_is_hull(points: &[[f64; 2]], hull: &[[f64; 2]]) {
+        let mut sorted = points.to_vec();
+        sorted.sort_by(point_order);
+        sorted.dedup();
+        let (first, last) = (sorted[0], sorted[sorted.len() - 1]);
+        let collinear = sorted.iter().all(|p| cross(first, last, *p) == 0.0);
+        if collinear {
+            let want = if first == last { vec![first] } else { vec![first, last] };
+            assert_eq!(hull, want, "collinear {sorted:?}");
+            return;
+        }
+        assert_eq!(hull[0], first);
+        let n = hull.len();
+        for i in 0..n {
+            let (a, b, c) = (hull[i], hull[(i + 1) % n], hull[(i + 2) % n]);
+            assert!(sorted.contains(&a), "{a:?} is not an input point");
+            assert!(cross(a, b, c) > 0.0, "no strict left turn at {b:?}");
+            for p in &sorted {
+                assert!(cross(a, b, *p) >= 0.0, "{p:?} is right of the edge {a:?} → {b:?}");
+            }
+        }
+    }
+
+    fn grid_points(n: usize, side: f64, rng: &mut impl FnMut() -> f64) -> Vec<[f64; 2]> {
+        (0..n).map(|_| [(rng() * side).floor(), (rng() * side).floor()]).collect()
+    }
+
+    #[test]
+    fn the_hull_meets_its_definition() {
+        let mut rng = rng(5);
+        for round in 0..400 {
+            let side = [2.0, 5.0, 1e6][round % 3];
+            let n = 1 + round % 40;
+            let mut points = grid_points(n, side, &mut rng);
+            if round % 7 == 0 {
+                points.push([f64::NAN, 1.0]);
+                points.push([f64::INFINITY, 0.0]);
+            }
+            let finite: Vec<[f64; 2]> =
+                points.iter().copied().filter(|p| p.iter().all(|v| v.is_finite())).collect();
+            assert_is_hull(&finite, &convex_hull(&points));
+        }
+    }
+
+    #[test]
+    fn the_live_hull_follows_any_edits() {
+        let mut rng = rng(9);
+        for round in 0..12 {
+            let rows = [1, 63, 64, 65, 300, 1000][round % 6];
+            let side = if round < 6 { 4.0 } else { 1e5 };
+            let points: Vec<Vec<[f32; 2]>> = (0..rows)
+                .map(|k| {
+                    let mut row: Vec<[f32; 2]> =
+                        grid_points(k % 6, side, &mut rng).iter().map(|p| p.map(|v| v as f32)).collect();
+                    if k % 11 == 5 {
+                        row.push([f32::NAN, 0.0]);
+                    }
+                    row
+                })
+                .collect();
+            let mut live = LiveCoverage::new(rows, |k| &points[k]);
+            let mut kept = vec![false; rows];
+            for step in 0..30 {
+                let share = rng() * rng();
+                for (k, on) in kept.iter_mut().enumerate() {
+                    if rng() < share {
+                        *on = !*on;
+                        live.set(k, *on);
+                    }
+                }
+                if step % 3 == 2 {
+                    continue; // several edits between two refreshes
+                }
+                live.refresh();
+                let all: Vec<[f64; 2]> = (0..rows)
+                    .filter(|&k| kept[k])
+                    .flat_map(|k| points[k].iter().map(|p| p.map(f64::from)))
+                    .collect();
+                assert_eq!(live.vertices(), convex_hull(&all), "round {round}, step {step}");
+            }
+        }
+    }
 }

@@ -13,7 +13,7 @@ use crate::action::{ARM_DIM, ChannelGroup};
 use crate::chunking::{
     BatchKey, ChunkingParams, horizon_bucket, horizon_steps, padding_overhead_naive_vs_grouped,
 };
-use crate::coverage::{LiveHull, convex_hull, point_order, polygon_area};
+use crate::coverage::{LiveCoverage, convex_hull, polygon_area};
 use crate::qc::episode::SourceReliability;
 use crate::qc::{SourceCounts, StatsTable};
 use crate::reliability::sketch::{self, CellSum, HistogramSum, KeySlots};
@@ -25,8 +25,6 @@ pub const LAMBDA_HAUX: f64 = 0.1;
 const PADDING_SAMPLES: usize = 50_000;
 /// Coverage points per source and arm for plots.
 pub const MAX_PLOT_POINTS: usize = 4000;
-/// Rows per coverage block: a verdict change recomputes the hull of its block only.
-const HULL_BLOCK: usize = 64;
 
 /// What the summaries need to know of a source besides its statistics rows.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,16 +100,6 @@ pub struct MixtureSummary {
     pub coverage_ratio: [Option<f64>; 2],
 }
 
-/// One block of rows' coverage: every row's hull vertices (their places in the table's
-/// `points`, 8 bytes each instead of the 24 of the points themselves) tagged with the row,
-/// sorted once so a recomputation is a filter and one monotone-chain pass, and the kept
-/// rows' hull.
-#[derive(Debug, Clone, Default, PartialEq)]
-struct HullBlock {
-    points: Vec<(u32, u32)>,
-    hull: LiveHull,
-}
-
 /// One hand's merged sketches.
 #[derive(Debug, Clone, Default, PartialEq)]
 struct HandSums {
@@ -131,9 +119,8 @@ struct SourceState {
     horizon_steps: usize,
     /// Task cluster → chunk starts per phase bucket, of kept rows.
     chunk_starts: BTreeMap<u32, Vec<u64>>,
-    /// Per arm: blocks of rows, and the hull of their hulls (members: block indices).
-    blocks: [Vec<HullBlock>; 2],
-    hull: [LiveHull; 2],
+    /// Per arm: the hull of the kept rows' hulls.
+    cover: [LiveCoverage; 2],
     /// Per arm: sample points of kept rows.
     samples_kept: [usize; 2],
 }
@@ -150,8 +137,8 @@ pub struct SummaryState {
     /// bin sum has at most `HistogramSum`'s few thousand keys, so two bytes hold it).
     bin_index: Vec<u16>,
     cell_index: Vec<u32>,
-    /// Per row: its block within its source.
-    block_of: Vec<u32>,
+    /// Per row: its place among its source's rows.
+    place: Vec<u32>,
     sources: Vec<SourceState>,
 }
 
@@ -176,7 +163,7 @@ impl SummaryState {
         }
         let mut bin_index = vec![0u16; table.sketch_bins.len()];
         let mut cell_index = vec![0u32; table.sketch_cells.len()];
-        let mut block_of = vec![0u32; table.len()];
+        let mut place = vec![0u32; table.len()];
         let mut slots = KeySlots::default();
         for st in &mut states {
             for h in 0..2 {
@@ -210,26 +197,13 @@ impl SummaryState {
                     ),
                 };
                 st.hands[h] = hand;
-                st.blocks[h] = st
-                    .rows
-                    .chunks(HULL_BLOCK)
-                    .map(|rows| {
-                        let at = |p: &(u32, u32)| table.points[p.0 as usize].map(f64::from);
-                        let mut points: Vec<(u32, u32)> = rows
-                            .iter()
-                            .flat_map(|&r| table.hull[r as usize][h].range().map(move |p| (p as u32, r)))
-                            .collect();
-                        points.retain(|p| at(p).iter().all(|v| v.is_finite()));
-                        points.sort_by(|a, b| point_order(&at(a), &at(b)));
-                        HullBlock { points, hull: LiveHull::default() }
-                    })
-                    .collect();
+                st.cover[h] = LiveCoverage::new(st.rows.len(), |k| table.hull(st.rows[k] as usize, h));
             }
             for (k, &r) in st.rows.iter().enumerate() {
-                block_of[r as usize] = (k / HULL_BLOCK) as u32;
+                place[r as usize] = k as u32;
             }
         }
-        Self { chunking, kept: vec![false; table.len()], bin_index, cell_index, block_of, sources: states }
+        Self { chunking, kept: vec![false; table.len()], bin_index, cell_index, place, sources: states }
     }
 
     /// Bring the sums to the rows kept now (`kept[row]`), touching only rows whose kept
@@ -262,9 +236,7 @@ impl SummaryState {
                 (self.cell_index[c], cell.steps, cell.valid)
             });
             hand.cells.apply(row.scales[2], cells, add);
-            if let Some(b) = st.blocks[h].get_mut(self.block_of[i] as usize) {
-                if add { b.hull.join(i as u32) } else { b.hull.leave(i as u32) }
-            }
+            st.cover[h].set(self.place[i] as usize, add);
             let samples = table.sample(i, h).len();
             let kept = &mut st.samples_kept[h];
             *kept = if add { *kept + samples } else { kept.saturating_sub(samples) };
@@ -292,7 +264,7 @@ impl SummaryState {
         params: &ReliabilityParams,
         batch_size: usize,
     ) -> MixtureSummary {
-        self.refresh_hulls(table);
+        self.refresh_hulls();
         let fps = |s: usize| table.source_fps_hz.get(s).copied().unwrap_or(1.0);
         let taus: Vec<([StepThresholds; 2], f64)> = self
             .sources
@@ -345,7 +317,7 @@ impl SummaryState {
             });
             masses.push(mass);
             let coverage = [0, 1].map(|h| {
-                let hull: Vec<[f64; 2]> = st.hull[h].vertices().collect();
+                let hull = st.cover[h].vertices();
                 let area_m2 = polygon_area(&hull);
                 ArmCoverage { hull, area_m2, points: self.plot_points(table, st, h) }
             });
@@ -429,32 +401,19 @@ impl SummaryState {
         points
     }
 
-    /// Bring each block's hull and each source's hull of block hulls up to the kept rows.
-    fn refresh_hulls(&mut self, table: &StatsTable) {
-        let kept = &self.kept;
-        for st in &mut self.sources {
-            for h in 0..2 {
-                let (blocks, source_hull) = (&mut st.blocks[h], &mut st.hull[h]);
-                for (b, HullBlock { points, hull }) in blocks.iter_mut().enumerate() {
-                    let all = || {
-                        let kept = points.iter().filter(|(_, r)| kept[*r as usize]);
-                        kept.map(|(p, r)| (table.points[*p as usize].map(f64::from), *r)).collect()
-                    };
-                    let row_points = |r: u32| table.hull(r as usize, h).iter().map(|p| p.map(f64::from));
-                    if hull.refresh(all, row_points) {
-                        source_hull.replace(b as u32);
-                    }
-                }
-                let blocks = &st.blocks[h];
-                let all = || {
-                    let mut all: Vec<([f64; 2], u32)> = (0..blocks.len())
-                        .flat_map(|b| blocks[b].hull.vertices().map(move |v| (v, b as u32)))
-                        .collect();
-                    all.sort_by(|a, b| point_order(&a.0, &b.0));
-                    all
-                };
-                source_hull.refresh(all, |b| blocks[b as usize].hull.vertices().collect::<Vec<_>>());
+    /// Bring each source's hulls up to the kept rows: each source and arm on a thread of
+    /// its own where there are threads (they share nothing).
+    fn refresh_hulls(&mut self) {
+        let covers = self.sources.iter_mut().flat_map(|st| st.cover.iter_mut());
+        #[cfg(not(target_arch = "wasm32"))]
+        std::thread::scope(|scope| {
+            for cover in covers {
+                scope.spawn(|| cover.refresh());
             }
+        });
+        #[cfg(target_arch = "wasm32")]
+        for cover in covers {
+            cover.refresh();
         }
     }
 }
