@@ -389,11 +389,12 @@ impl Session {
 
     /// The verdicts in force (rules, then reviews), their counts and the summaries.
     fn rederive_verdicts(&mut self) {
-        self.verdicts = (0..self.table.len())
-            .map(|i| {
-                self.reviews.of(i).and_then(EpisodeReview::verdict).unwrap_or(self.evaluation.rows[i].verdict)
-            })
-            .collect();
+        self.verdicts = self.evaluation.rows.iter().map(|r| r.verdict).collect();
+        for (row, verdict) in self.reviews.decided() {
+            if let Some(v) = self.verdicts.get_mut(row) {
+                *v = verdict;
+            }
+        }
         self.counts = counts_of(&self.table, &self.evaluation, &self.verdicts);
         let kept: Vec<bool> = self.verdicts.iter().map(|v| *v != Verdict::Reject).collect();
         if self.summaries.apply(&self.table, &kept) > 0 {

@@ -55,9 +55,12 @@ pub fn fingerprint_hex(table: &StatsTable, row: usize) -> String {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Reviews {
     lines: Vec<ReviewLine>,
-    /// (source name, episode index) → row.
-    rows: HashMap<(String, u32), usize>,
-    merged: Vec<Option<EpisodeReview>>,
+    source_names: Vec<String>,
+    /// (source, episode index) → row; built when the first line comes (most sessions have
+    /// none, and a million rows would cost a map of a million entries).
+    rows: HashMap<(u16, u32), usize>,
+    /// Row → its merged reviews, for the few rows that have any.
+    merged: BTreeMap<usize, EpisodeReview>,
     /// Lines made on other content than the episode has now.
     pub stale: Vec<ReviewLine>,
     /// Lines naming an episode the mixture does not have.
@@ -66,15 +69,18 @@ pub struct Reviews {
 
 impl Reviews {
     pub fn new(lines: Vec<ReviewLine>, table: &StatsTable, source_names: &[String]) -> Self {
-        let rows = (0..table.len())
-            .map(|i| {
-                let name = source_names.get(usize::from(table.source[i])).cloned().unwrap_or_default();
-                ((name, table.episode_index[i]), i)
-            })
-            .collect();
-        let mut r = Self { lines, rows, merged: vec![None; table.len()], ..Default::default() };
+        let mut r = Self { lines, source_names: source_names.to_vec(), ..Default::default() };
         r.remerge(table, None);
         r
+    }
+
+    /// The row a line is for, if the mixture has its episode.
+    fn row_of(&mut self, line: &ReviewLine, table: &StatsTable) -> Option<usize> {
+        if self.rows.is_empty() {
+            self.rows = (0..table.len()).map(|i| ((table.source[i], table.episode_index[i]), i)).collect();
+        }
+        let source = self.source_names.iter().position(|n| *n == line.source)?;
+        self.rows.get(&(u16::try_from(source).ok()?, line.episode_index)).copied()
     }
 
     /// Merge again: every row, or the one row a new line is for.
@@ -84,8 +90,11 @@ impl Reviews {
             self.stale.clear();
             self.unknown.clear();
         }
-        for (order, line) in self.lines.iter().enumerate() {
-            let Some(&row) = self.rows.get(&(line.source.clone(), line.episode_index)) else {
+        let lines = std::mem::take(&mut self.lines);
+        let rows: Vec<Option<usize>> = lines.iter().map(|l| self.row_of(l, table)).collect();
+        self.lines = lines;
+        for ((order, line), row) in self.lines.iter().enumerate().zip(rows) {
+            let Some(row) = row else {
                 if only.is_none() {
                     self.unknown.push(line.clone());
                 }
@@ -103,9 +112,9 @@ impl Reviews {
             per_row.entry(row).or_default().push((order, line));
         }
         if let Some(o) = only {
-            self.merged[o] = None;
+            self.merged.remove(&o);
         } else {
-            self.merged.iter_mut().for_each(|m| *m = None);
+            self.merged.clear();
         }
         for (row, mut lines) in per_row {
             lines.sort_by(|a, b| a.1.time.cmp(&b.1.time).then(a.0.cmp(&b.0)));
@@ -122,13 +131,13 @@ impl Reviews {
             let mut ranges: Vec<Bookmark> = by.values().flat_map(|l| l.ranges.iter().cloned()).collect();
             ranges.sort_by_key(|b| (b.start, b.end));
             ranges.dedup();
-            self.merged[row] = Some(EpisodeReview { label, conflict, by, tags, ranges });
+            self.merged.insert(row, EpisodeReview { label, conflict, by, tags, ranges });
         }
     }
 
     /// Add a line (a new edit) and merge its episode again.
     pub fn push(&mut self, line: ReviewLine, table: &StatsTable) {
-        let row = self.rows.get(&(line.source.clone(), line.episode_index)).copied();
+        let row = self.row_of(&line, table);
         self.lines.push(line);
         match row {
             Some(r) => self.remerge(table, Some(r)),
@@ -137,7 +146,12 @@ impl Reviews {
     }
 
     pub fn of(&self, row: usize) -> Option<&EpisodeReview> {
-        self.merged.get(row)?.as_ref()
+        self.merged.get(&row)
+    }
+
+    /// The rows whose reviewers decided a verdict, with it.
+    pub fn decided(&self) -> impl Iterator<Item = (usize, Verdict)> + '_ {
+        self.merged.iter().filter_map(|(row, r)| Some((*row, r.verdict()?)))
     }
 
     pub fn lines(&self) -> &[ReviewLine] {
@@ -146,11 +160,11 @@ impl Reviews {
 
     /// Rows whose reviewers disagree.
     pub fn conflicts(&self) -> usize {
-        self.merged.iter().flatten().filter(|m| m.conflict).count()
+        self.merged.values().filter(|m| m.conflict).count()
     }
 
     /// Rows with a label.
     pub fn labelled(&self) -> usize {
-        self.merged.iter().flatten().filter(|m| m.label.is_some()).count()
+        self.merged.values().filter(|m| m.label.is_some()).count()
     }
 }
