@@ -209,49 +209,64 @@ impl SummaryState {
     /// Bring the sums to the rows kept now (`kept[row]`), touching only rows whose kept
     /// status changed; returns how many did.
     pub fn apply(&mut self, table: &StatsTable, kept: &[bool]) -> usize {
-        let mut changed = 0;
+        let mut changed: Vec<Vec<(usize, bool)>> = vec![Vec::new(); self.sources.len()];
         for i in 0..table.len() {
             let kept = kept.get(i).copied().unwrap_or(false);
             if kept != self.kept[i] {
                 self.kept[i] = kept;
-                self.toggle(table, i, kept);
-                changed += 1;
+                if let Some(rows) = changed.get_mut(usize::from(table.source[i])) {
+                    rows.push((i, kept));
+                }
             }
         }
-        changed
-    }
-
-    fn toggle(&mut self, table: &StatsTable, i: usize, add: bool) {
-        let st = &mut self.sources[usize::from(table.source[i])];
-        for h in 0..2 {
-            let row = table.sketch[i][h];
-            let hand = &mut st.hands[h];
-            let bins = |span: crate::qc::stats::Span| {
-                span.range().map(|b| (u32::from(self.bin_index[b]), table.sketch_bins[b].count, 0))
-            };
-            hand.jump.apply(row.scales[0], bins(row.jump), add);
-            hand.jerk.apply(row.scales[1], bins(row.jerk), add);
-            let cells = row.cells.range().map(|c| {
-                let cell = &table.sketch_cells[c];
-                (self.cell_index[c], cell.steps, cell.valid)
-            });
-            hand.cells.apply(row.scales[2], cells, add);
-            st.cover[h].set(self.place[i] as usize, add);
-            let samples = table.sample(i, h).len();
-            let kept = &mut st.samples_kept[h];
-            *kept = if add { *kept + samples } else { kept.saturating_sub(samples) };
+        let (bin_index, cell_index, place) = (&self.bin_index, &self.cell_index, &self.place);
+        let buckets = self.chunking.phase_buckets;
+        let mut jobs: Vec<Box<dyn FnOnce() + Send + '_>> = Vec::new();
+        for (st, rows) in self.sources.iter_mut().zip(&changed).filter(|(_, rows)| !rows.is_empty()) {
+            let SourceState { hands, cover, samples_kept, frames_kept, chunk_starts, horizon_steps, .. } = st;
+            let arms = hands.iter_mut().zip(cover.iter_mut()).zip(samples_kept.iter_mut()).enumerate();
+            for (h, ((hand, cover), samples_kept)) in arms {
+                jobs.push(Box::new(move || {
+                    for &(i, add) in rows {
+                        let row = table.sketch[i][h];
+                        let bins = |span: crate::qc::stats::Span| {
+                            span.range().map(|b| (u32::from(bin_index[b]), table.sketch_bins[b].count, 0))
+                        };
+                        hand.jump.apply(row.scales[0], bins(row.jump), add);
+                        hand.jerk.apply(row.scales[1], bins(row.jerk), add);
+                        let cells = row.cells.range().map(|c| {
+                            let cell = &table.sketch_cells[c];
+                            (cell_index[c], cell.steps, cell.valid)
+                        });
+                        hand.cells.apply(row.scales[2], cells, add);
+                        cover.set(place[i] as usize, add);
+                        let samples = table.sample(i, h).len();
+                        *samples_kept =
+                            if add { *samples_kept + samples } else { samples_kept.saturating_sub(samples) };
+                    }
+                }));
+            }
+            let horizon_steps = *horizon_steps;
+            jobs.push(Box::new(move || {
+                for &(i, add) in rows {
+                    let frames = u64::from(table.length[i]);
+                    *frames_kept =
+                        if add { *frames_kept + frames } else { frames_kept.saturating_sub(frames) };
+                    let counts = crate::chunking::phase_bucket_counts(
+                        horizon_steps,
+                        table.length[i] as usize,
+                        buckets,
+                    );
+                    let slot =
+                        chunk_starts.entry(table.task_cluster[i]).or_insert_with(|| vec![0; counts.len()]);
+                    for (s, c) in slot.iter_mut().zip(&counts) {
+                        *s = if add { *s + *c as u64 } else { s.saturating_sub(*c as u64) };
+                    }
+                }
+            }));
         }
-        let frames = u64::from(table.length[i]);
-        st.frames_kept = if add { st.frames_kept + frames } else { st.frames_kept.saturating_sub(frames) };
-        let counts = crate::chunking::phase_bucket_counts(
-            st.horizon_steps,
-            table.length[i] as usize,
-            self.chunking.phase_buckets,
-        );
-        let slot = st.chunk_starts.entry(table.task_cluster[i]).or_insert_with(|| vec![0; counts.len()]);
-        for (s, c) in slot.iter_mut().zip(&counts) {
-            *s = if add { *s + *c as u64 } else { s.saturating_sub(*c as u64) };
-        }
+        run_all(jobs);
+        changed.iter().map(Vec::len).sum()
     }
 
     /// The summaries under the verdicts last applied; `counts` per source are the verdict
@@ -401,21 +416,33 @@ impl SummaryState {
         points
     }
 
-    /// Bring each source's hulls up to the kept rows: each source and arm on a thread of
-    /// its own where there are threads (they share nothing).
+    /// Bring each source's hulls up to the kept rows.
     fn refresh_hulls(&mut self) {
         let covers = self.sources.iter_mut().flat_map(|st| st.cover.iter_mut());
-        #[cfg(not(target_arch = "wasm32"))]
-        std::thread::scope(|scope| {
-            for cover in covers {
-                scope.spawn(|| cover.refresh());
+        run_all(
+            covers
+                .map(|c| {
+                    Box::new(move || {
+                        c.refresh();
+                    }) as Box<dyn FnOnce() + Send>
+                })
+                .collect(),
+        );
+    }
+}
+
+/// Jobs that share nothing, each on a thread of its own where there are threads (the
+/// per-source and per-arm sums of a million rows), one after the other where not.
+fn run_all(jobs: Vec<Box<dyn FnOnce() + Send + '_>>) {
+    #[cfg(not(target_arch = "wasm32"))]
+    if jobs.len() > 1 {
+        return std::thread::scope(|scope| {
+            for job in jobs {
+                scope.spawn(job);
             }
         });
-        #[cfg(target_arch = "wasm32")]
-        for cover in covers {
-            cover.refresh();
-        }
     }
+    jobs.into_iter().for_each(|job| job());
 }
 
 fn group_index(g: ChannelGroup) -> usize {
