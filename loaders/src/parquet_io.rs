@@ -129,8 +129,11 @@ impl ChunkReader for SourceFile {
     }
 }
 
-/// Files whose parsed footer a [`FooterCache`] keeps.
-const FOOTERS_KEPT: usize = 4;
+/// Files whose parsed footer a [`FooterCache`] keeps: a scan in file order needs the file it
+/// reads and, at a boundary, the one before. A parsed footer costs about 4.6 KB per row
+/// group, so a 10,000-episode v3.0 file's is 46 MB; a file of few episodes, which could
+/// need more at a boundary, has a footer that is cheap to parse again.
+const FOOTERS_KEPT: usize = 2;
 
 /// Parquet footers parsed once per file and kept, the least recently used dropped past
 /// [`FOOTERS_KEPT`] files: a v3.0 data file holds thousands of episodes, each a row group,
@@ -140,22 +143,20 @@ const FOOTERS_KEPT: usize = 4;
 pub struct FooterCache(Arc<Mutex<Vec<(String, ArrowReaderMetadata)>>>);
 
 impl FooterCache {
+    /// The footer is parsed under the lock, so workers that reach a new file together
+    /// parse it once (the others wait for it instead of each parsing their own copy).
     fn get_or_load(&self, file: &SourceFile, path: &str) -> Result<ArrowReaderMetadata, ParquetError> {
-        let lock = || self.0.lock().unwrap_or_else(PoisonError::into_inner);
-        {
-            let mut kept = lock();
-            if let Some(i) = kept.iter().position(|(p, _)| p == path) {
-                let entry = kept.remove(i);
-                let meta = entry.1.clone();
-                kept.push(entry);
-                return Ok(meta);
-            }
+        let mut kept = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(i) = kept.iter().position(|(p, _)| p == path) {
+            let entry = kept.remove(i);
+            let meta = entry.1.clone();
+            kept.push(entry);
+            return Ok(meta);
+        }
+        if kept.len() >= FOOTERS_KEPT {
+            kept.remove(0); // before the parse, so at most FOOTERS_KEPT are held at once
         }
         let meta = load_footer(file)?;
-        let mut kept = lock();
-        if kept.len() >= FOOTERS_KEPT {
-            kept.remove(0);
-        }
         kept.push((path.to_owned(), meta.clone()));
         Ok(meta)
     }
