@@ -71,7 +71,7 @@ struct Side {
 }
 
 impl Side {
-    /// Sort block `block` (already appended) and close it.
+    /// Append the next block's points, sorted.
     fn close(&mut self, block: &mut [([f32; 2], u8)]) {
         block.sort_unstable_by(|a, b| order(&a.0, &b.0).then(a.1.cmp(&b.1)));
         self.xy.extend(block.iter().map(|p| p.0));
