@@ -197,12 +197,21 @@ impl SummaryState {
                     ),
                 };
                 st.hands[h] = hand;
-                st.cover[h] = LiveCoverage::new(st.rows.len(), |k| table.hull(st.rows[k] as usize, h));
             }
             for (k, &r) in st.rows.iter().enumerate() {
                 place[r as usize] = k as u32;
             }
         }
+        let mut jobs: Vec<Box<dyn FnOnce() + Send + '_>> = Vec::new();
+        for st in &mut states {
+            for (h, cover) in st.cover.iter_mut().enumerate() {
+                let rows = &st.rows;
+                jobs.push(Box::new(move || {
+                    *cover = LiveCoverage::new(rows.len(), |k| table.hull(rows[k] as usize, h));
+                }));
+            }
+        }
+        run_all(jobs);
         Self { chunking, kept: vec![false; table.len()], bin_index, cell_index, place, sources: states }
     }
 
