@@ -168,10 +168,10 @@ impl LiveCoverage {
         }
     }
 
-    /// Bring the hull up to the rows kept now; whether it was out of date.
-    pub(crate) fn refresh(&mut self) -> bool {
+    /// Bring the hull up to the rows kept now.
+    pub(crate) fn refresh(&mut self) {
         if self.dirty.is_empty() {
-            return false;
+            return;
         }
         let mut dirty = std::mem::take(&mut self.dirty);
         dirty.sort_unstable();
@@ -219,7 +219,6 @@ impl LiveCoverage {
                 }
             }
         }
-        true
     }
 
     /// The hull of the kept rows' points, counter-clockwise from the first in

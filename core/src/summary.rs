@@ -202,7 +202,7 @@ impl SummaryState {
                 place[r as usize] = k as u32;
             }
         }
-        let mut jobs: Vec<Box<dyn FnOnce() + Send + '_>> = Vec::new();
+        let mut jobs: Vec<Job<'_>> = Vec::new();
         for st in &mut states {
             for (h, cover) in st.cover.iter_mut().enumerate() {
                 let rows = &st.rows;
@@ -230,7 +230,7 @@ impl SummaryState {
         }
         let (bin_index, cell_index, place) = (&self.bin_index, &self.cell_index, &self.place);
         let buckets = self.chunking.phase_buckets;
-        let mut jobs: Vec<Box<dyn FnOnce() + Send + '_>> = Vec::new();
+        let mut jobs: Vec<Job<'_>> = Vec::new();
         for (st, rows) in self.sources.iter_mut().zip(&changed).filter(|(_, rows)| !rows.is_empty()) {
             let SourceState { hands, cover, samples_kept, frames_kept, chunk_starts, horizon_steps, .. } = st;
             let arms = hands.iter_mut().zip(cover.iter_mut()).zip(samples_kept.iter_mut()).enumerate();
@@ -428,21 +428,16 @@ impl SummaryState {
     /// Bring each source's hulls up to the kept rows.
     fn refresh_hulls(&mut self) {
         let covers = self.sources.iter_mut().flat_map(|st| st.cover.iter_mut());
-        run_all(
-            covers
-                .map(|c| {
-                    Box::new(move || {
-                        c.refresh();
-                    }) as Box<dyn FnOnce() + Send>
-                })
-                .collect(),
-        );
+        run_all(covers.map(|c| Box::new(move || c.refresh()) as Job<'_>).collect());
     }
 }
 
-/// Jobs that share nothing, each on a thread of its own where there are threads (the
-/// per-source and per-arm sums of a million rows), one after the other where not.
-fn run_all(jobs: Vec<Box<dyn FnOnce() + Send + '_>>) {
+/// A piece of the summaries' work that shares nothing with the others.
+type Job<'a> = Box<dyn FnOnce() + Send + 'a>;
+
+/// Jobs, each on a thread of its own where there are threads (the per-source and per-arm
+/// sums of a million rows), one after the other where not.
+fn run_all(jobs: Vec<Job<'_>>) {
     #[cfg(not(target_arch = "wasm32"))]
     if jobs.len() > 1 {
         return std::thread::scope(|scope| {

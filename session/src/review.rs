@@ -74,11 +74,15 @@ impl Reviews {
         r
     }
 
-    /// The row a line is for, if the mixture has its episode.
-    fn row_of(&mut self, line: &ReviewLine, table: &StatsTable) -> Option<usize> {
+    /// Build the row map (called when there is a line to place).
+    fn index_rows(&mut self, table: &StatsTable) {
         if self.rows.is_empty() {
             self.rows = (0..table.len()).map(|i| ((table.source[i], table.episode_index[i]), i)).collect();
         }
+    }
+
+    /// The row a line is for, if the mixture has its episode.
+    fn row_of(&self, line: &ReviewLine) -> Option<usize> {
         let source = self.source_names.iter().position(|n| *n == line.source)?;
         self.rows.get(&(u16::try_from(source).ok()?, line.episode_index)).copied()
     }
@@ -90,11 +94,11 @@ impl Reviews {
             self.stale.clear();
             self.unknown.clear();
         }
-        let lines = std::mem::take(&mut self.lines);
-        let rows: Vec<Option<usize>> = lines.iter().map(|l| self.row_of(l, table)).collect();
-        self.lines = lines;
-        for ((order, line), row) in self.lines.iter().enumerate().zip(rows) {
-            let Some(row) = row else {
+        if !self.lines.is_empty() {
+            self.index_rows(table);
+        }
+        for (order, line) in self.lines.iter().enumerate() {
+            let Some(row) = self.row_of(line) else {
                 if only.is_none() {
                     self.unknown.push(line.clone());
                 }
@@ -137,7 +141,8 @@ impl Reviews {
 
     /// Add a line (a new edit) and merge its episode again.
     pub fn push(&mut self, line: ReviewLine, table: &StatsTable) {
-        let row = self.row_of(&line, table);
+        self.index_rows(table);
+        let row = self.row_of(&line);
         self.lines.push(line);
         match row {
             Some(r) => self.remerge(table, Some(r)),
