@@ -16,7 +16,7 @@ use crate::chunking::{
 use crate::coverage::{LiveCoverage, convex_hull, polygon_area};
 use crate::qc::episode::SourceReliability;
 use crate::qc::{SourceCounts, StatsTable};
-use crate::reliability::sketch::{self, CellSum, HistogramSum, KeySlots};
+use crate::reliability::sketch::{self, CellSum, HistogramSum, KeySet};
 use crate::reliability::{ReliabilityParams, StepThresholds, dataset_ratio};
 
 /// λ_haux: weight of the human auxiliary loss relative to the robot loss.
@@ -125,18 +125,11 @@ struct SourceState {
     samples_kept: [usize; 2],
 }
 
-// Every bin sum's key index fits `SummaryState::bin_index`'s two bytes.
-const _: () = assert!(<(u8, u16) as sketch::DenseKey>::SLOTS <= 1 << 16);
-
 /// The per-source sums behind the summaries, for the verdicts last applied.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SummaryState {
     chunking: ChunkingParams,
     kept: Vec<bool>,
-    /// Per sketch bin and cell of the table: the index of its key in its source's sum (a
-    /// bin sum has at most `HistogramSum`'s few thousand keys, so two bytes hold it).
-    bin_index: Vec<u16>,
-    cell_index: Vec<u32>,
     /// Per row: its place among its source's rows.
     place: Vec<u32>,
     sources: Vec<SourceState>,
@@ -161,58 +154,39 @@ impl SummaryState {
             st.frames_all += u64::from(table.length[i]);
             st.has_steps |= table.sketch[i].iter().any(|k| k.cells.len > 0);
         }
-        let mut bin_index = vec![0u16; table.sketch_bins.len()];
-        let mut cell_index = vec![0u32; table.sketch_cells.len()];
         let mut place = vec![0u32; table.len()];
-        let mut slots = KeySlots::default();
-        for st in &mut states {
-            for h in 0..2 {
-                let rows = || st.rows.iter().map(|&r| table.sketch[r as usize][h]);
-                let bins = |span: fn(&crate::qc::stats::SketchRow) -> (crate::qc::stats::Span, u8)| {
-                    rows().flat_map(move |row| {
-                        let (sp, level) = span(&row);
-                        sp.range().map(move |b| (b, (level, table.sketch_bins[b].code)))
-                    })
-                };
-                let hand = HandSums {
-                    jump: HistogramSum::indexed(
-                        bins(|r| (r.jump, r.scales[0].level)),
-                        &mut slots,
-                        &mut bin_index,
-                    ),
-                    jerk: HistogramSum::indexed(
-                        bins(|r| (r.jerk, r.scales[1].level)),
-                        &mut slots,
-                        &mut bin_index,
-                    ),
-                    cells: CellSum::indexed(
-                        rows().flat_map(|row| {
-                            row.cells.range().map(move |c| {
-                                let cell = &table.sketch_cells[c];
-                                (c, (row.scales[2].level, cell.jump, cell.jerk))
-                            })
-                        }),
-                        &mut slots,
-                        &mut cell_index,
-                    ),
-                };
-                st.hands[h] = hand;
-            }
+        for st in &states {
             for (k, &r) in st.rows.iter().enumerate() {
                 place[r as usize] = k as u32;
             }
         }
+        // Per source and arm, its sums' key sets and its hull blocks, each on a thread.
         let mut jobs: Vec<Job<'_>> = Vec::new();
         for st in &mut states {
-            for (h, cover) in st.cover.iter_mut().enumerate() {
-                let rows = &st.rows;
+            let SourceState { rows, hands, cover, .. } = st;
+            let rows = &*rows;
+            for (h, (hand, cover)) in hands.iter_mut().zip(cover.iter_mut()).enumerate() {
+                jobs.push(Box::new(move || {
+                    let sketches = || rows.iter().map(|&r| (r as usize, table.sketch[r as usize][h]));
+                    *hand = HandSums {
+                        jump: HistogramSum::over(KeySet::of(sketches().flat_map(|(r, row)| {
+                            table.sketch(r, h).0.iter().map(move |b| (row.scales[0].level, b.code))
+                        }))),
+                        jerk: HistogramSum::over(KeySet::of(sketches().flat_map(|(r, row)| {
+                            table.sketch(r, h).1.iter().map(move |b| (row.scales[1].level, b.code))
+                        }))),
+                        cells: CellSum::over(KeySet::of(sketches().flat_map(|(r, row)| {
+                            table.sketch(r, h).2.iter().map(move |c| (row.scales[2].level, c.jump, c.jerk))
+                        }))),
+                    };
+                }));
                 jobs.push(Box::new(move || {
                     *cover = LiveCoverage::new(rows.len(), |k| table.hull(rows[k] as usize, h));
                 }));
             }
         }
         run_all(jobs);
-        Self { chunking, kept: vec![false; table.len()], bin_index, cell_index, place, sources: states }
+        Self { chunking, kept: vec![false; table.len()], place, sources: states }
     }
 
     /// Bring the sums to the rows kept now (`kept[row]`), touching only rows whose kept
@@ -228,7 +202,7 @@ impl SummaryState {
                 }
             }
         }
-        let (bin_index, cell_index, place) = (&self.bin_index, &self.cell_index, &self.place);
+        let place = &self.place;
         let buckets = self.chunking.phase_buckets;
         let mut jobs: Vec<Job<'_>> = Vec::new();
         for (st, rows) in self.sources.iter_mut().zip(&changed).filter(|(_, rows)| !rows.is_empty()) {
@@ -238,15 +212,13 @@ impl SummaryState {
                 jobs.push(Box::new(move || {
                     for &(i, add) in rows {
                         let row = table.sketch[i][h];
-                        let bins = |span: crate::qc::stats::Span| {
-                            span.range().map(|b| (u32::from(bin_index[b]), table.sketch_bins[b].count, 0))
-                        };
-                        hand.jump.apply(row.scales[0], bins(row.jump), add);
-                        hand.jerk.apply(row.scales[1], bins(row.jerk), add);
-                        let cells = row.cells.range().map(|c| {
-                            let cell = &table.sketch_cells[c];
-                            (cell_index[c], cell.steps, cell.valid)
-                        });
+                        let (jump, jerk, cells) = table.sketch(i, h);
+                        let [jump_level, jerk_level, level] = row.scales.map(|s| s.level);
+                        let jump = jump.iter().map(|b| ((jump_level, b.code), b.count, 0));
+                        hand.jump.apply(row.scales[0], jump, add);
+                        let jerk = jerk.iter().map(|b| ((jerk_level, b.code), b.count, 0));
+                        hand.jerk.apply(row.scales[1], jerk, add);
+                        let cells = cells.iter().map(|c| ((level, c.jump, c.jerk), c.steps, c.valid));
                         hand.cells.apply(row.scales[2], cells, add);
                         cover.set(place[i] as usize, add);
                         let samples = table.sample(i, h).len();

@@ -127,7 +127,7 @@ fn smoothing_window_three() {
 #[test]
 fn merged_step_sketches_give_percentiles_within_their_bound() {
     use acego_core::reliability::sketch::{
-        HistogramSum, KeySlots, StepSketch, percentile as sketched, relative_bound,
+        HistogramSum, KeySet, StepSketch, percentile as sketched, relative_bound,
     };
     // 400 episodes of log-normal step sizes with per-episode scales, some long.
     let mut seed = 9u64;
@@ -149,18 +149,14 @@ fn merged_step_sketches_give_percentiles_within_their_bound() {
         all.extend(v.iter().flatten());
         sketches.push(StepSketch::of(&v, &v, &vec![true; n]));
     }
-    // Every bin of every sketch, numbered in order; `index` gets each bin's key index.
-    let entries =
-        || sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))).enumerate();
-    let mut index = vec![u32::MAX; entries().count()];
-    let empty = HistogramSum::indexed(entries(), &mut KeySlots::default(), &mut index);
-    assert!(index.iter().all(|i| *i != u32::MAX), "every entry gets its key's index");
-    let mut starts = vec![0];
-    sketches.iter().for_each(|s| starts.push(starts.last().unwrap() + s.jump.bins.len()));
+    // The sum over every bin's key; each episode then adds and removes its own bins.
+    let keys =
+        KeySet::of(sketches.iter().flat_map(|s| s.jump.bins.iter().map(|b| (s.jump.scale.level, b.code))));
+    let empty = HistogramSum::over(keys);
     let apply = |sum: &mut HistogramSum, k: usize, add: bool| {
         let s = &sketches[k];
-        let idx = s.jump.bins.iter().zip(&index[starts[k]..]).map(|(b, i)| (*i, b.count, 0));
-        sum.apply(s.jump.scale, idx, add);
+        let entries = s.jump.bins.iter().map(|b| ((s.jump.scale.level, b.code), b.count, 0));
+        sum.apply(s.jump.scale, entries, add);
     };
     let mut sum = empty.clone();
     for (k, s) in sketches.iter().enumerate() {

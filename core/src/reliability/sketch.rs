@@ -34,12 +34,14 @@ const FIRST: u16 = 2;
 pub const MAX_LEVEL: u8 = 9;
 
 /// Steps of one episode and hand in one bin of a Δp or Δ²p histogram (count in units of
-/// 2^shift).
+/// 2^shift). Packed to its 3 bytes: a million-episode table holds about 100M of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(C, packed)]
 pub struct Bin {
     pub code: u16,
     pub count: u8,
 }
+const _: () = assert!(size_of::<Bin>() == 3);
 
 /// Steps of one episode and hand sharing a (Δp bin, Δ²p bin) pair (counts in units of
 /// 2^shift).
@@ -206,22 +208,24 @@ impl StepSketch {
     }
 }
 
-/// Counts of many episodes merged (and un-merged) over a fixed, sorted set of keys known up
-/// front, so adding or removing an episode is array arithmetic on indices computed once.
+/// Counts of many episodes merged (and un-merged) over a fixed set of keys known up front,
+/// so adding or removing an episode is array arithmetic.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Sum<K> {
-    keys: Vec<K>,
+    keys: KeySet<K>,
     counts: Vec<(u64, u64)>,
     /// Episodes contributing at each level.
     levels: [u64; MAX_LEVEL as usize + 1],
 }
 
-/// A key with a place in a dense table of every possible key, in key order: a sum over
-/// tens of millions of entries is then built in two passes over them, not a sort. Keys
-/// outside the grid (only a damaged table has them) share the last place.
+/// A key with a place in a dense table of every possible key, in key order, so a set of
+/// keys is a bitmap over the places. Keys outside the grid (only a damaged table has them)
+/// share the last place.
 pub trait DenseKey: Ord + Copy {
     const SLOTS: usize;
     fn slot(&self) -> usize;
+    /// The key at a place.
+    fn at_slot(slot: usize) -> Self;
 }
 
 /// Codes a histogram can hold: the special ones and every fine bin.
@@ -233,6 +237,9 @@ impl DenseKey for (u8, u16) {
     fn slot(&self) -> usize {
         (usize::from(self.0) * CODES + usize::from(self.1)).min(Self::SLOTS - 1)
     }
+    fn at_slot(slot: usize) -> Self {
+        ((slot / CODES) as u8, (slot % CODES) as u16)
+    }
 }
 
 impl DenseKey for (u8, u16, u16) {
@@ -241,56 +248,98 @@ impl DenseKey for (u8, u16, u16) {
         ((usize::from(self.0) * CODES + usize::from(self.1)) * CODES + usize::from(self.2))
             .min(Self::SLOTS - 1)
     }
-}
-
-/// The scratch table [`Sum::indexed`] places keys in (empty between calls).
-#[derive(Debug, Default)]
-pub struct KeySlots(Vec<u32>);
-
-impl<K: DenseKey> Sum<K> {
-    /// An empty sum over the keys of `entries` (position in its arena, key), with each
-    /// entry's index in the sum written at its position in `index` (an index type that
-    /// holds `K::SLOTS` values).
-    pub fn indexed<I: TryFrom<usize>>(
-        entries: impl Iterator<Item = (usize, K)> + Clone,
-        slots: &mut KeySlots,
-        index: &mut [I],
-    ) -> Self {
-        const FREE: u32 = u32::MAX;
-        if slots.0.len() < K::SLOTS {
-            slots.0.resize(K::SLOTS, FREE);
-        }
-        let place = &mut slots.0;
-        let mut seen: Vec<(usize, K)> = Vec::new();
-        for (_, key) in entries.clone() {
-            let slot = key.slot();
-            if place[slot] == FREE {
-                place[slot] = 0;
-                seen.push((slot, key));
-            }
-        }
-        seen.sort_unstable_by_key(|s| s.0);
-        for (i, (slot, _)) in seen.iter().enumerate() {
-            place[*slot] = i as u32;
-        }
-        for (at, key) in entries {
-            if let (Some(x), Ok(i)) = (index.get_mut(at), I::try_from(place[key.slot()] as usize)) {
-                *x = i;
-            }
-        }
-        seen.iter().for_each(|(slot, _)| place[*slot] = FREE);
-        let keys: Vec<K> = seen.into_iter().map(|(_, k)| k).collect();
-        Self { counts: vec![(0, 0); keys.len()], keys, levels: Default::default() }
+    fn at_slot(slot: usize) -> Self {
+        ((slot / (CODES * CODES)) as u8, (slot / CODES % CODES) as u16, (slot % CODES) as u16)
     }
 }
 
-impl<K: Ord + Copy> Sum<K> {
-    /// Add or remove one episode's counts (`(index, count, second count)` in units of
-    /// 2^shift), binned at `scale`.
-    pub fn apply(&mut self, scale: Scale, entries: impl Iterator<Item = (u32, u8, u8)>, add: bool) {
+/// A set of dense keys: one bit per place, and per 64-bit word the number of keys before
+/// it, so a key's index among the set's keys (in key order) is a popcount. A million
+/// episodes' sketch entries are placed in one streaming pass, and the set stays small
+/// enough (at most `SLOTS / 8 · 1.5` bytes) to sit in cache while entries are looked up.
+#[derive(Clone, PartialEq)]
+pub struct KeySet<K> {
+    words: Vec<u64>,
+    before: Vec<u32>,
+    key: std::marker::PhantomData<K>,
+}
+
+impl<K> std::fmt::Debug for KeySet<K> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n: u32 = self.words.iter().map(|w| w.count_ones()).sum();
+        write!(f, "KeySet({n} keys)")
+    }
+}
+
+impl<K> Default for KeySet<K> {
+    fn default() -> Self {
+        Self { words: Vec::new(), before: Vec::new(), key: std::marker::PhantomData }
+    }
+}
+
+impl<K: DenseKey> KeySet<K> {
+    pub fn of(keys: impl Iterator<Item = K>) -> Self {
+        let mut words = vec![0u64; K::SLOTS.div_ceil(64)];
+        keys.for_each(|k| {
+            let slot = k.slot();
+            words[slot / 64] |= 1 << (slot % 64);
+        });
+        let mut n = 0;
+        let before = words
+            .iter()
+            .map(|w| {
+                let at = n;
+                n += w.count_ones();
+                at
+            })
+            .collect();
+        Self { words, before, key: std::marker::PhantomData }
+    }
+
+    pub fn len(&self) -> usize {
+        self.before.last().zip(self.words.last()).map_or(0, |(b, w)| (b + w.count_ones()) as usize)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The index of `key` among the set's keys; `None` when it is not in the set.
+    #[inline]
+    pub fn index(&self, key: K) -> Option<usize> {
+        let slot = key.slot();
+        let word = *self.words.get(slot / 64)?;
+        let bit = 1u64 << (slot % 64);
+        (word & bit != 0).then(|| (self.before[slot / 64] + (word & (bit - 1)).count_ones()) as usize)
+    }
+
+    /// The keys, in key order.
+    pub fn keys(&self) -> impl Iterator<Item = K> + '_ {
+        self.words.iter().enumerate().flat_map(|(w, &word)| {
+            let mut rest = word;
+            std::iter::from_fn(move || {
+                (rest != 0).then(|| {
+                    let bit = rest.trailing_zeros() as usize;
+                    rest &= rest - 1;
+                    K::at_slot(w * 64 + bit)
+                })
+            })
+        })
+    }
+}
+
+impl<K: DenseKey> Sum<K> {
+    /// An empty sum over the keys episodes may bring.
+    pub fn over(keys: KeySet<K>) -> Self {
+        Self { counts: vec![(0, 0); keys.len()], keys, levels: Default::default() }
+    }
+
+    /// Add or remove one episode's counts (`(key, count, second count)` in units of
+    /// 2^shift), binned at `scale`; keys outside the sum's set are skipped.
+    pub fn apply(&mut self, scale: Scale, entries: impl Iterator<Item = (K, u8, u8)>, add: bool) {
         let shift = u32::from(scale.shift.min(40));
         for (k, a, b) in entries {
-            let Some(e) = self.counts.get_mut(k as usize) else { continue };
+            let Some(e) = self.keys.index(k).and_then(|i| self.counts.get_mut(i)) else { continue };
             let (a, b) = (u64::from(a) << shift, u64::from(b) << shift);
             *e = if add { (e.0 + a, e.1 + b) } else { (e.0.saturating_sub(a), e.1.saturating_sub(b)) };
         }
@@ -304,8 +353,8 @@ impl<K: Ord + Copy> Sum<K> {
     }
 
     /// The keys with their (first, second) counts, in key order.
-    pub fn entries(&self) -> impl Iterator<Item = (&K, (u64, u64))> {
-        self.keys.iter().zip(self.counts.iter().copied()).filter(|(_, c)| c.0 > 0)
+    pub fn entries(&self) -> impl Iterator<Item = (K, (u64, u64))> + '_ {
+        self.keys.keys().zip(self.counts.iter().copied()).filter(|(_, c)| c.0 > 0)
     }
 }
 
@@ -321,7 +370,7 @@ pub fn valid_sum(cells: &CellSum, f: impl Fn(Option<f64>, Option<f64>) -> f64) -
     let mut n = 0;
     for ((level, a, b), (_, v)) in cells.entries() {
         if v > 0 {
-            sum += v as f64 * f(centre(*a, *level), centre(*b, *level));
+            sum += v as f64 * f(centre(a, level), centre(b, level));
             n += v;
         }
     }
@@ -333,7 +382,7 @@ pub fn valid_sum(cells: &CellSum, f: impl Fn(Option<f64>, Option<f64>) -> f64) -
 /// scaled by a factor (e.g. fps to turn m per step into m/s). NaN without values.
 pub fn percentile(histograms: &[(&HistogramSum, f64)], p: f64) -> f64 {
     let entries =
-        || histograms.iter().flat_map(|(h, scale)| h.entries().map(move |(k, (n, _))| (*k, n, *scale)));
+        || histograms.iter().flat_map(|(h, scale)| h.entries().map(move |(k, (n, _))| (k, n, *scale)));
     let total: u64 = entries().map(|(_, n, _)| n).sum();
     if total == 0 {
         return f64::NAN;
@@ -366,4 +415,46 @@ pub fn percentile(histograms: &[(&HistogramSum, f64)], p: f64) -> f64 {
         }
     }
     hi.exp2()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A key set agrees with the sorted, deduplicated keys: `keys()` lists them, `index`
+    /// is a key's position among them, and a key not in the set has none.
+    fn check<K: DenseKey + std::fmt::Debug>(keys: Vec<K>, absent: &[K]) {
+        let set = KeySet::of(keys.iter().copied());
+        let mut want = keys;
+        want.sort_unstable();
+        want.dedup();
+        assert_eq!(set.keys().collect::<Vec<_>>(), want);
+        assert_eq!(set.len(), want.len());
+        for (i, k) in want.iter().enumerate() {
+            assert_eq!(set.index(*k), Some(i), "{k:?}");
+            assert_eq!(K::at_slot(k.slot()), *k, "{k:?}");
+        }
+        absent.iter().for_each(|k| assert_eq!(set.index(*k), None, "{k:?}"));
+    }
+
+    #[test]
+    fn a_key_set_indexes_its_keys_in_key_order() {
+        let mut seed = 3u64;
+        let mut next = |n: usize| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as usize % n
+        };
+        for size in [0, 1, 63, 64, 65, 500, 5000] {
+            let bins: Vec<(u8, u16)> = (0..size).map(|_| (next(LEVELS) as u8, next(CODES) as u16)).collect();
+            check(
+                bins,
+                &[(MAX_LEVEL, FIRST + FINE_BINS - 1)].into_iter().filter(|_| size == 0).collect::<Vec<_>>(),
+            );
+            let cells: Vec<(u8, u16, u16)> =
+                (0..size).map(|_| (next(LEVELS) as u8, next(CODES) as u16, next(CODES) as u16)).collect();
+            check(cells, &[]);
+        }
+        // Keys in the first and last words and on word edges.
+        check(vec![(0u8, 0u16), (0, 63), (0, 64), (MAX_LEVEL, FIRST + FINE_BINS - 1)], &[(0, 1), (0, 65)]);
+    }
 }
