@@ -79,8 +79,19 @@ pub struct StoredStats {
 pub struct StoredSource {
     pub name: String,
     config: u64,
-    /// By episode index: its row.
-    rows: HashMap<u32, u32>,
+    /// (episode index, its row), by episode index.
+    rows: Vec<(u32, u32)>,
+}
+
+impl StoredSource {
+    /// Sort the rows by episode; an episode in the table twice is an error.
+    fn index(&mut self) -> Result<(), String> {
+        self.rows.sort_unstable();
+        match self.rows.windows(2).find(|w| w[0].0 == w[1].0) {
+            Some(w) => Err(format!("episode {} of source `{}` is in the table twice", w[0].0, self.name)),
+            None => Ok(()),
+        }
+    }
 }
 
 /// The rows of a stored table usable for one source of a mixture.
@@ -93,7 +104,9 @@ pub struct Reuse<'a> {
 impl Reuse<'_> {
     /// The stored row of an episode, when its files still match `stamp`.
     pub fn row(&self, episode_index: usize, stamp: &EpisodeStamp) -> Option<usize> {
-        let row = *self.source.rows.get(&u32::try_from(episode_index).ok()?)? as usize;
+        let episode = u32::try_from(episode_index).ok()?;
+        let at = self.source.rows.binary_search_by_key(&episode, |r| r.0).ok()?;
+        let row = self.source.rows[at].1 as usize;
         stamp.matches(&self.stored.stamps[row]).then_some(row)
     }
 }
@@ -106,15 +119,13 @@ impl StoredStats {
         let mut sources: Vec<StoredSource> = mixture
             .sources
             .iter()
-            .map(|s| StoredSource {
-                name: s.config.name.clone(),
-                config: source_digest(s),
-                rows: HashMap::new(),
-            })
+            .map(|s| StoredSource { name: s.config.name.clone(), config: source_digest(s), rows: Vec::new() })
             .collect();
         for i in 0..t.len() {
-            sources[usize::from(t.source[i])].rows.insert(t.episode_index[i], i as u32);
+            sources[usize::from(t.source[i])].rows.push((t.episode_index[i], i as u32));
         }
+        // A scan has each episode once.
+        sources.iter_mut().for_each(|s| s.rows.sort_unstable());
         let own_cluster = (0..t.len()).map(|i| clusters_from_column(mixture, t, i)).collect();
         Self {
             file: file.to_owned(),
@@ -399,23 +410,53 @@ fn decode_unguarded<R: ChunkReader + 'static>(
             ours.join(", ")
         )));
     }
-    let mut out = StoredStats {
+    let out = StoredStats {
         file: file.to_owned(),
         video_sync: key("acego.video_sync") == Some("true"),
         rows: StatsTable { source_fps_hz: sources.iter().map(|s| s.2).collect(), ..Default::default() },
         sources: sources
             .into_iter()
-            .map(|(name, config, _)| StoredSource { name, config, rows: HashMap::new() })
+            .map(|(name, config, _)| StoredSource { name, config, rows: Vec::new() })
             .collect(),
         stamps: Vec::new(),
         own_cluster: Vec::new(),
     };
     let reader = builder.build().map_err(|e| fail(e.to_string()))?;
-    for batch in reader {
-        let batch = batch.map_err(|e| fail(e.to_string()))?;
-        read_batch(&batch, &mut out).map_err(fail)?;
-    }
+    let batches = reader.map(|b| b.map_err(|e| e.to_string()));
+    let mut out = read_batches(batches, out).map_err(fail)?;
+    out.sources.iter_mut().try_for_each(StoredSource::index).map_err(fail)?;
     Ok(out)
+}
+
+/// The decoded batches' rows into `out`: where there are threads, the rows are read on one
+/// while the parquet reader decompresses and decodes the next batches on this one (each
+/// about half of a large table's read).
+fn read_batches(
+    batches: impl Iterator<Item = Result<RecordBatch, String>>,
+    mut out: StoredStats,
+) -> Result<StoredStats, String> {
+    #[cfg(not(target_arch = "wasm32"))]
+    return std::thread::scope(|scope| {
+        let (send, receive) = std::sync::mpsc::sync_channel::<RecordBatch>(2);
+        let rows = scope.spawn(move || {
+            receive.into_iter().try_for_each(|batch| read_batch(&batch, &mut out)).map(|()| out)
+        });
+        for batch in batches {
+            // A closed channel: the rows' thread stopped at an error, which `join` gives.
+            if send.send(batch?).is_err() {
+                break;
+            }
+        }
+        drop(send);
+        rows.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    });
+    #[cfg(target_arch = "wasm32")]
+    {
+        for batch in batches {
+            read_batch(&batch?, &mut out)?;
+        }
+        Ok(out)
+    }
 }
 
 fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> {
@@ -451,9 +492,7 @@ fn read_batch(batch: &RecordBatch, out: &mut StoredStats) -> Result<(), String> 
             .position(|s| s.name == name)
             .ok_or_else(|| at(format!("source `{name}` is not in `acego.sources`")))?;
         let row = out.rows.len() as u32;
-        if out.sources[s].rows.insert(episode.value(i), row).is_some() {
-            return Err(at(format!("episode {} of source `{name}` is in the table twice", episode.value(i))));
-        }
+        out.sources[s].rows.push((episode.value(i), row));
         stats.length = length.value(i);
         stats.is_human = is_human.value(i);
         stats.frame_index_ok = frame_index_ok.value(i);
@@ -528,20 +567,17 @@ impl Blob<'_> {
     fn u16(&mut self) -> Result<u16, String> {
         self.take().map(u16::from_le_bytes)
     }
-    fn f32(&mut self) -> Result<f32, String> {
-        self.take().map(f32::from_le_bytes)
-    }
-    /// A count, then that many items, into `out` (cleared first).
-    fn list<T>(
+    /// A count, then that many items of `N` bytes each, into `out` (cleared first).
+    fn list<T, const N: usize>(
         &mut self,
         out: &mut Vec<T>,
-        mut item: impl FnMut(&mut Self) -> Result<T, String>,
+        item: impl Fn(&[u8; N]) -> T,
     ) -> Result<(), String> {
-        let n = self.u16()?;
+        let n = usize::from(self.u16()?);
+        let bytes = self.0.get(..n * N).ok_or("`sketches` ends early")?;
+        self.0 = &self.0[n * N..];
         out.clear();
-        for _ in 0..n {
-            out.push(item(self)?);
-        }
+        out.extend(bytes.as_chunks::<N>().0.iter().map(item));
         Ok(())
     }
     fn scale(&mut self) -> Result<Scale, String> {
@@ -552,9 +588,11 @@ impl Blob<'_> {
 /// Fill `s`'s bounded structures from a blob, reusing their vectors.
 fn decode_sketches(bytes: &[u8], s: &mut EpisodeStats) -> Result<(), String> {
     let mut b = Blob(bytes);
+    let u16_at = |c: &[u8], i: usize| u16::from_le_bytes([c[i], c[i + 1]]);
+    let f32_at = |c: &[u8], i: usize| f32::from_le_bytes([c[i], c[i + 1], c[i + 2], c[i + 3]]);
     for h in &mut s.spike {
         h.steps = u32::from_le_bytes(b.take()?);
-        b.list(&mut h.top_z, Blob::f32)?;
+        b.list(&mut h.top_z, |c: &[u8; 4]| f32::from_le_bytes(*c))?;
         for a in &mut h.above {
             *a = b.u16()?;
         }
@@ -562,15 +600,18 @@ fn decode_sketches(bytes: &[u8], s: &mut EpisodeStats) -> Result<(), String> {
     for k in &mut s.steps {
         for hist in [&mut k.jump, &mut k.jerk] {
             hist.scale = b.scale()?;
-            b.list(&mut hist.bins, |b| Ok(Bin { code: b.u16()?, count: b.u8()? }))?;
+            b.list(&mut hist.bins, |c: &[u8; 3]| Bin { code: u16_at(c, 0), count: c[2] })?;
         }
         k.scale = b.scale()?;
-        b.list(&mut k.cells, |b| {
-            Ok(Cell { jump: b.u16()?, jerk: b.u16()?, steps: b.u8()?, valid: b.u8()? })
+        b.list(&mut k.cells, |c: &[u8; 6]| Cell {
+            jump: u16_at(c, 0),
+            jerk: u16_at(c, 2),
+            steps: c[4],
+            valid: c[5],
         })?;
     }
     for points in s.hull.iter_mut().chain(&mut s.sample) {
-        b.list(points, |b| Ok([b.f32()?, b.f32()?]))?;
+        b.list(points, |c: &[u8; 8]| [f32_at(c, 0), f32_at(c, 4)])?;
     }
     if b.0.is_empty() { Ok(()) } else { Err(format!("`sketches` has {} bytes too many", b.0.len())) }
 }

@@ -159,6 +159,19 @@ fn a_table_of_another_version_or_mixture_is_refused_and_a_damaged_one_is_an_erro
     let foreign = decode(bytes.clone(), &renamed);
     assert!(foreign.contains("another mixture") && foreign.contains("other0"), "{foreign}");
 
+    // A table holding an episode twice is an error naming it.
+    let mut doubled = scanned.clone();
+    let last = doubled.table.len() - 1;
+    let (source, episode) = (doubled.table.source[last], doubled.table.episode_index[last]);
+    doubled.table.push(source, episode, &doubled.table.row_stats(last));
+    doubled.stamps.push(doubled.stamps[last]);
+    let twice = decode(stats_file::encode(&m, &options, &doubled).unwrap(), &m);
+    let name = &m.sources[usize::from(source)].config.name;
+    assert!(
+        twice.contains(&format!("episode {episode} of source `{name}` is in the table twice")),
+        "{twice}"
+    );
+
     let garbage = decode(b"PAR1 not really".to_vec(), &m);
     assert!(garbage.contains("not a statistics table"), "{garbage}");
     // Every truncation of the file is an error, never a panic.
