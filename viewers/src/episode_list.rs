@@ -79,7 +79,7 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
         .copied()
         .collect();
     if f.sort != SortKey::Index || f.descending {
-        let keys: Vec<f64> = v.iter().map(|e| f.sort.value(session, e)).collect();
+        let keys = map_on_threads(&v, |e| f.sort.value(session, e), THREADED_KEYS);
         let mut order = stable_order(&keys);
         if f.descending {
             order.reverse();
@@ -87,6 +87,31 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
         v = order.into_iter().map(|i| v[i as usize]).collect();
     }
     v
+}
+
+/// Lists at least this long compute their sort keys on threads (a million spike fractions
+/// take tens of milliseconds on one).
+const THREADED_KEYS: usize = 100_000;
+
+/// `f` of every item, in order; on threads where there are threads and at least `min`
+/// items.
+fn map_on_threads<T: Sync, U: Send>(items: &[T], f: impl Fn(&T) -> U + Sync, min: usize) -> Vec<U> {
+    #[cfg(not(target_arch = "wasm32"))]
+    if items.len() >= min.max(2) {
+        let threads = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+        let f = &f;
+        return std::thread::scope(|scope| {
+            let parts: Vec<_> = items
+                .chunks(items.len().div_ceil(threads))
+                .map(|part| scope.spawn(move || part.iter().map(f).collect::<Vec<U>>()))
+                .collect();
+            parts
+                .into_iter()
+                .flat_map(|t| t.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        });
+    }
+    items.iter().map(f).collect()
 }
 
 /// Positions of `keys` in the keys' total order (NaN last), ties in position order: what a
@@ -228,7 +253,16 @@ pub fn next_flagged(
 
 #[cfg(test)]
 mod tests {
-    use super::stable_order;
+    use super::{map_on_threads, stable_order};
+
+    #[test]
+    fn a_map_on_threads_keeps_the_order() {
+        for n in [0, 1, 2, 3, 1000, 1001] {
+            let items: Vec<u64> = (0..n).map(|i| i * 7919 % 1009).collect();
+            let want: Vec<u64> = items.iter().map(|x| x * x + 1).collect();
+            assert_eq!(map_on_threads(&items, |x| x * x + 1, 0), want, "{n} items");
+        }
+    }
 
     #[test]
     fn stable_order_is_a_stable_sort_by_total_order() {
