@@ -59,25 +59,29 @@ pub fn phase_bucket_at(start_step: usize, horizon_steps: usize, episode_len: usi
 }
 
 /// How many of an episode's chunk starts t = 0..L_e fall in each phase bucket (what
-/// [`phase_bucket_at`] gives step by step, in O(B_φ)).
-pub fn phase_bucket_counts(horizon_steps: usize, episode_len: usize, buckets: usize) -> Vec<usize> {
+/// [`phase_bucket_at`] gives step by step, in O(B_φ)), bucket by bucket.
+pub fn phase_bucket_counts(
+    horizon_steps: usize,
+    episode_len: usize,
+    buckets: usize,
+) -> impl Iterator<Item = usize> {
     let buckets = buckets.max(1);
-    if episode_len == 0 {
-        return vec![0; buckets];
-    }
     let (l, h, b) = (episode_len as i128, horizon_steps as i128, buckets as i128);
-    // First step whose bucket is ≥ k: the smallest t with B(2t + H) ≥ 2kL.
-    let first = |k: i128| -> usize {
-        let t = (2 * k * l - b * h + 2 * b - 1).div_euclid(2 * b);
+    // First step whose bucket is ≥ k: the smallest t with B(2t + H) ≥ 2kL. Divided in
+    // 64 bits whenever that holds it (a 128-bit division is a slow library call).
+    let first = move |k: i128| -> usize {
+        let (num, den) = (2 * k * l - b * h + 2 * b - 1, 2 * b);
+        let t = match (i64::try_from(num), i64::try_from(den)) {
+            (Ok(n), Ok(d)) => i128::from(n.div_euclid(d)),
+            _ => num.div_euclid(den),
+        };
         t.clamp(0, l) as usize
     };
-    (0..buckets)
-        .map(|k| {
-            let start = first(k as i128);
-            let end = if k + 1 == buckets { episode_len } else { first(k as i128 + 1) };
-            end.saturating_sub(start)
-        })
-        .collect()
+    (0..buckets).map(move |k| {
+        let start = first(k as i128);
+        let end = if k + 1 == buckets { episode_len } else { first(k as i128 + 1) };
+        end.saturating_sub(start)
+    })
 }
 
 /// b_H = floor(H_d / w_H).

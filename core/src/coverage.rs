@@ -59,6 +59,27 @@ struct Chains {
     upper: Vec<[f32; 2]>,
 }
 
+impl Chains {
+    /// Whether every finite point of `points` is inside the hull or on its boundary, so
+    /// that adding them leaves the hull as it is (the orientation test of [`chain`]); a
+    /// hull of fewer than three vertices holds nothing.
+    fn holds(&self, points: &[[f32; 2]]) -> bool {
+        if self.lower.len() + self.upper.len() < 5 {
+            return false;
+        }
+        // Counter-clockwise: the lower chain left to right, the upper one right to left.
+        let edges =
+            self.lower.windows(2).map(|w| (w[0], w[1])).chain(self.upper.windows(2).map(|w| (w[1], w[0])));
+        let left_of_all = |p: [f64; 2]| {
+            edges.clone().all(|(o, a)| {
+                let (o, a) = (o.xy(), a.xy());
+                (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) >= 0.0
+            })
+        };
+        points.iter().filter(|q| q.iter().all(|v| v.is_finite())).all(|q| left_of_all(q.xy()))
+    }
+}
+
 /// One chain side of every block: the points on that chain of each row's own hull (the
 /// only points that can be on that chain of any set of its rows), in [`point_order`],
 /// block after block, with each point's row within its block; block `b`'s are at
@@ -116,8 +137,9 @@ pub(crate) struct LiveCoverage {
     /// Per block: its kept rows, and the kept rows holding a vertex of its hull.
     kept: Vec<u64>,
     holders: Vec<u64>,
-    /// Blocks whose hull may have changed since the last refresh.
+    /// Blocks whose hull may have changed since the last refresh, as a list and a bitmap.
     dirty: Vec<u32>,
+    dirty_blocks: Vec<u64>,
     /// The tree, heap order (node 1 the root, node `width + b` block `b`'s hull).
     nodes: Vec<Chains>,
     width: usize,
@@ -136,7 +158,10 @@ impl LiveCoverage {
             for k in b * BLOCK_ROWS..rows.min((b + 1) * BLOCK_ROWS) {
                 let tag = (k - b * BLOCK_ROWS) as u8;
                 row.clear();
-                row.extend(points(k).iter().filter(|q| q.iter().all(|v| v.is_finite())).map(|q| (*q, tag)));
+                // −0 becomes +0, so that point order and equality agree (`replace` looks
+                // points up by order).
+                let finite = points(k).iter().filter(|q| q.iter().all(|v| v.is_finite()));
+                row.extend(finite.map(|q| (q.map(|v| v + 0.0), tag)));
                 row.sort_unstable_by(|a, b| order(&a.0, &b.0));
                 chain(row.iter().copied(), &mut scratch);
                 lower.extend_from_slice(&scratch);
@@ -148,23 +173,28 @@ impl LiveCoverage {
         }
         out.kept = vec![0; blocks];
         out.holders = vec![0; blocks];
+        out.dirty_blocks = vec![0; blocks.div_ceil(64)];
         out.width = blocks.next_power_of_two();
         out.nodes = vec![Chains::default(); 2 * out.width];
         out
     }
 
-    /// Row `k` is kept now, or not.
-    pub(crate) fn set(&mut self, k: usize, kept: bool) {
+    /// Row `k` (whose points are `points`, as given to [`new`](Self::new)) is kept now, or
+    /// not. A row joining a block whose hull is current and already holds its points, or a
+    /// row leaving that holds none of the block's vertices, leaves the block's hull as it is.
+    pub(crate) fn set(&mut self, k: usize, kept: bool, points: &[[f32; 2]]) {
         let (b, bit) = (k / BLOCK_ROWS, 1u64 << (k % BLOCK_ROWS));
         let Some(mask) = self.kept.get_mut(b) else { return };
-        if kept {
+        let changes = if kept {
             *mask |= bit;
-            self.dirty.push(b as u32);
+            self.dirty_blocks[b / 64] >> (b % 64) & 1 == 1 || !self.nodes[self.width + b].holds(points)
         } else {
             *mask &= !bit;
-            if self.holders[b] & bit != 0 {
-                self.dirty.push(b as u32);
-            }
+            self.holders[b] & bit != 0
+        };
+        if changes {
+            self.dirty_blocks[b / 64] |= 1 << (b % 64);
+            self.dirty.push(b as u32);
         }
     }
 
@@ -177,6 +207,7 @@ impl LiveCoverage {
         dirty.sort_unstable();
         dirty.dedup();
         let (mut kept, mut scratch) = (Vec::new(), Vec::new());
+        // Nodes whose new chains may change their parent's, in node order.
         let mut changed: Vec<usize> = Vec::with_capacity(dirty.len());
         for &b in &dirty {
             let b = b as usize;
@@ -188,16 +219,13 @@ impl LiveCoverage {
             holders |= scratch.iter().fold(0u64, |m, p| m | 1 << p.1);
             let upper: Vec<[f32; 2]> = scratch.iter().rev().map(|p| p.0).collect();
             self.holders[b] = holders;
-            let node = &mut self.nodes[self.width + b];
-            if node.lower != lower || node.upper != upper {
-                *node = Chains { lower, upper };
-                changed.push(self.width + b);
-            }
+            self.replace(self.width + b, Chains { lower, upper }, &mut changed);
         }
+        self.dirty_blocks.iter_mut().for_each(|w| *w = 0);
         self.dirty = dirty;
         self.dirty.clear();
         let (mut merged, mut lower, mut upper) = (Vec::new(), Vec::new(), Vec::new());
-        while changed.first().is_some_and(|n| *n > 1) {
+        while !changed.is_empty() {
             let mut parents: Vec<usize> = changed.iter().map(|n| n / 2).collect();
             parents.dedup();
             changed.clear();
@@ -207,18 +235,38 @@ impl LiveCoverage {
                 chain(merged.iter().map(|p| (*p, ())), &mut lower);
                 merge(&left.upper, &right.upper, &mut merged);
                 chain(merged.iter().rev().map(|p| (*p, ())), &mut upper);
-                upper.reverse();
-                let node = &mut self.nodes[n];
-                let same = |old: &[[f32; 2]], new: &[([f32; 2], ())]| old.iter().eq(new.iter().map(|p| &p.0));
-                if !same(&node.lower, &lower) || !same(&node.upper, &upper) {
-                    node.lower.clear();
-                    node.lower.extend(lower.iter().map(|p| p.0));
-                    node.upper.clear();
-                    node.upper.extend(upper.iter().map(|p| p.0));
-                    changed.push(n);
-                }
+                let new = Chains {
+                    lower: lower.iter().map(|p| p.0).collect(),
+                    upper: upper.iter().rev().map(|p| p.0).collect(),
+                };
+                self.replace(n, new, &mut changed);
             }
         }
+    }
+
+    /// Node `n`'s chains are `new` now; `n` joins `changed` when its parent's may change
+    /// with them. They cannot when none of the points `n` lost is a vertex of the parent
+    /// and every point it gained is inside the parent's hull or on it: the parent keeps
+    /// every vertex, and gains no point outside. A change then climbs only as far as it shows.
+    fn replace(&mut self, n: usize, new: Chains, changed: &mut Vec<usize>) {
+        if self.nodes[n] == new {
+            return;
+        }
+        if n > 1 {
+            let (old, parent) = (&self.nodes[n], &self.nodes[n / 2]);
+            let is_vertex = |p: &[f32; 2]| {
+                [&parent.lower, &parent.upper].iter().any(|c| c.binary_search_by(|q| order(q, p)).is_ok())
+            };
+            let moves_parent = parent.lower.is_empty()
+                || [(&old.lower, &new.lower), (&old.upper, &new.upper)].iter().any(|(old, new)| {
+                    difference(old, new).any(&is_vertex)
+                        || difference(new, old).any(|p| !parent.holds(std::slice::from_ref(p)))
+                });
+            if moves_parent {
+                changed.push(n);
+            }
+        }
+        self.nodes[n] = new;
     }
 
     /// The hull of the kept rows' points, counter-clockwise from the first in
@@ -233,6 +281,17 @@ impl LiveCoverage {
 /// [`point_order`] of f32 points (the same order: widening keeps it).
 fn order(a: &[f32; 2], b: &[f32; 2]) -> std::cmp::Ordering {
     a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]))
+}
+
+/// The points of `a` that are not in `b`, both runs of distinct points in [`point_order`].
+fn difference<'a>(a: &'a [[f32; 2]], b: &'a [[f32; 2]]) -> impl Iterator<Item = &'a [f32; 2]> {
+    let mut j = 0;
+    a.iter().filter(move |p| {
+        while j < b.len() && order(&b[j], p).is_lt() {
+            j += 1;
+        }
+        !(j < b.len() && b[j] == **p)
+    })
 }
 
 /// Two runs in [`point_order`] merged into `out`.
@@ -409,7 +468,7 @@ mod tests {
                 for (k, on) in kept.iter_mut().enumerate() {
                     if rng() < share {
                         *on = !*on;
-                        live.set(k, *on);
+                        live.set(k, *on, &points[k]);
                     }
                 }
                 if step % 3 == 2 {
@@ -422,6 +481,32 @@ mod tests {
                     .collect();
                 assert_eq!(live.vertices(), convex_hull(&all), "round {round}, step {step}");
             }
+        }
+    }
+
+    /// Rows joining a block whose hull is current: one inside or on the hull changes
+    /// nothing, one just outside it (or past the end of a segment's line) changes it.
+    #[test]
+    fn a_joining_row_moves_the_hull_exactly_when_it_leaves_it() {
+        let square: Vec<[f32; 2]> = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        type Points<'a> = &'a [[f32; 2]];
+        let cases: [(Points, Points); 6] = [
+            (&square, &[[0.5, 0.5], [1.0, 0.5], [0.0, 0.0]]),
+            (&square, &[[1.0 + 1e-6, 0.5]]),
+            (&square, &[[0.5, -1e-6]]),
+            (&[[0.0, 0.0], [1.0, 0.0]], &[[2.0, 0.0]]),
+            (&[[0.0, 0.0], [1.0, 0.0]], &[[0.5, 0.0]]),
+            (&[[0.0, 0.0]], &[[0.0, 0.0]]),
+        ];
+        for (first, second) in cases {
+            let rows = [first, second];
+            let mut live = LiveCoverage::new(2, |k| rows[k]);
+            live.set(0, true, first);
+            live.refresh();
+            live.set(1, true, second);
+            live.refresh();
+            let all: Vec<[f64; 2]> = rows.iter().flat_map(|r| r.iter().map(|p| p.map(f64::from))).collect();
+            assert_eq!(live.vertices(), convex_hull(&all), "{first:?} then {second:?}");
         }
     }
 }

@@ -220,7 +220,7 @@ impl SummaryState {
                         hand.jerk.apply(row.scales[1], jerk, add);
                         let cells = cells.iter().map(|c| ((level, c.jump, c.jerk), c.steps, c.valid));
                         hand.cells.apply(row.scales[2], cells, add);
-                        cover.set(place[i] as usize, add);
+                        cover.set(place[i] as usize, add, table.hull(i, h));
                         let samples = table.sample(i, h).len();
                         *samples_kept =
                             if add { *samples_kept + samples } else { samples_kept.saturating_sub(samples) };
@@ -239,9 +239,9 @@ impl SummaryState {
                         buckets,
                     );
                     let slot =
-                        chunk_starts.entry(table.task_cluster[i]).or_insert_with(|| vec![0; counts.len()]);
-                    for (s, c) in slot.iter_mut().zip(&counts) {
-                        *s = if add { *s + *c as u64 } else { s.saturating_sub(*c as u64) };
+                        chunk_starts.entry(table.task_cluster[i]).or_insert_with(|| vec![0; buckets.max(1)]);
+                    for (s, c) in slot.iter_mut().zip(counts) {
+                        *s = if add { *s + c as u64 } else { s.saturating_sub(c as u64) };
                     }
                 }
             }));

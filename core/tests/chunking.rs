@@ -49,7 +49,7 @@ fn phase_bucket_counts_equal_the_step_by_step_buckets() {
         for t in 0..l {
             want[phase_bucket_at(t, h, l, b)] += 1;
         }
-        assert_eq!(phase_bucket_counts(h, l, b), want, "H = {h}, L = {l}, B = {b}");
+        assert_eq!(phase_bucket_counts(h, l, b).collect::<Vec<_>>(), want, "H = {h}, L = {l}, B = {b}");
         for t in 0..l {
             let float = phase_bucket(phase(t, h, l), b);
             assert_eq!(phase_bucket_at(t, h, l, b), float, "integer and float buckets agree at t = {t}");

@@ -253,75 +253,74 @@ impl DenseKey for (u8, u16, u16) {
     }
 }
 
-/// A set of dense keys: one bit per place, and per 64-bit word the number of keys before
-/// it, so a key's index among the set's keys (in key order) is a popcount. A million
-/// episodes' sketch entries are placed in one streaming pass, and the set stays small
-/// enough (at most `SLOTS / 8 · 1.5` bytes) to sit in cache while entries are looked up.
+/// A set of dense keys: per group of 32 places, one `u64` holding a bit per place (low
+/// half) and the number of keys in the groups before it (high half), so a key's index
+/// among the set's keys (in key order) is one load and a popcount. A million episodes'
+/// sketch entries are placed in one streaming pass, and the set stays small enough (at
+/// most `SLOTS / 4` bytes) to sit in cache while entries are looked up.
 #[derive(Clone, PartialEq)]
 pub struct KeySet<K> {
-    words: Vec<u64>,
-    before: Vec<u32>,
+    groups: Vec<u64>,
     key: std::marker::PhantomData<K>,
 }
 
 impl<K> std::fmt::Debug for KeySet<K> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let n: u32 = self.words.iter().map(|w| w.count_ones()).sum();
-        write!(f, "KeySet({n} keys)")
+        write!(f, "KeySet({} keys)", self.len())
     }
 }
 
 impl<K> Default for KeySet<K> {
     fn default() -> Self {
-        Self { words: Vec::new(), before: Vec::new(), key: std::marker::PhantomData }
+        Self { groups: Vec::new(), key: std::marker::PhantomData }
+    }
+}
+
+impl<K> KeySet<K> {
+    pub fn len(&self) -> usize {
+        self.groups.last().map_or(0, |g| ((g >> 32) + u64::from((*g as u32).count_ones())) as usize)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 }
 
 impl<K: DenseKey> KeySet<K> {
     pub fn of(keys: impl Iterator<Item = K>) -> Self {
-        let mut words = vec![0u64; K::SLOTS.div_ceil(64)];
+        let mut groups = vec![0u64; K::SLOTS.div_ceil(32)];
         keys.for_each(|k| {
             let slot = k.slot();
-            words[slot / 64] |= 1 << (slot % 64);
+            groups[slot / 32] |= 1 << (slot % 32);
         });
-        let mut n = 0;
-        let before = words
-            .iter()
-            .map(|w| {
-                let at = n;
-                n += w.count_ones();
-                at
-            })
-            .collect();
-        Self { words, before, key: std::marker::PhantomData }
-    }
-
-    pub fn len(&self) -> usize {
-        self.before.last().zip(self.words.last()).map_or(0, |(b, w)| (b + w.count_ones()) as usize)
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        let mut n = 0u64;
+        for g in &mut groups {
+            let here = u64::from((*g as u32).count_ones());
+            *g |= n << 32;
+            n += here;
+        }
+        Self { groups, key: std::marker::PhantomData }
     }
 
     /// The index of `key` among the set's keys; `None` when it is not in the set.
     #[inline]
     pub fn index(&self, key: K) -> Option<usize> {
         let slot = key.slot();
-        let word = *self.words.get(slot / 64)?;
-        let bit = 1u64 << (slot % 64);
-        (word & bit != 0).then(|| (self.before[slot / 64] + (word & (bit - 1)).count_ones()) as usize)
+        let group = *self.groups.get(slot / 32)?;
+        let bit = 1u32 << (slot % 32);
+        let bits = group as u32;
+        (bits & bit != 0).then(|| ((group >> 32) as u32 + (bits & (bit - 1)).count_ones()) as usize)
     }
 
     /// The keys, in key order.
     pub fn keys(&self) -> impl Iterator<Item = K> + '_ {
-        self.words.iter().enumerate().flat_map(|(w, &word)| {
-            let mut rest = word;
+        self.groups.iter().enumerate().flat_map(|(g, &group)| {
+            let mut rest = group as u32;
             std::iter::from_fn(move || {
                 (rest != 0).then(|| {
                     let bit = rest.trailing_zeros() as usize;
                     rest &= rest - 1;
-                    K::at_slot(w * 64 + bit)
+                    K::at_slot(g * 32 + bit)
                 })
             })
         })
@@ -454,7 +453,10 @@ mod tests {
                 (0..size).map(|_| (next(LEVELS) as u8, next(CODES) as u16, next(CODES) as u16)).collect();
             check(cells, &[]);
         }
-        // Keys in the first and last words and on word edges.
-        check(vec![(0u8, 0u16), (0, 63), (0, 64), (MAX_LEVEL, FIRST + FINE_BINS - 1)], &[(0, 1), (0, 65)]);
+        // Keys in the first and last groups and on group edges.
+        check(
+            vec![(0u8, 0u16), (0, 31), (0, 32), (0, 63), (0, 64), (MAX_LEVEL, FIRST + FINE_BINS - 1)],
+            &[(0, 1), (0, 65)],
+        );
     }
 }
