@@ -13,7 +13,9 @@ use parquet::arrow::arrow_reader::{
     ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection, RowSelector,
 };
 use parquet::errors::ParquetError;
-use parquet::file::metadata::{FooterTail, ParquetMetaDataReader};
+use parquet::file::metadata::{
+    FooterTail, ParquetMetaDataOptions, ParquetMetaDataReader, ParquetStatisticsPolicy,
+};
 use parquet::file::reader::{ChunkReader, Length};
 
 use crate::bytes_source::ByteSource;
@@ -175,7 +177,12 @@ pub(crate) fn load_footer(file: &impl ChunkReader) -> Result<ArrowReaderMetadata
         .ok_or_else(|| ParquetError::General(format!("a footer of {footer_len} bytes in a file of {len}")))?;
     let footer = file.get_bytes(footer_at, footer_len as usize)?;
     crate::thrift_check::check(&footer).map_err(ParquetError::General)?;
-    let meta = ParquetMetaDataReader::decode_metadata(&footer)?;
+    // Column and size statistics are never read here, and they are most of a footer of
+    // thousands of row groups (one per episode in a v3.0 file).
+    let skip = ParquetMetaDataOptions::new()
+        .with_column_stats_policy(ParquetStatisticsPolicy::SkipAll)
+        .with_size_stats_policy(ParquetStatisticsPolicy::SkipAll);
+    let meta = ParquetMetaDataReader::decode_metadata_with_options(&footer, Some(&skip))?;
     ArrowReaderMetadata::try_new(Arc::new(meta), ArrowReaderOptions::default())
 }
 
