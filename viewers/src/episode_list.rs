@@ -95,6 +95,7 @@ const THREADED_KEYS: usize = 100_000;
 
 /// `f` of every item, in order; on threads where there are threads and at least `min`
 /// items.
+#[cfg_attr(target_arch = "wasm32", allow(unused_variables))] // no threads: `min` is moot
 fn map_on_threads<T: Sync, U: Send>(items: &[T], f: impl Fn(&T) -> U + Sync, min: usize) -> Vec<U> {
     #[cfg(not(target_arch = "wasm32"))]
     if items.len() >= min.max(2) {
