@@ -255,58 +255,70 @@ impl DenseKey for (u8, u16, u16) {
 
 /// A set of dense keys: per group of 32 places, one `u64` holding a bit per place (low
 /// half) and the number of keys in the groups before it (high half), so a key's index
-/// among the set's keys (in key order) is one load and a popcount. A million episodes'
-/// sketch entries are placed in one streaming pass, and the set stays small enough (at
-/// most `SLOTS / 4` bytes) to sit in cache while entries are looked up.
+/// among the set's keys (in key order) is one load and a popcount. Groups come in pages of
+/// [`PAGE`], and only pages some key falls in are kept: a source's sketches use a few
+/// bands of the key space, so its set takes kilobytes, not the megabyte of the whole
+/// joint-histogram space. A million episodes' entries are placed in one streaming pass.
 #[derive(Clone, PartialEq)]
 pub struct KeySet<K> {
-    groups: Vec<u64>,
+    pages: Vec<Option<Box<[u64]>>>,
+    len: usize,
     key: std::marker::PhantomData<K>,
 }
 
+/// Groups of 32 places per page of a [`KeySet`] (8 KB).
+const PAGE: usize = 1024;
+
 impl<K> std::fmt::Debug for KeySet<K> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "KeySet({} keys)", self.len())
+        write!(f, "KeySet({} keys in {} bytes)", self.len, self.bytes())
     }
 }
 
 impl<K> Default for KeySet<K> {
     fn default() -> Self {
-        Self { groups: Vec::new(), key: std::marker::PhantomData }
+        Self { pages: Vec::new(), len: 0, key: std::marker::PhantomData }
     }
 }
 
 impl<K> KeySet<K> {
     pub fn len(&self) -> usize {
-        self.groups.last().map_or(0, |g| ((g >> 32) + u64::from((*g as u32).count_ones())) as usize)
+        self.len
     }
 
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
+    }
+
+    /// Bytes the set holds: its kept pages and the page table.
+    pub fn bytes(&self) -> usize {
+        let kept = self.pages.iter().flatten().count();
+        kept * PAGE * 8 + self.pages.len() * size_of::<Option<Box<[u64]>>>()
     }
 }
 
 impl<K: DenseKey> KeySet<K> {
     pub fn of(keys: impl Iterator<Item = K>) -> Self {
-        let mut groups = vec![0u64; K::SLOTS.div_ceil(32)];
+        let mut pages: Vec<Option<Box<[u64]>>> = vec![None; K::SLOTS.div_ceil(32 * PAGE)];
         keys.for_each(|k| {
             let slot = k.slot();
-            groups[slot / 32] |= 1 << (slot % 32);
+            let page = pages[slot / 32 / PAGE].get_or_insert_with(|| vec![0; PAGE].into_boxed_slice());
+            page[slot / 32 % PAGE] |= 1 << (slot % 32);
         });
         let mut n = 0u64;
-        for g in &mut groups {
+        for g in pages.iter_mut().flatten().flat_map(|page| page.iter_mut()) {
             let here = u64::from((*g as u32).count_ones());
             *g |= n << 32;
             n += here;
         }
-        Self { groups, key: std::marker::PhantomData }
+        Self { pages, len: n as usize, key: std::marker::PhantomData }
     }
 
     /// The index of `key` among the set's keys; `None` when it is not in the set.
     #[inline]
     pub fn index(&self, key: K) -> Option<usize> {
         let slot = key.slot();
-        let group = *self.groups.get(slot / 32)?;
+        let group = *self.pages.get(slot / 32 / PAGE)?.as_ref()?.get(slot / 32 % PAGE)?;
         let bit = 1u32 << (slot % 32);
         let bits = group as u32;
         (bits & bit != 0).then(|| ((group >> 32) as u32 + (bits & (bit - 1)).count_ones()) as usize)
@@ -314,13 +326,16 @@ impl<K: DenseKey> KeySet<K> {
 
     /// The keys, in key order.
     pub fn keys(&self) -> impl Iterator<Item = K> + '_ {
-        self.groups.iter().enumerate().flat_map(|(g, &group)| {
-            let mut rest = group as u32;
-            std::iter::from_fn(move || {
-                (rest != 0).then(|| {
-                    let bit = rest.trailing_zeros() as usize;
-                    rest &= rest - 1;
-                    K::at_slot(g * 32 + bit)
+        let pages = self.pages.iter().enumerate().filter_map(|(p, page)| Some((p, page.as_ref()?)));
+        pages.flat_map(|(p, page)| {
+            page.iter().enumerate().flat_map(move |(g, &group)| {
+                let mut rest = group as u32;
+                std::iter::from_fn(move || {
+                    (rest != 0).then(|| {
+                        let bit = rest.trailing_zeros() as usize;
+                        rest &= rest - 1;
+                        K::at_slot((p * PAGE + g) * 32 + bit)
+                    })
                 })
             })
         })
@@ -453,6 +468,10 @@ mod tests {
                 (0..size).map(|_| (next(LEVELS) as u8, next(CODES) as u16, next(CODES) as u16)).collect();
             check(cells, &[]);
         }
+        // Only the pages keys fall in are kept: a band of a source's cells, not the space.
+        let band = KeySet::of((0..2000u16).map(|i| (0u8, 100 + i / 40, 200 + i % 40)));
+        assert_eq!(band.len(), 2000);
+        assert!(band.bytes() <= 4 * PAGE * 8 + 2048, "{} bytes", band.bytes());
         // Keys in the first and last groups and on group edges.
         check(
             vec![(0u8, 0u16), (0, 31), (0, 32), (0, 63), (0, 64), (MAX_LEVEL, FIRST + FINE_BINS - 1)],
