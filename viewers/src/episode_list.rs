@@ -79,8 +79,7 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
         .copied()
         .collect();
     if f.sort != SortKey::Index || f.descending {
-        let keys = map_on_threads(&v, |e| f.sort.value(session, e), THREADED_KEYS);
-        let mut order = stable_order(&keys);
+        let mut order = stable_order(&v, |e| f.sort.value(session, e), THREADED_SORT);
         if f.descending {
             order.reverse();
         }
@@ -89,45 +88,45 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
     v
 }
 
-/// Lists at least this long compute their sort keys on threads (a million spike fractions
-/// take tens of milliseconds on one).
-const THREADED_KEYS: usize = 100_000;
+/// Lists at least this long compute and sort their keys on threads (a million spike
+/// fractions take tens of milliseconds on one, their sort another twenty).
+const THREADED_SORT: usize = 100_000;
 
-/// `f` of every item, in order; on threads where there are threads and at least `min`
-/// items.
-#[cfg_attr(target_arch = "wasm32", allow(unused_variables))] // no threads: `min` is moot
-fn map_on_threads<T: Sync, U: Send>(items: &[T], f: impl Fn(&T) -> U + Sync, min: usize) -> Vec<U> {
-    #[cfg(not(target_arch = "wasm32"))]
-    if items.len() >= min.max(2) {
-        let threads = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
-        let f = &f;
-        return std::thread::scope(|scope| {
-            let parts: Vec<_> = items
-                .chunks(items.len().div_ceil(threads))
-                .map(|part| scope.spawn(move || part.iter().map(f).collect::<Vec<U>>()))
-                .collect();
-            parts
-                .into_iter()
-                .flat_map(|t| t.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect()
-        });
-    }
-    items.iter().map(f).collect()
-}
-
-/// Positions of `keys` in the keys' total order (NaN last), ties in position order: what a
-/// stable sort gives. A million keys sort as plain integers — each key rounded to f32
-/// (which keeps the order) above its position — and only runs that tie in f32 are then
-/// put in exact order, since a comparison sort of (f64, position) pairs alone spends
-/// most of the list's frame budget.
-fn stable_order(keys: &[f64]) -> Vec<u32> {
-    let rounded = |x: f64| {
-        let b = if x.is_nan() { f32::NAN.copysign(x as f32) } else { x as f32 }.to_bits();
-        if b >> 31 == 1 { !b } else { b | 1 << 31 }
+/// Positions of `items` in the total order of their keys (NaN last), ties in position
+/// order: what a stable sort gives. A million keys sort as plain integers — each key
+/// rounded to f32 (which keeps the order) above its position — and only runs that tie in
+/// f32 are then put in exact order, since a comparison sort of (f64, position) pairs alone
+/// spends most of the list's frame budget. Lists of at least `min_threaded` items compute
+/// and sort their keys in one part per thread, whose sorted runs one merge then joins.
+fn stable_order<T: Sync>(items: &[T], key: impl Fn(&T) -> f64 + Sync, min_threaded: usize) -> Vec<u32> {
+    let mut keys = vec![0.0; items.len()];
+    let mut packed = vec![0u64; items.len()];
+    let fill = |first: usize, items: &[T], keys: &mut [f64], packed: &mut [u64]| {
+        for (i, ((item, k), p)) in items.iter().zip(keys.iter_mut()).zip(packed.iter_mut()).enumerate() {
+            *k = key(item);
+            *p = (u64::from(f32_order(*k)) << 32) | (first + i) as u64;
+        }
+        packed.sort_unstable();
     };
-    let mut packed: Vec<u64> =
-        keys.iter().enumerate().map(|(i, k)| (u64::from(rounded(*k)) << 32) | i as u64).collect();
-    packed.sort_unstable();
+    let threads = if cfg!(target_arch = "wasm32") || items.len() < min_threaded.max(2) {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
+    };
+    if threads > 1 {
+        let part = items.len().div_ceil(threads);
+        std::thread::scope(|scope| {
+            let parts = items.chunks(part).zip(keys.chunks_mut(part)).zip(packed.chunks_mut(part));
+            for (i, ((items, keys), packed)) in parts.enumerate() {
+                let fill = &fill;
+                scope.spawn(move || fill(i * part, items, keys, packed));
+            }
+        });
+        // The standard stable sort finds the parts' sorted runs and merges them.
+        packed.sort();
+    } else {
+        fill(0, items, &mut keys, &mut packed);
+    }
     let mut order: Vec<u32> = packed.iter().map(|p| *p as u32).collect();
     let mut start = 0;
     for run in packed.chunk_by(|a, b| a >> 32 == b >> 32) {
@@ -138,6 +137,12 @@ fn stable_order(keys: &[f64]) -> Vec<u32> {
         start = end;
     }
     order
+}
+
+/// `x` rounded to f32, as an integer in f32's total order (NaN of either sign at its end).
+fn f32_order(x: f64) -> u32 {
+    let b = if x.is_nan() { f32::NAN.copysign(x as f32) } else { x as f32 }.to_bits();
+    if b >> 31 == 1 { !b } else { b | 1 << 31 }
 }
 
 /// Filter controls; returns true when the filter changed.
@@ -254,16 +259,7 @@ pub fn next_flagged(
 
 #[cfg(test)]
 mod tests {
-    use super::{map_on_threads, stable_order};
-
-    #[test]
-    fn a_map_on_threads_keeps_the_order() {
-        for n in [0, 1, 2, 3, 1000, 1001] {
-            let items: Vec<u64> = (0..n).map(|i| i * 7919 % 1009).collect();
-            let want: Vec<u64> = items.iter().map(|x| x * x + 1).collect();
-            assert_eq!(map_on_threads(&items, |x| x * x + 1, 0), want, "{n} items");
-        }
-    }
+    use super::stable_order;
 
     #[test]
     fn stable_order_is_a_stable_sort_by_total_order() {
@@ -285,9 +281,17 @@ mod tests {
         ];
         for case in cases {
             let keys: Vec<f64> = (0..5000).map(|_| case(next())).collect();
-            let mut want: Vec<u32> = (0..keys.len() as u32).collect();
-            want.sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
-            assert_eq!(stable_order(&keys), want);
+            // One part, and one part per thread (a part of 1, 2 and many items).
+            for (n, min_threaded) in [(5000, usize::MAX), (5000, 0), (3, 0), (1, 0), (0, 0)] {
+                let keys = &keys[..n];
+                let mut want: Vec<u32> = (0..n as u32).collect();
+                want.sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
+                assert_eq!(
+                    stable_order(keys, |k| *k, min_threaded),
+                    want,
+                    "{n} keys, threaded from {min_threaded}"
+                );
+            }
         }
     }
 }
