@@ -14,6 +14,7 @@ use crate::chunking::{
     BatchKey, ChunkingParams, horizon_bucket, horizon_steps, padding_overhead_naive_vs_grouped,
 };
 use crate::coverage::{LiveCoverage, convex_hull, polygon_area};
+use crate::parallel::{Job, run_all};
 use crate::qc::episode::SourceReliability;
 use crate::qc::{SourceCounts, StatsTable};
 use crate::reliability::sketch::{self, CellSum, HistogramSum, KeySet};
@@ -402,23 +403,6 @@ impl SummaryState {
         let covers = self.sources.iter_mut().flat_map(|st| st.cover.iter_mut());
         run_all(covers.map(|c| Box::new(move || c.refresh()) as Job<'_>).collect());
     }
-}
-
-/// A piece of the summaries' work that shares nothing with the others.
-type Job<'a> = Box<dyn FnOnce() + Send + 'a>;
-
-/// Jobs, each on a thread of its own where there are threads (the per-source and per-arm
-/// sums of a million rows), one after the other where not.
-fn run_all(jobs: Vec<Job<'_>>) {
-    #[cfg(not(target_arch = "wasm32"))]
-    if jobs.len() > 1 {
-        return std::thread::scope(|scope| {
-            for job in jobs {
-                scope.spawn(job);
-            }
-        });
-    }
-    jobs.into_iter().for_each(|job| job());
 }
 
 fn group_index(g: ChannelGroup) -> usize {

@@ -1,6 +1,7 @@
 //! The episode list: filter by source, kind, verdict and rule, sort by a statistic, and
 //! scroll smoothly through 100k rows (only the visible rows are laid out).
 
+use acego_core::parallel::{Job, run_all};
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::config::SourceKind;
 use egui::RichText;
@@ -108,24 +109,23 @@ fn stable_order<T: Sync>(items: &[T], key: impl Fn(&T) -> f64 + Sync, min_thread
         }
         packed.sort_unstable();
     };
-    let threads = if cfg!(target_arch = "wasm32") || items.len() < min_threaded.max(2) {
+    let parts = if items.len() < min_threaded.max(2) {
         1
     } else {
         std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
     };
-    if threads > 1 {
-        let part = items.len().div_ceil(threads);
-        std::thread::scope(|scope| {
-            let parts = items.chunks(part).zip(keys.chunks_mut(part)).zip(packed.chunks_mut(part));
-            for (i, ((items, keys), packed)) in parts.enumerate() {
-                let fill = &fill;
-                scope.spawn(move || fill(i * part, items, keys, packed));
-            }
-        });
+    let part = items.len().div_ceil(parts).max(1);
+    let fill = &fill;
+    let jobs = items.chunks(part).zip(keys.chunks_mut(part)).zip(packed.chunks_mut(part)).enumerate();
+    run_all(
+        jobs.map(|(i, ((items, keys), packed))| {
+            Box::new(move || fill(i * part, items, keys, packed)) as Job<'_>
+        })
+        .collect(),
+    );
+    if parts > 1 {
         // The standard stable sort finds the parts' sorted runs and merges them.
         packed.sort();
-    } else {
-        fill(0, items, &mut keys, &mut packed);
     }
     let mut order: Vec<u32> = packed.iter().map(|p| *p as u32).collect();
     let mut start = 0;
