@@ -205,3 +205,50 @@ fn timing_sync_caption_face() {
         (Verdict::Reject, vec![Rule::Unreadable])
     );
 }
+
+#[test]
+fn spike_counts_are_exact_where_the_grid_or_the_kept_scores_decide() {
+    use acego_core::qc::{SPIKE_KEPT, SpikeStat};
+    let mut seed = 7u64;
+    let mut next = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut decided_by_grid_past_kept = 0;
+    for round in 0..400 {
+        let n = 2 + (next() * 400.0) as usize;
+        // Scores on the grid's 0.5 steps and between them, with heavy upper tails.
+        let z: Vec<(usize, f32)> = (0..n)
+            .map(|t| {
+                (
+                    t,
+                    if next() < 0.3 {
+                        (next() * 9.0) as f32
+                    } else {
+                        (next() * 18.0).round() as f32 / 2.0 - 2.0
+                    },
+                )
+            })
+            .collect();
+        let stat = SpikeStat::of_z_scores(&z);
+        for kappa in [3.0, 4.5, 1.0, 8.5, 2.0 + 6.0 * next(), 3.25, 9.3] {
+            let direct = z.iter().filter(|(_, v)| *v > kappa as f32).count();
+            let level = |g: f32| z.iter().filter(|(_, v)| *v > g).count();
+            let (below, above) = ((kappa * 2.0).floor() / 2.0, (kappa * 2.0).floor() / 2.0 + 0.5);
+            let grid_agrees = below >= 1.0 && above <= 8.5 && level(below as f32) == level(above as f32);
+            let on_level = (1.0..=8.5).contains(&kappa) && (kappa * 2.0).fract() == 0.0;
+            let counted = stat.fraction_above(kappa) * n as f64;
+            if on_level || grid_agrees || direct < SPIKE_KEPT {
+                assert!(
+                    (counted - direct as f64).abs() < 1e-9,
+                    "round {round}, κ {kappa}: {counted} vs {direct}"
+                );
+                decided_by_grid_past_kept += usize::from(direct >= SPIKE_KEPT);
+            }
+        }
+    }
+    assert!(
+        decided_by_grid_past_kept > 100,
+        "the grid decided {decided_by_grid_past_kept} counts past the kept scores"
+    );
+}

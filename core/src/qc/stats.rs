@@ -128,10 +128,15 @@ impl SpikeStat {
     }
 }
 
-/// Steps with z > κ: exact while within the kept z-scores, else interpolated between the
-/// grid counts around κ.
+/// Steps with z > κ: exact when the grid counts around κ agree (read first: they lie in one
+/// cache line, the kept z-scores in two more) or while within the kept z-scores, else
+/// interpolated between the grid counts.
 fn count_above(top_z: &[f32], above: &[u16; Z_GRID], steps: u32, kappa: f64) -> f64 {
     let k = kappa as f32;
+    let (lo, hi) = grid_bracket(above, steps, k);
+    if lo == hi {
+        return lo;
+    }
     let kept = top_z.partition_point(|z| *z > k);
     if kept < top_z.len() || top_z.len() == steps as usize {
         return kept as f64;
@@ -152,11 +157,14 @@ fn grid_levels(k: f32) -> (f32, f32) {
     }
 }
 
-/// (fewest, most) steps that can have z > κ given the grid counts.
+/// (fewest, most) steps that can have z > κ given the grid counts; on a grid level both
+/// are that level's count.
 fn grid_bracket(above: &[u16; Z_GRID], steps: u32, k: f32) -> (f64, f64) {
     let idx = (0..Z_GRID).position(|g| z_grid(g) > k);
     let at = |g: usize| f64::from(above[g]);
     match idx {
+        Some(g) if g > 0 && z_grid(g - 1) == k => (at(g - 1), at(g - 1)),
+        None if z_grid(Z_GRID - 1) == k => (at(Z_GRID - 1), at(Z_GRID - 1)),
         Some(0) => (at(0), f64::from(steps)),
         Some(g) => (at(g), at(g - 1)),
         None => (0.0, at(Z_GRID - 1)),
