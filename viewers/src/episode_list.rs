@@ -68,23 +68,31 @@ impl SortKey {
     }
 }
 
-/// The episodes passing the filter, in the chosen order.
-pub fn filtered(session: &Session, f: &ListFilter) -> Vec<EpisodeRef> {
-    let mut v: Vec<EpisodeRef> = session
-        .episodes()
+/// The episodes passing the filter, in the chosen order, as positions in
+/// [`Session::episodes`]: 4 bytes a row, where copying a million 24-byte references (and
+/// gathering them again in sorted order) took half the list's frame budget.
+pub fn filtered(session: &Session, f: &ListFilter) -> Vec<u32> {
+    let episodes = session.episodes();
+    let mut v: Vec<u32> = episodes
         .iter()
-        .filter(|e| f.source.is_none_or(|s| s == e.source))
-        .filter(|e| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
-        .filter(|e| f.verdict.is_none_or(|v| session.verdict(e) == v))
-        .filter(|e| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
-        .copied()
+        .enumerate()
+        .filter(|(_, e)| f.source.is_none_or(|s| s == e.source))
+        .filter(|(_, e)| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
+        .filter(|(_, e)| f.verdict.is_none_or(|v| session.verdict(e) == v))
+        .filter(|(_, e)| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
+        .map(|(i, _)| i as u32)
         .collect();
     if f.sort != SortKey::Index || f.descending {
-        let mut order = stable_order(&v, |e| f.sort.value(session, e), THREADED_SORT);
+        let order = stable_order(&v, |i| f.sort.value(session, &episodes[*i as usize]), THREADED_SORT);
+        // Every episode passed: `v` is 0..n and the order is already the positions.
+        v = if v.len() == episodes.len() {
+            order
+        } else {
+            order.into_iter().map(|p| v[p as usize]).collect()
+        };
         if f.descending {
-            order.reverse();
+            v.reverse();
         }
-        v = order.into_iter().map(|i| v[i as usize]).collect();
     }
     v
 }
@@ -190,11 +198,11 @@ pub fn filter_bar(ui: &mut egui::Ui, session: &Session, f: &mut ListFilter) -> b
     *f != before
 }
 
-/// The rows; returns the clicked episode.
+/// The rows (positions in [`Session::episodes`]); returns the clicked episode.
 pub fn list(
     ui: &mut egui::Ui,
     session: &Session,
-    rows: &[EpisodeRef],
+    rows: &[u32],
     selected: Option<EpisodeRef>,
 ) -> Option<EpisodeRef> {
     let mut clicked = None;
@@ -204,7 +212,7 @@ pub fn list(
         row_height,
         rows.len(),
         |ui, range| {
-            for e in &rows[range] {
+            for e in rows[range].iter().map(|i| &session.episodes()[*i as usize]) {
                 let v = session.verdict(e);
                 let fired: Vec<&str> = session.fired(e).into_iter().map(Rule::id).collect();
                 let text = format!(
@@ -241,11 +249,24 @@ pub fn list(
 /// The next (or previous) flagged episode after `current` in `rows`.
 pub fn next_flagged(
     session: &Session,
-    rows: &[EpisodeRef],
+    rows: &[u32],
     current: Option<EpisodeRef>,
     forward: bool,
 ) -> Option<EpisodeRef> {
-    let start = current.and_then(|c| rows.iter().position(|e| *e == c));
+    next_where(session, rows, current, forward, |e| session.verdict(e) != Verdict::Keep)
+}
+
+/// The next (or previous) episode after `current` in `rows` that `wanted` accepts, wrapping
+/// around; from the first row when `current` is not listed.
+pub fn next_where(
+    session: &Session,
+    rows: &[u32],
+    current: Option<EpisodeRef>,
+    forward: bool,
+    wanted: impl Fn(&EpisodeRef) -> bool,
+) -> Option<EpisodeRef> {
+    let episodes = session.episodes();
+    let start = current.and_then(|c| rows.iter().position(|i| episodes[*i as usize] == c));
     let n = rows.len();
     (1..=n)
         .map(|k| match (start, forward) {
@@ -253,8 +274,8 @@ pub fn next_flagged(
             (Some(s), false) => (s + n - k % n) % n,
             (None, _) => k - 1,
         })
-        .map(|i| rows[i])
-        .find(|e| session.verdict(e) != Verdict::Keep)
+        .map(|i| episodes[rows[i] as usize])
+        .find(|e| wanted(e))
 }
 
 #[cfg(test)]

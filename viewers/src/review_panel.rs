@@ -7,6 +7,8 @@ use acego_loaders::review::{Bookmark, Label};
 use acego_session::{EpisodeRef, ReviewEdit, Session};
 use egui::{Color32, RichText};
 
+use crate::episode_list::next_where;
+
 /// The keys of review mode, for the help overlay (and the README).
 pub const KEYS: [(&str, &str); 14] = [
     ("K", "keep"),
@@ -66,20 +68,13 @@ pub enum ReviewAction {
 /// The next (or previous) episode in `rows` after `current` that no reviewer has labelled.
 pub fn next_unreviewed(
     session: &Session,
-    rows: &[EpisodeRef],
+    rows: &[u32],
     current: Option<EpisodeRef>,
     forward: bool,
 ) -> Option<EpisodeRef> {
-    let start = current.and_then(|c| rows.iter().position(|e| *e == c));
-    let n = rows.len();
-    (1..=n)
-        .map(|k| match (start, forward) {
-            (Some(s), true) => (s + k) % n,
-            (Some(s), false) => (s + n - k % n) % n,
-            (None, _) => k - 1,
-        })
-        .map(|i| rows[i])
-        .find(|e| session.review_of(e.row).is_none_or(|r| r.label.is_none()))
+    next_where(session, rows, current, forward, |e| {
+        session.review_of(e.row).is_none_or(|r| r.label.is_none())
+    })
 }
 
 fn with_label(session: &Session, ui: &ReviewUi, e: &EpisodeRef, label: Label) -> ReviewEdit {
@@ -93,7 +88,7 @@ pub fn keys(
     session: &Session,
     selected: Option<EpisodeRef>,
     frame: usize,
-    rows: &[EpisodeRef],
+    rows: &[u32],
 ) -> Option<ReviewAction> {
     if ctx.input(|i| i.key_pressed(egui::Key::Escape)) {
         state.show_help = false;

@@ -83,7 +83,8 @@ pub struct Workbench {
     pub messages: Vec<String>,
     pub show_messages: bool,
     filter: ListFilter,
-    rows: Vec<EpisodeRef>,
+    /// The listed episodes, as positions in the session's episodes.
+    rows: Vec<u32>,
     /// The session generation `rows` was filtered at.
     rows_generation: u64,
     pub selected: Option<EpisodeRef>,
@@ -193,7 +194,7 @@ impl Workbench {
         // Pins name rows of the previous mixture.
         self.compare = CompareState::default();
         self.rows = episode_list::filtered(&session, &self.filter);
-        self.selected = self.rows.first().copied();
+        self.selected = self.rows.first().map(|i| session.episodes()[*i as usize]);
         self.rows_generation = session.generation();
         self.session = Some(session);
         self.reset_episode_view(0);

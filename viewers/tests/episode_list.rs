@@ -31,7 +31,7 @@ fn list_filters_order_and_flagged_navigation() {
     assert_eq!(robot.len(), 4);
     let by_duration =
         filtered(&i, &ListFilter { sort: SortKey::Duration, descending: true, ..Default::default() });
-    assert_eq!(i.table().duration_s[by_duration[0].row], 31.0);
+    assert_eq!(i.table().duration_s[i.episodes()[by_duration[0] as usize].row], 31.0);
     // Each order is a stable sort by the column's total order (NaN last, ties by row),
     // reversed when descending.
     let t = i.table();
@@ -43,7 +43,7 @@ fn list_filters_order_and_flagged_navigation() {
         for descending in [false, true] {
             let got: Vec<usize> = filtered(&i, &ListFilter { sort, descending, ..Default::default() })
                 .iter()
-                .map(|e| e.row)
+                .map(|p| i.episodes()[*p as usize].row)
                 .collect();
             let mut want: Vec<usize> = (0..t.len()).collect();
             want.sort_by(|a, b| column[*a].total_cmp(&column[*b]));
@@ -53,7 +53,19 @@ fn list_filters_order_and_flagged_navigation() {
             assert_eq!(got, want, "{sort:?}, descending {descending}");
         }
     }
-    let first = next_flagged(&i, &all, Some(all[0]), true).unwrap();
+    // A filtered list sorts its own rows: robot episodes by duration, longest first.
+    let robot_by_duration: Vec<usize> = filtered(
+        &i,
+        &ListFilter { source: Some(1), sort: SortKey::Duration, descending: true, ..Default::default() },
+    )
+    .iter()
+    .map(|p| i.episodes()[*p as usize].row)
+    .collect();
+    let mut want: Vec<usize> = i.episodes().iter().filter(|e| e.source == 1).map(|e| e.row).collect();
+    want.sort_by(|a, b| t.duration_s[*a].total_cmp(&t.duration_s[*b]));
+    want.reverse();
+    assert_eq!(robot_by_duration, want);
+    let first = next_flagged(&i, &all, Some(i.episodes()[all[0] as usize]), true).unwrap();
     assert_eq!((first.source, first.position), (0, 3), "episodes 0–2 are clean");
     let back = next_flagged(&i, &all, Some(first), false).unwrap();
     assert_eq!((back.source, back.position), (1, 3), "wraps around to the last flagged one");
