@@ -1,6 +1,8 @@
 //! Workspace coverage (SPEC §10): end-effector positions on the horizontal plane (camera
 //! x–z) and the area of their convex hull.
 
+use std::ops::Range;
+
 /// The order the hull needs its points in: by x, then y.
 pub fn point_order(a: &[f64; 2], b: &[f64; 2]) -> std::cmp::Ordering {
     a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]))
@@ -83,21 +85,25 @@ impl Chains {
 /// One chain side of every block: the points on that chain of each row's own hull (the
 /// only points that can be on that chain of any set of its rows), in [`point_order`],
 /// block after block, with each point's row within its block; block `b`'s are at
-/// `starts[b]..starts[b + 1]`.
+/// `starts[b]..starts[b + 1]`. A point is kept as its index in the points it was built
+/// from (4 bytes, not 8: at a million rows the points themselves took ~0.2 GB here).
 #[derive(Debug, Clone, Default, PartialEq)]
 struct Side {
-    xy: Vec<[f32; 2]>,
+    at: Vec<u32>,
     row: Vec<u8>,
     starts: Vec<u32>,
 }
 
+/// A point of a row's own chain: where it is, its index in the points, its row in the block.
+type Tagged = ([f32; 2], (u32, u8));
+
 impl Side {
     /// Append the next block's points, sorted.
-    fn close(&mut self, block: &mut [([f32; 2], u8)]) {
-        block.sort_unstable_by(|a, b| order(&a.0, &b.0).then(a.1.cmp(&b.1)));
-        self.xy.extend(block.iter().map(|p| p.0));
-        self.row.extend(block.iter().map(|p| p.1));
-        self.starts.push(self.xy.len() as u32);
+    fn close(&mut self, block: &mut [Tagged]) {
+        block.sort_unstable_by(|a, b| order(&a.0, &b.0).then(a.1.1.cmp(&b.1.1)));
+        self.at.extend(block.iter().map(|p| p.1.0));
+        self.row.extend(block.iter().map(|p| p.1.1));
+        self.starts.push(self.at.len() as u32);
     }
 
     /// The chain of block `b`'s kept rows (`mask`) into `out`: its points gathered without a
@@ -107,6 +113,7 @@ impl Side {
         b: usize,
         mask: u64,
         upper: bool,
+        points: &[[f32; 2]],
         kept: &mut Vec<([f32; 2], u8)>,
         out: &mut Vec<([f32; 2], u8)>,
     ) {
@@ -114,8 +121,8 @@ impl Side {
         kept.clear();
         kept.resize(to - from, ([0.0; 2], 0));
         let mut n = 0;
-        for (xy, row) in self.xy[from..to].iter().zip(&self.row[from..to]) {
-            kept[n] = (*xy, *row);
+        for (at, row) in self.at[from..to].iter().zip(&self.row[from..to]) {
+            kept[n] = (points[*at as usize].map(|v| v + 0.0), *row);
             n += (mask >> row & 1) as usize;
         }
         kept.truncate(n);
@@ -146,8 +153,9 @@ pub(crate) struct LiveCoverage {
 }
 
 impl LiveCoverage {
-    /// No row kept yet; `points(k)` gives row `k`'s points, for `rows` rows.
-    pub(crate) fn new<'a>(rows: usize, points: impl Fn(usize) -> &'a [[f32; 2]]) -> Self {
+    /// No row kept yet; row `k`'s points are `points[span(k)]`, for `rows` rows. Later
+    /// refreshes read the same `points`.
+    pub(crate) fn new(rows: usize, points: &[[f32; 2]], span: impl Fn(usize) -> Range<usize>) -> Self {
         let blocks = rows.div_ceil(BLOCK_ROWS);
         let side = || Side { starts: vec![0], ..Default::default() };
         let mut out = Self { lower: side(), upper: side(), ..Default::default() };
@@ -160,8 +168,10 @@ impl LiveCoverage {
                 row.clear();
                 // −0 becomes +0, so that point order and equality agree (`replace` looks
                 // points up by order).
-                let finite = points(k).iter().filter(|q| q.iter().all(|v| v.is_finite()));
-                row.extend(finite.map(|q| (q.map(|v| v + 0.0), tag)));
+                let span = span(k);
+                let at = span.start as u32..span.end as u32;
+                let finite = points[span].iter().zip(at).filter(|(q, _)| q.iter().all(|v| v.is_finite()));
+                row.extend(finite.map(|(q, at)| (q.map(|v| v + 0.0), (at, tag))));
                 row.sort_unstable_by(|a, b| order(&a.0, &b.0));
                 chain(row.iter().copied(), &mut scratch);
                 lower.extend_from_slice(&scratch);
@@ -198,8 +208,8 @@ impl LiveCoverage {
         }
     }
 
-    /// Bring the hull up to the rows kept now.
-    pub(crate) fn refresh(&mut self) {
+    /// Bring the hull up to the rows kept now (`points` as given to [`new`](Self::new)).
+    pub(crate) fn refresh(&mut self, points: &[[f32; 2]]) {
         if self.dirty.is_empty() {
             return;
         }
@@ -212,10 +222,10 @@ impl LiveCoverage {
         for &b in &dirty {
             let b = b as usize;
             let mask = self.kept[b];
-            self.lower.chain(b, mask, false, &mut kept, &mut scratch);
+            self.lower.chain(b, mask, false, points, &mut kept, &mut scratch);
             let mut holders = scratch.iter().fold(0u64, |m, p| m | 1 << p.1);
             let lower: Vec<[f32; 2]> = scratch.iter().map(|p| p.0).collect();
-            self.upper.chain(b, mask, true, &mut kept, &mut scratch);
+            self.upper.chain(b, mask, true, points, &mut kept, &mut scratch);
             holders |= scratch.iter().fold(0u64, |m, p| m | 1 << p.1);
             let upper: Vec<[f32; 2]> = scratch.iter().rev().map(|p| p.0).collect();
             self.holders[b] = holders;
@@ -445,6 +455,20 @@ mod tests {
         }
     }
 
+    /// Rows' points one after another (as the statistics table keeps them), and their spans.
+    fn arena<R: AsRef<[[f32; 2]]>>(rows: &[R]) -> (Vec<[f32; 2]>, Vec<Range<usize>>) {
+        let mut arena = Vec::new();
+        let spans = rows
+            .iter()
+            .map(|r| {
+                let start = arena.len();
+                arena.extend_from_slice(r.as_ref());
+                start..arena.len()
+            })
+            .collect();
+        (arena, spans)
+    }
+
     #[test]
     fn the_live_hull_follows_any_edits() {
         let mut rng = rng(9);
@@ -461,7 +485,8 @@ mod tests {
                     row
                 })
                 .collect();
-            let mut live = LiveCoverage::new(rows, |k| &points[k]);
+            let (arena, spans) = arena(&points);
+            let mut live = LiveCoverage::new(rows, &arena, |k| spans[k].clone());
             let mut kept = vec![false; rows];
             for step in 0..30 {
                 let share = rng() * rng();
@@ -474,7 +499,7 @@ mod tests {
                 if step % 3 == 2 {
                     continue; // several edits between two refreshes
                 }
-                live.refresh();
+                live.refresh(&arena);
                 let all: Vec<[f64; 2]> = (0..rows)
                     .filter(|&k| kept[k])
                     .flat_map(|k| points[k].iter().map(|p| p.map(f64::from)))
@@ -500,11 +525,12 @@ mod tests {
         ];
         for (first, second) in cases {
             let rows = [first, second];
-            let mut live = LiveCoverage::new(2, |k| rows[k]);
+            let (arena, spans) = arena(&rows);
+            let mut live = LiveCoverage::new(2, &arena, |k| spans[k].clone());
             live.set(0, true, first);
-            live.refresh();
+            live.refresh(&arena);
             live.set(1, true, second);
-            live.refresh();
+            live.refresh(&arena);
             let all: Vec<[f64; 2]> = rows.iter().flat_map(|r| r.iter().map(|p| p.map(f64::from))).collect();
             assert_eq!(live.vertices(), convex_hull(&all), "{first:?} then {second:?}");
         }

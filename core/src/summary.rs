@@ -182,7 +182,9 @@ impl SummaryState {
                     };
                 }));
                 jobs.push(Box::new(move || {
-                    *cover = LiveCoverage::new(rows.len(), |k| table.hull(rows[k] as usize, h));
+                    *cover = LiveCoverage::new(rows.len(), &table.points, |k| {
+                        table.hull[rows[k] as usize][h].range()
+                    });
                 }));
             }
         }
@@ -261,7 +263,7 @@ impl SummaryState {
         params: &ReliabilityParams,
         batch_size: usize,
     ) -> MixtureSummary {
-        self.refresh_hulls();
+        self.refresh_hulls(table);
         let fps = |s: usize| table.source_fps_hz.get(s).copied().unwrap_or(1.0);
         let taus: Vec<([StepThresholds; 2], f64)> = self
             .sources
@@ -399,9 +401,9 @@ impl SummaryState {
     }
 
     /// Bring each source's hulls up to the kept rows.
-    fn refresh_hulls(&mut self) {
+    fn refresh_hulls(&mut self, table: &StatsTable) {
         let covers = self.sources.iter_mut().flat_map(|st| st.cover.iter_mut());
-        run_all(covers.map(|c| Box::new(move || c.refresh()) as Job<'_>).collect());
+        run_all(covers.map(|c| Box::new(move || c.refresh(&table.points)) as Job<'_>).collect());
     }
 }
 
