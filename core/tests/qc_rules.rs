@@ -252,3 +252,17 @@ fn spike_counts_are_exact_where_the_grid_or_the_kept_scores_decide() {
         "the grid decided {decided_by_grid_past_kept} counts past the kept scores"
     );
 }
+
+#[test]
+fn a_reservation_the_allocator_refuses_leaves_the_table_as_it_was() {
+    let a = walking(&[0.001; 20]);
+    let mut table = table_of(&[base(&a)]);
+    let before = table.clone();
+    table.reserve(usize::MAX);
+    // Debug text: NaN statistics compare equal to themselves there.
+    assert_eq!(format!("{table:?}"), format!("{before:?}"));
+    table.reserve(1000);
+    table.push(0, 1, &EpisodeStats::compute(&base(&a)));
+    assert_eq!(table.len(), 2);
+    assert_eq!(format!("{:?}", table.row_stats(1)), format!("{:?}", table.row_stats(0)));
+}

@@ -16,7 +16,7 @@ use arrow_array::{
     UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
-use parquet::file::reader::ChunkReader;
+use parquet::file::reader::{ChunkReader, Length};
 
 use crate::bytes_source::{ByteError, ByteSource};
 use crate::error::LoadError;
@@ -371,6 +371,7 @@ fn decode_unguarded<R: ChunkReader + 'static>(
     mixture: &Mixture,
 ) -> Result<StoredStats, LoadError> {
     let fail = |m: String| LoadError::file(file, m);
+    let file_bytes = reader.len();
     let meta =
         crate::parquet_io::load_footer(&reader).map_err(|e| fail(format!("not a statistics table: {e}")))?;
     let builder =
@@ -410,10 +411,15 @@ fn decode_unguarded<R: ChunkReader + 'static>(
             ours.join(", ")
         )));
     }
+    let mut rows = StatsTable { source_fps_hz: sources.iter().map(|s| s.2).collect(), ..Default::default() };
+    // A row takes at least a byte of the file: a footer claiming more is not believed.
+    let claimed =
+        builder.metadata().file_metadata().num_rows().clamp(0, i64::try_from(file_bytes).unwrap_or(i64::MAX));
+    rows.reserve(usize::try_from(claimed).unwrap_or(0));
     let out = StoredStats {
         file: file.to_owned(),
         video_sync: key("acego.video_sync") == Some("true"),
-        rows: StatsTable { source_fps_hz: sources.iter().map(|s| s.2).collect(), ..Default::default() },
+        rows,
         sources: sources
             .into_iter()
             .map(|(name, config, _)| StoredSource { name, config, rows: Vec::new() })

@@ -500,6 +500,49 @@ impl StatsTable {
         self.tasks.id(task)
     }
 
+    /// Room for `rows` more rows in every per-row column, taken once (where the count is
+    /// known, e.g. from a file's footer): grown by doubling instead, the columns leave their
+    /// outgrown copies behind as freed but resident memory (about a tenth of a large table's
+    /// peak). A count the allocator refuses is ignored; the columns then grow as they go.
+    pub fn reserve(&mut self, rows: usize) {
+        macro_rules! each {
+            ($($column:ident),*) => {
+                $(if self.$column.try_reserve_exact(rows).is_err() {
+                    return;
+                })*
+            };
+        }
+        each!(
+            source,
+            episode_index,
+            unreadable,
+            length,
+            duration_s,
+            is_human,
+            frame_index_ok,
+            timestamp_step_error_s,
+            nonfinite,
+            rotation_error,
+            motion_energy,
+            spike,
+            spike_above,
+            inter_hand_median_m,
+            order_fraction,
+            speed_correlation,
+            gripper_spread_m,
+            projection_fraction,
+            sync_offset_s,
+            window_error_frames,
+            face_conf_max,
+            task,
+            task_cluster,
+            fingerprint,
+            sketch,
+            hull,
+            sample
+        );
+    }
+
     pub fn push(&mut self, source: u16, episode_index: u32, s: &EpisodeStats) {
         self.source.push(source);
         self.episode_index.push(episode_index);
