@@ -16,7 +16,7 @@ use arrow_array::{
     UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
-use parquet::file::reader::{ChunkReader, Length};
+use parquet::file::reader::ChunkReader;
 
 use crate::bytes_source::{ByteError, ByteSource};
 use crate::error::LoadError;
