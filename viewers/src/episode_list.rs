@@ -73,15 +73,9 @@ impl SortKey {
 /// gathering them again in sorted order) took half the list's frame budget.
 pub fn filtered(session: &Session, f: &ListFilter) -> Vec<u32> {
     let episodes = session.episodes();
-    let mut v: Vec<u32> = episodes
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| f.source.is_none_or(|s| s == e.source))
-        .filter(|(_, e)| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
-        .filter(|(_, e)| f.verdict.is_none_or(|v| session.verdict(e) == v))
-        .filter(|(_, e)| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
-        .map(|(i, _)| i as u32)
-        .collect();
+    // No condition: every position, without a test per episode.
+    let every = f.source.is_none() && f.kind.is_none() && f.verdict.is_none() && f.rule.is_none();
+    let mut v: Vec<u32> = if every { (0..episodes.len() as u32).collect() } else { passing(session, f) };
     if f.sort != SortKey::Index || f.descending {
         let order = stable_order(&v, |i| f.sort.value(session, &episodes[*i as usize]), THREADED_SORT);
         // Every episode passed: `v` is 0..n and the order is already the positions.
@@ -95,6 +89,18 @@ pub fn filtered(session: &Session, f: &ListFilter) -> Vec<u32> {
         }
     }
     v
+}
+
+/// Positions of the episodes that pass the filter's conditions.
+fn passing(session: &Session, f: &ListFilter) -> Vec<u32> {
+    let episodes = session.episodes().iter().enumerate();
+    episodes
+        .filter(|(_, e)| f.source.is_none_or(|s| s == e.source))
+        .filter(|(_, e)| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
+        .filter(|(_, e)| f.verdict.is_none_or(|v| session.verdict(e) == v))
+        .filter(|(_, e)| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
+        .map(|(i, _)| i as u32)
+        .collect()
 }
 
 /// Lists at least this long compute and sort their keys on threads (a million spike
