@@ -157,7 +157,15 @@ impl LiveCoverage {
     /// refreshes read the same `points`.
     pub(crate) fn new(rows: usize, points: &[[f32; 2]], span: impl Fn(usize) -> Range<usize>) -> Self {
         let blocks = rows.div_ceil(BLOCK_ROWS);
-        let side = || Side { starts: vec![0], ..Default::default() };
+        // Room for every point once, so that the sides never grow by copying (their outgrown
+        // copies would stay resident in the heap of the thread that built them); a side keeps
+        // at most all of a row's points.
+        let most: usize = (0..rows).map(|k| span(k).len()).sum();
+        let side = || {
+            let mut starts = Vec::with_capacity(blocks + 1);
+            starts.push(0);
+            Side { at: Vec::with_capacity(most), row: Vec::with_capacity(most), starts }
+        };
         let mut out = Self { lower: side(), upper: side(), ..Default::default() };
         let (mut lower, mut upper, mut row, mut scratch) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for b in 0..blocks {
