@@ -4,6 +4,8 @@ use acego_core::action::{ArmBlock, UnifiedAction};
 use acego_core::camera::{CameraModel, Intrinsics};
 use acego_core::qc::{EpisodeInput, EpisodeStats, QcThresholds, Rule, StatsTable, Verdict, evaluate};
 
+mod common;
+
 const I6: [f64; 6] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
 
 fn arm(p: [f64; 3]) -> ArmBlock {
@@ -209,11 +211,8 @@ fn timing_sync_caption_face() {
 #[test]
 fn spike_counts_are_exact_where_the_grid_or_the_kept_scores_decide() {
     use acego_core::qc::{SPIKE_KEPT, SpikeStat};
-    let mut seed = 7u64;
-    let mut next = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = common::Rng(7);
+    let mut next = move || rng.next_f64();
     let mut decided_by_grid_past_kept = 0;
     for round in 0..400 {
         let n = 2 + (next() * 400.0) as usize;
