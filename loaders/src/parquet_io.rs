@@ -18,7 +18,7 @@ use parquet::file::metadata::{
 };
 use parquet::file::reader::{ChunkReader, Length};
 
-use crate::bytes_source::ByteSource;
+use crate::bytes_source::{ByteError, ByteSource};
 use crate::error::LoadError;
 
 /// Block size of the sequential reader parquet uses for page headers.
@@ -41,6 +41,8 @@ impl SourceFile {
     }
 
     /// Fetch `ranges` (merged where they touch) and serve later reads inside them from memory.
+    /// A remote source that has a range still to fetch is asked for every other range too
+    /// before the read gives up, so they all arrive in one round instead of one each.
     fn prefetch(&mut self, mut ranges: Vec<Range<u64>>) -> Result<(), ParquetError> {
         ranges.sort_by_key(|r| r.start);
         let mut merged: Vec<Range<u64>> = Vec::new();
@@ -51,8 +53,16 @@ impl SourceFile {
             }
         }
         let mut chunks = Vec::with_capacity(merged.len());
+        let mut pending = None;
         for r in merged {
-            chunks.push((r.start, Bytes::from(self.fetch(r)?)));
+            match self.source.read_range(&self.path, r.clone()) {
+                Ok(bytes) => chunks.push((r.start, Bytes::from(bytes))),
+                Err(e @ ByteError::Pending { .. }) => pending = pending.or(Some(e)),
+                Err(e) => return Err(ParquetError::External(Box::new(e))),
+            }
+        }
+        if let Some(e) = pending {
+            return Err(ParquetError::External(Box::new(e)));
         }
         self.prefetched = Arc::new(chunks);
         Ok(())
@@ -290,7 +300,65 @@ fn overlapping_row_groups(sizes: impl Iterator<Item = usize>, rows: &Range<usize
 
 #[cfg(test)]
 mod tests {
-    use super::overlapping_row_groups;
+    use super::{overlapping_row_groups, read_rows};
+
+    /// The column chunks one read needs go out in one round however far apart they lie
+    /// in the file (each merged range used to cost a round of its own: a 10,000-episode
+    /// `meta/episodes` file's statistics columns took five).
+    #[test]
+    fn distant_column_chunks_arrive_in_one_round() {
+        use crate::http_source::{Fetch, Fetched, HttpSource, TAIL_BYTES};
+        use arrow_array::{ArrayRef, Float64Array};
+        use std::sync::Arc;
+        // Four columns of 1.6 MB that do not compress.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut column = || -> ArrayRef {
+            Arc::new(Float64Array::from_iter_values((0..200_000).map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                f64::from_bits(x >> 2)
+            })))
+        };
+        let batch = super::RecordBatch::try_from_iter([
+            ("a", column()),
+            ("b", column()),
+            ("c", column()),
+            ("d", column()),
+        ])
+        .unwrap();
+        let mut file = Vec::new();
+        let mut w = parquet::arrow::ArrowWriter::try_new(&mut file, batch.schema(), None).unwrap();
+        w.write(&batch).unwrap();
+        w.close().unwrap();
+
+        let http = Arc::new(HttpSource::new("http://h/d"));
+        let files: Arc<dyn crate::ByteSource> = http.clone();
+        let footers = Default::default();
+        let total = file.len() as u64;
+        let mut attempts = 0;
+        let batches = loop {
+            attempts += 1;
+            let read = || read_rows(&footers, &files, "t.parquet", Some(&["a", "c", "d"]), None);
+            if let Some(batches) = http.attempt(read) {
+                break batches.unwrap();
+            }
+            for fetch in http.take_misses() {
+                let (start, end) = match &fetch {
+                    Fetch::Tail { .. } => (total - TAIL_BYTES.min(total), total),
+                    Fetch::Range { range, .. } => (range.start, range.end.min(total)),
+                    Fetch::List { .. } => unreachable!("no listing is read"),
+                };
+                let body = file[start as usize..end as usize].to_vec();
+                http.complete(&fetch, Fetched::Bytes { start, total, body });
+            }
+            assert!(attempts < 10, "no progress");
+        };
+        assert_eq!(batches.iter().map(super::RecordBatch::num_rows).sum::<usize>(), 200_000);
+        assert_eq!(batches[0].column(1).as_ref(), &*batch.column(2).slice(0, batches[0].num_rows()));
+        // The file's tail (its size and footer), then every column chunk together, then done.
+        assert_eq!(attempts, 3);
+    }
 
     #[test]
     fn row_group_overlap() {
