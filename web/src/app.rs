@@ -56,6 +56,42 @@ fn triage_of(files: &Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<TriageRe
     Ok(TriageReport::of(&mixture, &thresholds_in_force(&mixture)))
 }
 
+/// The metadata's triage as it lands: the report and the bytes fetched by then.
+type Triaged = (Result<TriageReport, String>, u64);
+
+/// The metadata's triage of a remote target as a task of its own, started with the page:
+/// each round of fetches follows the last as soon as its bytes land, where one attempt per
+/// frame waited for the next frame (a software-rendered frame takes a fifth of a second)
+/// and the first for the page's first frames. The published table is asked for in the same
+/// rounds, so the open after the triage finds it (or its absence) fetched.
+fn spawn_triage(
+    http: &Arc<HttpSource>,
+    target: &Target,
+    ctx: &egui::Context,
+) -> Rc<RefCell<Option<Triaged>>> {
+    let out: Rc<RefCell<Option<Triaged>>> = Rc::default();
+    let (http, ctx, done) = (http.clone(), ctx.clone(), Rc::clone(&out));
+    let (entry, table) = (entry(target), table_path(target));
+    wasm_bindgen_futures::spawn_local(async move {
+        let files: Arc<dyn ByteSource> = http.clone();
+        let report = loop {
+            let attempt = || {
+                if let Some(path) = &table {
+                    files.exists(path);
+                }
+                triage_of(&files, &entry)
+            };
+            if let Some(report) = http.attempt(attempt) {
+                break report;
+            }
+            fetch::fetch_misses(&http).await;
+        };
+        *done.borrow_mut() = Some((report, http.fetched_bytes()));
+        ctx.request_repaint();
+    });
+    out
+}
+
 /// Open a mixture with its statistics table at `table` (when published): the session, its
 /// episodes the table does not hold for their current file sizes scanned (with an
 /// up-to-date table no episode data is fetched), or, without a table, the mixture to scan.
@@ -111,6 +147,8 @@ pub struct WebApp {
     /// Frames drawn while opening (the demo is generated after the first, so the page
     /// shows "loading" instead of a blank canvas).
     opening_frames: usize,
+    /// The metadata's triage while its task runs (remote targets; started with the page).
+    triage: Option<Rc<RefCell<Option<Triaged>>>>,
     /// When the metadata's triage was in (it is tried once per opening): its episodes,
     /// rejections and the bytes fetched by then, for `window.acegoState`.
     triaged: Option<serde_json::Value>,
@@ -150,6 +188,9 @@ impl WebApp {
         if let Some(url) = opening.as_ref().and_then(files_url) {
             browser.http = Some(Arc::new(HttpSource::new(url)));
         }
+        // Before the first frame: its fetches overlap the page's first (slow) frames.
+        let triage =
+            opening.as_ref().zip(browser.http.as_ref()).map(|(t, http)| spawn_triage(http, t, &cc.egui_ctx));
         bench.progress = opening.as_ref().map(|_| (0, 0));
         Self {
             bench,
@@ -158,6 +199,7 @@ impl WebApp {
             steps: None,
             followed: false,
             opening_frames: 0,
+            triage,
             triaged: None,
             initial_link: DeepLink::parse(&hash),
             typed_fragment: page::watch_fragment(&cc.egui_ctx),
@@ -194,32 +236,17 @@ impl WebApp {
                 }
                 let files: Arc<dyn ByteSource> = http.clone();
                 if self.triaged.is_none() {
-                    // The triage first: it lists the episodes from metadata alone while
-                    // the scan's fetches run.
-                    let table = table_path(t);
-                    let triage = || {
-                        // The published table is asked for in the same rounds, so the open
-                        // after the triage finds it (or its absence) fetched.
-                        if let Some(path) = &table {
-                            files.exists(path);
-                        }
-                        triage_of(&files, &entry(t))
-                    };
-                    match http.attempt(triage) {
-                        Some(report) => {
-                            let report = report.ok();
-                            self.triaged = Some(serde_json::json!({
-                                "episodes": report.as_ref().map(|r| r.rows.len()),
-                                "rejected": report.as_ref().map(|r| r.counts().iter().map(|c| c.1).sum::<usize>()),
-                                "fetched_bytes": http.fetched_bytes(),
-                            }));
-                            self.bench.triage = report;
-                        }
-                        None => {
-                            fetch::spawn_misses(http, &self.browser.ctx);
-                            return;
-                        }
-                    }
+                    // The triage first (its own task): it lists the episodes from metadata
+                    // alone, then the open and the scan's fetches run.
+                    let triage = self.triage.get_or_insert_with(|| spawn_triage(http, t, &self.browser.ctx));
+                    let Some((report, fetched_bytes)) = triage.borrow_mut().take() else { return };
+                    let report = report.ok();
+                    self.triaged = Some(serde_json::json!({
+                        "episodes": report.as_ref().map(|r| r.rows.len()),
+                        "rejected": report.as_ref().map(|r| r.counts().iter().map(|c| c.1).sum::<usize>()),
+                        "fetched_bytes": fetched_bytes,
+                    }));
+                    self.bench.triage = report;
                 }
                 if self.steps.is_some() {
                     let http = http.clone();

@@ -7,17 +7,50 @@ use acego_loaders::http_source::{Fetch, Fetched, HttpSource, parse_content_range
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_futures::JsFuture;
 
-/// Start every fetch the source's last attempt missed.
+/// Start every fetch the source's last attempt missed; the page repaints as each lands.
 pub fn spawn_misses(source: &Arc<HttpSource>, ctx: &egui::Context) {
     for fetch in source.take_misses() {
         let (source, ctx) = (source.clone(), ctx.clone());
         wasm_bindgen_futures::spawn_local(async move {
-            let url = source.fetch_url(&fetch);
-            let fetched = perform(&url, &fetch).await.unwrap_or_else(|e| Fetched::Failed(describe(&e)));
-            source.complete(&fetch, fetched);
+            answer(&source, &fetch).await;
             ctx.request_repaint();
         });
     }
+}
+
+/// Fetch every miss of the source's last attempt, all at once; done when every one is in.
+/// With none to fetch (what it missed is in flight elsewhere) it waits a moment, so that
+/// a loop of attempts yields to the page instead of spinning.
+pub async fn fetch_misses(source: &Arc<HttpSource>) {
+    let all = js_sys::Array::new();
+    for fetch in source.take_misses() {
+        let source = source.clone();
+        all.push(&wasm_bindgen_futures::future_to_promise(async move {
+            answer(&source, &fetch).await;
+            Ok(JsValue::UNDEFINED)
+        }));
+    }
+    let wait = if all.length() > 0 {
+        js_sys::Promise::all(&all)
+    } else {
+        js_sys::Promise::new(&mut |resolve, _| {
+            let timer = web_sys::window()
+                .map(|w| w.set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, 20));
+            if !matches!(timer, Some(Ok(_))) {
+                // No timer to wait on: go on at once rather than never.
+                resolve.call0(&JsValue::NULL).ok();
+            }
+        })
+    };
+    // Each answer is in the cache, a failed fetch as its file's error: nothing rejects.
+    JsFuture::from(wait).await.ok();
+}
+
+/// Perform one fetch and hand its answer to the source.
+async fn answer(source: &HttpSource, fetch: &Fetch) {
+    let url = source.fetch_url(fetch);
+    let fetched = perform(&url, fetch).await.unwrap_or_else(|e| Fetched::Failed(describe(&e)));
+    source.complete(fetch, fetched);
 }
 
 fn describe(e: &JsValue) -> String {
