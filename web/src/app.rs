@@ -50,14 +50,16 @@ fn table_path(target: &Target) -> Option<String> {
     Some(format!("{dir}/{STATS_FILE}"))
 }
 
-/// The metadata's triage of the mixture at `entry`: what the page lists while it scans.
-fn triage_of(files: &Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<TriageReport, String> {
+/// The metadata's triage of the mixture at `entry`: what the page lists while it scans,
+/// and the mixture, which the open then starts from instead of reading it again.
+fn triage_of(files: &Arc<dyn ByteSource>, entry: &EntryPoint) -> Result<(TriageReport, Mixture), String> {
     let mixture = Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?;
-    Ok(TriageReport::of(&mixture, &thresholds_in_force(&mixture)))
+    Ok((TriageReport::of(&mixture, &thresholds_in_force(&mixture)), mixture))
 }
 
-/// The metadata's triage as it lands: the report and the bytes fetched by then.
-type Triaged = (Result<TriageReport, String>, u64);
+/// The metadata's triage as it lands: the report with its mixture, and the bytes fetched
+/// by then.
+type Triaged = (Result<(TriageReport, Mixture), String>, u64);
 
 /// The metadata's triage of a remote target as a task of its own, started with the page:
 /// each round of fetches follows the last as soon as its bytes land, where one attempt per
@@ -99,9 +101,13 @@ fn spawn_triage(
 fn open_mixture(
     files: &Arc<dyn ByteSource>,
     entry: &EntryPoint,
+    triaged: Option<&Mixture>,
     table: Option<&str>,
 ) -> Result<(Result<Session, Mixture>, Vec<String>), String> {
-    let mixture = Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?;
+    let mixture = match triaged {
+        Some(m) => m.clone(),
+        None => Mixture::open_entry(files.clone(), entry).map_err(|e| e.to_string())?,
+    };
     let options = ScanOptions::default();
     let mut warnings = Vec::new();
     let stored = match table.map(|path| stats_file::read_from(files.as_ref(), path, &mixture)) {
@@ -149,6 +155,8 @@ pub struct WebApp {
     opening_frames: usize,
     /// The metadata's triage while its task runs (remote targets; started with the page).
     triage: Option<Rc<RefCell<Option<Triaged>>>>,
+    /// The mixture the triage read, where the open starts.
+    triaged_mixture: Option<Mixture>,
     /// When the metadata's triage was in (it is tried once per opening): its episodes,
     /// rejections and the bytes fetched by then, for `window.acegoState`.
     triaged: Option<serde_json::Value>,
@@ -200,6 +208,7 @@ impl WebApp {
             followed: false,
             opening_frames: 0,
             triage,
+            triaged_mixture: None,
             triaged: None,
             initial_link: DeepLink::parse(&hash),
             typed_fragment: page::watch_fragment(&cc.egui_ctx),
@@ -239,20 +248,30 @@ impl WebApp {
                     // The triage first (its own task): it lists the episodes from metadata
                     // alone, then the open and the scan's fetches run.
                     let triage = self.triage.get_or_insert_with(|| spawn_triage(http, t, &self.browser.ctx));
-                    let Some((report, fetched_bytes)) = triage.borrow_mut().take() else { return };
-                    let report = report.ok();
+                    let Some((triaged, fetched_bytes)) = triage.borrow_mut().take() else { return };
+                    let (report, mixture) = triaged.ok().unzip();
                     self.triaged = Some(serde_json::json!({
                         "episodes": report.as_ref().map(|r| r.rows.len()),
                         "rejected": report.as_ref().map(|r| r.counts().iter().map(|c| c.1).sum::<usize>()),
                         "fetched_bytes": fetched_bytes,
                     }));
                     self.bench.triage = report;
+                    self.triaged_mixture = mixture;
+                    // The list shows this frame; the open starts with the next.
+                    self.browser.ctx.request_repaint();
+                    return;
                 }
                 if self.steps.is_some() {
                     let http = http.clone();
                     return self.scan_step(&http);
                 }
-                match http.attempt(|| open_mixture(&files, &entry(t), table_path(t).as_deref())) {
+                let (triaged, table) = (self.triaged_mixture.as_ref(), table_path(t));
+                let opened = http.attempt(|| open_mixture(&files, &entry(t), triaged, table.as_deref()));
+                if opened.is_some() {
+                    // The session or the scan holds the mixture now.
+                    self.triaged_mixture = None;
+                }
+                match opened {
                     Some(Ok((Err(mixture), warnings))) => {
                         self.bench.messages.extend(warnings);
                         let steps = Steps::new(&mixture, &ScanOptions::default(), STEP_EPISODES);
