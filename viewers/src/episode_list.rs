@@ -107,18 +107,19 @@ fn passing(session: &Session, f: &ListFilter) -> Vec<u32> {
 /// fractions take tens of milliseconds on one, their sort another twenty).
 const THREADED_SORT: usize = 100_000;
 
-/// Positions of `items` in the total order of their keys (`f64::total_cmp`), ties in
-/// position order: what a stable sort gives. Each key sorts as one plain integer, its
-/// f64 bits in total order above its position, since a comparison sort of (f64, position)
-/// pairs spends most of the list's frame budget (and a narrower key that only orders ties
-/// exactly afterwards spent a fifth of it looking keys up again). Lists of at least
-/// `min_threaded` items compute and sort their keys in one part per thread, whose sorted
-/// runs one merge then joins.
+/// Positions of `items` in the total order of their keys (NaN last), ties in position
+/// order: what a stable sort gives. A million keys sort as plain integers — each key
+/// rounded to f32 (which keeps the order) above its position — and only runs that tie in
+/// f32 are then put in exact order, since a comparison sort of (f64, position) pairs alone
+/// spends most of the list's frame budget. Lists of at least `min_threaded` items compute
+/// and sort their keys in one part per thread, whose sorted runs one merge then joins.
 fn stable_order<T: Sync>(items: &[T], key: impl Fn(&T) -> f64 + Sync, min_threaded: usize) -> Vec<u32> {
-    let mut packed = vec![0u128; items.len()];
-    let fill = |first: usize, items: &[T], packed: &mut [u128]| {
-        for (i, (item, p)) in items.iter().zip(packed.iter_mut()).enumerate() {
-            *p = (u128::from(f64_order(key(item))) << 32) | (first + i) as u128;
+    let mut keys = vec![0.0; items.len()];
+    let mut packed = vec![0u64; items.len()];
+    let fill = |first: usize, items: &[T], keys: &mut [f64], packed: &mut [u64]| {
+        for (i, ((item, k), p)) in items.iter().zip(keys.iter_mut()).zip(packed.iter_mut()).enumerate() {
+            *k = key(item);
+            *p = (u64::from(f32_order(*k)) << 32) | (first + i) as u64;
         }
         packed.sort_unstable();
     };
@@ -129,21 +130,33 @@ fn stable_order<T: Sync>(items: &[T], key: impl Fn(&T) -> f64 + Sync, min_thread
     };
     let part = items.len().div_ceil(parts).max(1);
     let fill = &fill;
-    let jobs = items.chunks(part).zip(packed.chunks_mut(part)).enumerate();
+    let jobs = items.chunks(part).zip(keys.chunks_mut(part)).zip(packed.chunks_mut(part)).enumerate();
     run_all(
-        jobs.map(|(i, (items, packed))| Box::new(move || fill(i * part, items, packed)) as Job<'_>).collect(),
+        jobs.map(|(i, ((items, keys), packed))| {
+            Box::new(move || fill(i * part, items, keys, packed)) as Job<'_>
+        })
+        .collect(),
     );
     if parts > 1 {
         // The standard stable sort finds the parts' sorted runs and merges them.
         packed.sort();
     }
-    packed.iter().map(|p| *p as u32).collect()
+    let mut order: Vec<u32> = packed.iter().map(|p| *p as u32).collect();
+    let mut start = 0;
+    for run in packed.chunk_by(|a, b| a >> 32 == b >> 32) {
+        let end = start + run.len();
+        if run.len() > 1 {
+            order[start..end].sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
+        }
+        start = end;
+    }
+    order
 }
 
-/// `x` as an integer in f64's total order.
-fn f64_order(x: f64) -> u64 {
-    let b = x.to_bits();
-    if b >> 63 == 1 { !b } else { b | 1 << 63 }
+/// `x` rounded to f32, as an integer in f32's total order (NaN of either sign at its end).
+fn f32_order(x: f64) -> u32 {
+    let b = if x.is_nan() { f32::NAN.copysign(x as f32) } else { x as f32 }.to_bits();
+    if b >> 31 == 1 { !b } else { b | 1 << 31 }
 }
 
 /// Filter controls; returns true when the filter changed.
