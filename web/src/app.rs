@@ -77,6 +77,10 @@ fn spawn_triage(
     wasm_bindgen_futures::spawn_local(async move {
         let files: Arc<dyn ByteSource> = http.clone();
         let report = loop {
+            if Rc::strong_count(&done) == 1 {
+                // The page opened something else (a drop) and let go of this triage.
+                return;
+            }
             let attempt = || {
                 if let Some(path) = &table {
                     files.exists(path);
@@ -376,6 +380,8 @@ impl WebApp {
             Ok((name, session)) => {
                 self.opening = None;
                 self.steps = None;
+                // A triage still fetching ends at its next round.
+                (self.triage, self.triaged_mixture) = (None, None);
                 self.browser.http = None;
                 self.browser.location = format!("{name} (dropped, in memory)");
                 self.bench.clear();
