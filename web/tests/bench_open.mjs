@@ -5,7 +5,8 @@
 // listed every episode from metadata (its triage), the bytes fetched by then and which
 // files they came from, then the time until the first episode shows (the page scans in
 // steps and shows the table after each) and until every episode is scanned.
-// `node web/tests/bench_open.mjs DIST [EPISODES]` (DIST: the bundle from web/build.sh).
+// `node web/tests/bench_open.mjs DIST [EPISODES]` (DIST: the bundle from web/build.sh);
+// `ACEGO_BENCH_TRACE=1` also prints each request as it goes out and as its answer lands.
 import { chromium } from "playwright-core";
 import { execFileSync } from "node:child_process";
 import fs from "node:fs";
@@ -34,6 +35,12 @@ const browser = await chromium.launch({
 const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
 const state = () => page.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
 const t0 = Date.now();
+if (process.env.ACEGO_BENCH_TRACE) {
+  // The request timeline: when each fetch went out and when its answer was in.
+  const at = (r) => `${Date.now() - t0} ms ${r.url().replace(/^https?:\/\/[^/]+/, "")} ${r.headers().range || ""}`;
+  page.on("request", (r) => console.log(`asked  ${at(r)}`));
+  page.on("requestfinished", (r) => console.log(`landed ${at(r)}`));
+}
 await page.goto(`http://127.0.0.1:${port}/index.html?url=data/synth#episode=0`);
 let s = null, listedMs = null, listedBytes = null, listedPaths = null, shownMs = null, shownBytes = null;
 // Listing gets 10 minutes; showing the first episode and the whole scan 10 more.
