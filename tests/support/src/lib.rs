@@ -18,9 +18,17 @@ pub fn skip(what: &str) -> bool {
     true
 }
 
-/// The repository's root folder.
+/// The repository's root folder: the nearest folder with the workspace's `Cargo.lock` above
+/// the package under test, as cargo names it when the test runs. Not this crate's own
+/// compile-time folder: cargo reuses a built test kit for a checkout moved or cloned
+/// elsewhere with the same target folder, and that path then pointed at another machine's
+/// tree, so every data test skipped.
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    let package = std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(|| PathBuf::from("."), PathBuf::from);
+    package
+        .ancestors()
+        .find(|dir| dir.join("Cargo.lock").is_file())
+        .map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."), Path::to_path_buf)
 }
 
 /// `../shared/<rel>` beside the repository, or `None` after [`skip`] when it is absent.
