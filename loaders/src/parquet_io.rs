@@ -310,25 +310,21 @@ mod tests {
         use crate::http_source::{Fetch, Fetched, HttpSource, TAIL_BYTES};
         use arrow_array::{ArrayRef, Float64Array};
         use std::sync::Arc;
-        // Four columns of 1.6 MB that do not compress.
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut column = || -> ArrayRef {
-            Arc::new(Float64Array::from_iter_values((0..200_000).map(|_| {
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                f64::from_bits(x >> 2)
-            })))
+        // Four columns of 1.6 MB each: plain encoding, no compression (the writer's default).
+        let column = |k: u32| -> ArrayRef {
+            Arc::new(Float64Array::from_iter_values((0..200_000u32).map(|i| f64::from(i * 4 + k))))
         };
         let batch = super::RecordBatch::try_from_iter([
-            ("a", column()),
-            ("b", column()),
-            ("c", column()),
-            ("d", column()),
+            ("a", column(0)),
+            ("b", column(1)),
+            ("c", column(2)),
+            ("d", column(3)),
         ])
         .unwrap();
+        let plain =
+            parquet::file::properties::WriterProperties::builder().set_dictionary_enabled(false).build();
         let mut file = Vec::new();
-        let mut w = parquet::arrow::ArrowWriter::try_new(&mut file, batch.schema(), None).unwrap();
+        let mut w = parquet::arrow::ArrowWriter::try_new(&mut file, batch.schema(), Some(plain)).unwrap();
         w.write(&batch).unwrap();
         w.close().unwrap();
 
@@ -354,6 +350,7 @@ mod tests {
             }
             assert!(attempts < 10, "no progress");
         };
+        assert!(file.len() > 6_000_000, "the columns lie megabytes apart ({} bytes)", file.len());
         assert_eq!(batches.iter().map(super::RecordBatch::num_rows).sum::<usize>(), 200_000);
         assert_eq!(batches[0].column(1).as_ref(), &*batch.column(2).slice(0, batches[0].num_rows()));
         // The file's tail (its size and footer), then every column chunk together, then done.
