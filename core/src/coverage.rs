@@ -404,11 +404,9 @@ pub fn bounded_hull(points: &[[f64; 2]], cap: usize) -> Vec<[f64; 2]> {
 mod tests {
     use super::*;
 
-    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        }
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut rng = acego_testkit::Rng(seed);
+        move || rng.unit()
     }
 
     /// Twice the signed area of (o, a, b): exact for the small integers used here.

@@ -515,11 +515,8 @@ mod tests {
 
     #[test]
     fn coverage_after_any_edits_equals_a_fresh_computation() {
-        let mut seed = 11u64;
-        let mut rng = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut generator = acego_testkit::Rng(11);
+        let mut rng = move || generator.unit();
         let t = table(900, &mut rng);
         let infos: Vec<SourceInfo> = (0..2)
             .map(|s| SourceInfo {

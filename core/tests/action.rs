@@ -4,7 +4,7 @@ use acego_core::action::hand::{self, HandParams};
 use acego_core::action::*;
 use acego_core::rotation::{self, EulerConvention, QuatOrder, matrix_orthonormality_error};
 use acego_core::transform::CameraFromSource;
-use common::{Rng, assert_close};
+use common::{Rng, assert_close, random_rotation};
 use nalgebra::{Matrix3, Vector3};
 
 #[test]
@@ -12,11 +12,11 @@ fn camera_from_source_round_trips_and_places_a_base_pose() {
     let mut rng = Rng(11);
     for _ in 0..200 {
         let t = CameraFromSource {
-            rotation: rng.rotation(),
+            rotation: random_rotation(&mut rng),
             translation: Vector3::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)),
         };
         let p = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-        let r = rng.rotation();
+        let r = random_rotation(&mut rng);
         assert!((t.position_to_source(&t.position_to_camera(&p)) - p).norm() < 1e-9);
         let back = t.rotation_to_source(&t.rotation_to_camera(&r));
         assert!((back - r).abs().max() < 1e-9);

@@ -212,7 +212,7 @@ fn timing_sync_caption_face() {
 fn spike_counts_are_exact_where_the_grid_or_the_kept_scores_decide() {
     use acego_core::qc::{SPIKE_KEPT, SpikeStat};
     let mut rng = common::Rng(7);
-    let mut next = move || rng.next_f64();
+    let mut next = move || rng.unit();
     let mut decided_by_grid_past_kept = 0;
     for round in 0..400 {
         let n = 2 + (next() * 400.0) as usize;

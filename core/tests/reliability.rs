@@ -130,11 +130,9 @@ fn merged_step_sketches_give_percentiles_within_their_bound() {
         HistogramSum, KeySet, StepSketch, percentile as sketched, relative_bound,
     };
     // 400 episodes of log-normal step sizes with per-episode scales, some long.
-    let mut seed = 9u64;
-    let mut unit = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
+    let mut rng = acego_testkit::Rng(9);
+    // In (0, 1]: a logarithm is taken.
+    let mut unit = || 1.0 - rng.unit();
     let mut all = Vec::new();
     let mut sketches = Vec::new();
     for e in 0..400 {

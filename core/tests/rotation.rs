@@ -1,13 +1,13 @@
 mod common;
 
 use acego_core::rotation::*;
-use common::{Rng, assert_close, assert_matrix_close};
+use common::{Rng, assert_close, assert_matrix_close, random_rotation};
 
 #[test]
 fn rot6d_round_trip_on_random_rotations() {
     let mut rng = Rng(7);
     for _ in 0..1000 {
-        let r = rng.rotation();
+        let r = random_rotation(&mut rng);
         let r6 = rot6d_from_matrix(&r);
         assert_eq!(r6[0..3], [r[(0, 0)], r[(1, 0)], r[(2, 0)]], "first column");
         assert_eq!(r6[3..6], [r[(0, 1)], r[(1, 1)], r[(2, 1)]], "second column");

@@ -4,7 +4,7 @@
 //! (`from_timestamp` + the row's `timestamp`, nearest PTS), never by uniform spacing.
 
 #[cfg(feature = "native")]
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError, Weak};
 
 use crate::columns::Column;
 use crate::error::LoadError;
@@ -38,14 +38,61 @@ pub struct CameraFrame {
 /// least recently used closes first.
 pub const MAX_OPEN_STREAMS: usize = 8;
 
-/// Opens and keeps video streams between frame requests (the GOP caches live in them), keyed
-/// by the byte source and the path in it, so equal relative paths of two datasets stay apart
-/// (a stream holds its source, so the source's address stays its own while the entry lives).
+/// A video file: the address of its byte source and the path in it, so equal relative paths
+/// of two datasets stay apart (a stream or index holds its source, so the source's address
+/// stays its own while the entry lives).
+#[cfg(feature = "native")]
+type StreamKey = (usize, String);
+
+/// The indexes of the video files that the [`FrameReader`]s [`sharing`](FrameReader::sharing)
+/// one of these read: the scan's workers decode the same mp4s, and each kept its own index
+/// of every frame of them. An index lives as long as a stream reads it (entries are weak).
+#[cfg(feature = "native")]
+#[derive(Debug, Clone, Default)]
+pub struct SharedIndexes(Arc<Mutex<Vec<IndexEntry>>>);
+
+#[cfg(feature = "native")]
+type IndexEntry = (StreamKey, Weak<crate::video::VideoIndex>);
+
+#[cfg(feature = "native")]
+impl SharedIndexes {
+    /// The file's index, read under the lock when no stream holds it, so readers that reach
+    /// a new file together read it once.
+    fn get_or_open(
+        &self,
+        key: &StreamKey,
+        source: &Arc<dyn crate::ByteSource>,
+        path: &str,
+    ) -> Result<Arc<crate::video::VideoIndex>, LoadError> {
+        let mut kept = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        kept.retain(|(_, index)| index.strong_count() > 0);
+        if let Some(index) = kept.iter().find(|(k, _)| k == key).and_then(|(_, index)| index.upgrade()) {
+            return Ok(index);
+        }
+        let index = Arc::new(crate::video::VideoIndex::open(Arc::clone(source), path)?);
+        kept.push((key.clone(), Arc::downgrade(&index)));
+        Ok(index)
+    }
+
+    /// How many files' indexes some stream holds now.
+    pub fn held(&self) -> usize {
+        self.0
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .iter()
+            .filter(|(_, i)| i.strong_count() > 0)
+            .count()
+    }
+}
+
+/// Opens and keeps video streams between frame requests (the GOP caches live in them).
 #[derive(Debug, Default)]
 pub struct FrameReader {
     /// Least recently used first.
     #[cfg(feature = "native")]
-    streams: Vec<((usize, String), crate::video::VideoStream)>,
+    streams: Vec<(StreamKey, crate::video::VideoStream)>,
+    #[cfg(feature = "native")]
+    indexes: SharedIndexes,
     #[cfg(not(feature = "native"))]
     streams: Vec<()>,
 }
@@ -114,6 +161,12 @@ impl FrameReader {
         Self::default()
     }
 
+    /// A reader whose streams share their files' indexes with every other reader of `indexes`.
+    #[cfg(feature = "native")]
+    pub fn sharing(indexes: &SharedIndexes) -> Self {
+        Self { streams: Vec::new(), indexes: indexes.clone() }
+    }
+
     /// Number of open video streams.
     pub fn open_streams(&self) -> usize {
         self.streams.len()
@@ -143,7 +196,10 @@ impl FrameReader {
         let key = (Arc::as_ptr(ds.source()).cast::<()>() as usize, path.to_owned());
         let entry = match self.streams.iter().position(|(k, _)| *k == key) {
             Some(i) => self.streams.remove(i),
-            None => (key, crate::video::VideoStream::open(ds.source().clone(), path)?),
+            None => {
+                let index = self.indexes.get_or_open(&key, ds.source(), path)?;
+                (key, crate::video::VideoStream::new(index)?)
+            }
         };
         if self.streams.len() >= MAX_OPEN_STREAMS {
             self.streams.remove(0);

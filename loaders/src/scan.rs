@@ -421,6 +421,8 @@ struct Workers {
     pool: Option<rayon::ThreadPool>,
     #[cfg(feature = "native")]
     readers: std::sync::Mutex<Vec<FrameReader>>,
+    #[cfg(feature = "native")]
+    indexes: crate::frames::SharedIndexes,
 }
 
 impl Workers {
@@ -428,7 +430,7 @@ impl Workers {
     fn new(threads: Option<usize>) -> Self {
         let n = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
         let pool = (n > 1).then(|| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok()).flatten();
-        Self { pool, readers: Default::default() }
+        Self { pool, readers: Default::default(), indexes: Default::default() }
     }
 
     #[cfg(not(feature = "native"))]
@@ -449,7 +451,12 @@ impl Workers {
     fn map<J: Sync, R: Send>(&self, jobs: &[J], f: &(dyn Fn(&J, &mut FrameReader) -> R + Sync)) -> Vec<R> {
         use rayon::prelude::*;
         let one = |job: &J| {
-            let mut frames = self.readers.lock().ok().and_then(|mut r| r.pop()).unwrap_or_default();
+            let mut frames = self
+                .readers
+                .lock()
+                .ok()
+                .and_then(|mut r| r.pop())
+                .unwrap_or_else(|| FrameReader::sharing(&self.indexes));
             let out = f(job, &mut frames);
             if let Ok(mut r) = self.readers.lock() {
                 r.push(frames);

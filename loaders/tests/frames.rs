@@ -8,7 +8,7 @@ use common::shared;
 use std::sync::Arc;
 
 use acego_loaders::bytes_source::LocalSource;
-use acego_loaders::frames::FrameReader;
+use acego_loaders::frames::{FrameReader, SharedIndexes};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::{LoadError, MemorySource};
 
@@ -114,6 +114,27 @@ fn one_reader_keeps_equal_paths_of_two_datasets_apart() {
     assert!(mean_abs_diff(&fa.image.rgb, &fb.image.rgb) > 5.0, "source b got source a's cached frame");
     let alone = FrameReader::new().frame(sb, &sb.load_episode(1).unwrap(), CAM, 10).unwrap();
     assert_eq!(fb, alone);
+}
+
+#[test]
+fn readers_sharing_indexes_hold_one_index_per_file_while_they_read_it() {
+    let Some(m) = folder("synthetic_bimanual_v30") else { return };
+    let source = &m.sources[0];
+    let indexes = SharedIndexes::default();
+    let (mut a, mut b) = (FrameReader::sharing(&indexes), FrameReader::sharing(&indexes));
+    let (ep0, ep2) = (source.load_episode(0).unwrap(), source.load_episode(2).unwrap());
+    // Every episode's frames lie in one mp4: two readers, two streams, one index.
+    let fa = a.frame(source, &ep0, CAM, 5).unwrap();
+    let fb = b.frame(source, &ep2, CAM, 50).unwrap();
+    assert_eq!((a.open_streams(), b.open_streams(), indexes.held()), (1, 1, 1));
+    assert_eq!(b.sync(source, &ep2, CAM).unwrap(), FrameReader::new().sync(source, &ep2, CAM).unwrap());
+    // Each stream decodes on its own: the frames are those a reader alone gets.
+    assert_eq!(fa, FrameReader::new().frame(source, &ep0, CAM, 5).unwrap());
+    assert_eq!(fb, FrameReader::new().frame(source, &ep2, CAM, 50).unwrap());
+    drop(a);
+    assert_eq!(indexes.held(), 1, "b still reads the file");
+    drop(b);
+    assert_eq!(indexes.held(), 0, "no reader left: the index is gone");
 }
 
 #[test]

@@ -10,6 +10,7 @@ use acego_loaders::MemorySource;
 use acego_loaders::demo::{self, DEFECTS};
 use acego_loaders::mixture::Mixture;
 use acego_loaders::scan::{ScanOptions, scan};
+use acego_testkit::Rng;
 
 fn scanned() -> &'static (Mixture, StatsTable) {
     static S: OnceLock<(Mixture, StatsTable)> = OnceLock::new();
@@ -53,21 +54,6 @@ fn each_defect_is_caught_by_exactly_its_rule() {
     // The undetected-hand episode is kept.
     assert_eq!(eval.rows[2].verdict, Verdict::Keep);
     assert_eq!(eval.fired(Rule::Duration), 2);
-}
-
-/// SplitMix64 for reproducible random threshold sets.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
 }
 
 fn random_thresholds(rng: &mut Rng) -> QcThresholds {

@@ -48,14 +48,12 @@ fn assert_names(err: &LoadError, name: &str) {
     assert!(msg.contains(name), "error {msg:?} does not name {name:?}");
 }
 
-/// A small deterministic permutation (LCG-driven Fisher–Yates).
+/// A small deterministic permutation (Fisher–Yates).
 fn shuffled(n: usize, seed: u64) -> Vec<usize> {
     let mut order: Vec<usize> = (0..n).collect();
-    let mut s = seed;
+    let mut rng = acego_testkit::Rng(seed);
     for i in (1..n).rev() {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let j = ((s >> 33) % (i as u64 + 1)) as usize;
-        order.swap(i, j);
+        order.swap(i, rng.below(i + 1));
     }
     order
 }
@@ -374,13 +372,8 @@ fn truncated_mp4_is_an_error_naming_it() {
 #[test]
 fn garbage_and_audio_only_are_errors_naming_them() {
     let dir = temp_dir("garbage");
-    let mut s = 12345_u64;
-    let garbage: Vec<u8> = (0..100_000)
-        .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 56) as u8
-        })
-        .collect();
+    let mut rng = acego_testkit::Rng(12345);
+    let garbage: Vec<u8> = (0..100_000).map(|_| (rng.next_u64() >> 56) as u8).collect();
     std::fs::write(dir.join("garbage.mp4"), &garbage).unwrap();
     std::fs::write(dir.join("empty.mp4"), b"").unwrap();
     // Garbage after a valid mp4 header box.

@@ -7,25 +7,8 @@ use acego_core::qc::{THRESHOLDS, ThresholdKind, ThresholdSpec, ThresholdValue};
 use acego_loaders::MemorySource;
 use acego_loaders::scan::{ScanOptions, Steps, episode_count};
 use acego_session::{Episode, Scope, Session};
+use acego_testkit::Rng;
 use common::{demo_files, gl_files, scanned, session, with_config};
-
-/// SplitMix64 for reproducible random edits.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
 
 /// A random value a curator could set: around the default for open-ended ranges, anywhere
 /// in bounded ones.

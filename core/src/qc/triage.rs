@@ -218,11 +218,8 @@ mod tests {
     /// A random walk's motion energy, computed directly, against the box bounds.
     #[test]
     fn energy_bounds_hold_for_random_walks() {
-        let mut seed = 7u64;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rng = acego_testkit::Rng(7);
+        let mut next = move || rng.unit() - 0.5;
         for trial in 0..200usize {
             let length = 2 + trial % 50;
             let step = if trial % 3 == 0 { 1e-4 } else { 0.02 };

@@ -453,11 +453,8 @@ mod tests {
 
     #[test]
     fn a_key_set_indexes_its_keys_in_key_order() {
-        let mut seed = 3u64;
-        let mut next = |n: usize| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as usize % n
-        };
+        let mut rng = acego_testkit::Rng(3);
+        let mut next = |n: usize| rng.below(n);
         for size in [0, 1, 63, 64, 65, 500, 5000] {
             let bins: Vec<(u8, u16)> = (0..size).map(|_| (next(LEVELS) as u8, next(CODES) as u16)).collect();
             check(

@@ -67,67 +67,66 @@ trait Decode: Send + std::fmt::Debug {
     fn reset(&mut self);
 }
 
-/// One sample (coded picture) of the track.
-#[derive(Debug, Clone)]
+/// One sample (coded picture) of the track: 24 bytes, one per frame of the file.
+#[derive(Debug, Clone, Copy)]
 struct Sample {
     pts: i64,
-    bytes: Range<u64>,
+    offset: u64,
+    len: u32,
     keyframe: bool,
 }
 
-/// The video track of an mp4, with random access to frames by presentation time.
-///
-/// # GOP cache
-///
-/// [`frame_at`](Self::frame_at) decodes the GOP holding the wanted frame (from its keyframe
-/// to the next, in decode order), converting its frames to RGB. The RGB frames of the last
-/// [`CACHE_MAX_GOPS`] decoded GOPs are kept, keyed by pts, within a budget of
-/// [`CACHE_MAX_BYTES`]; the least recently used GOP goes first, and the GOP just decoded is
-/// always kept. When a single GOP would not fit in the budget, its frames are kept in
-/// presentation order while they fit, plus the requested frame; a later request for a frame
-/// that was left out decodes the GOP again. So stepping frame by frame inside a GOP, or back
-/// and forth across a few GOPs, decodes each GOP once.
-pub struct VideoStream {
+impl Sample {
+    fn bytes(&self) -> Range<u64> {
+        self.offset..self.offset + u64::from(self.len)
+    }
+}
+
+/// The codec and what its decoder is made from.
+#[derive(Debug)]
+enum Codec {
+    Av1,
+    H264(Box<re_mp4::Avc1Box>),
+}
+
+/// The container's index of an mp4's video track: what every stream of the file reads and
+/// none changes. One is shared (behind an `Arc`) by all the streams of a file, so scan
+/// workers that read the same mp4 hold it once: ~37 bytes per frame of the file.
+pub struct VideoIndex {
     /// The file as named in errors (`ByteSource::describe`).
     file: String,
     source: Arc<dyn ByteSource>,
     path: String,
-    codec_name: &'static str,
+    codec: Codec,
     width: u32,
     height: u32,
     timescale: Timescale,
     /// Decode order.
     samples: Vec<Sample>,
     /// Indices into `samples` of the keyframes, ascending.
-    keyframes: Vec<usize>,
-    /// Sample pts, sorted, unique, non-negative.
-    pts: Vec<i64>,
-    /// `pts` in seconds.
+    keyframes: Vec<u32>,
+    /// Presentation times in seconds, sorted, unique, non-negative.
     times_s: Vec<f64>,
-    /// For `pts[i]`, the index of its sample.
-    sample_of: Vec<usize>,
-    decoder: Box<dyn Decode>,
-    cache: GopCache,
-    gop_decodes: u64,
+    /// For `times_s[i]`, the index of its sample.
+    sample_of: Vec<u32>,
 }
 
-impl std::fmt::Debug for VideoStream {
+impl std::fmt::Debug for VideoIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("VideoStream")
+        f.debug_struct("VideoIndex")
             .field("file", &self.file)
-            .field("codec", &self.codec_name)
+            .field("codec", &self.codec_name())
             .field("width", &self.width)
             .field("height", &self.height)
-            .field("frames", &self.pts.len())
+            .field("frames", &self.times_s.len())
             .field("keyframes", &self.keyframes.len())
-            .field("cached_gops", &self.cache.gops.len())
             .finish_non_exhaustive()
     }
 }
 
-impl VideoStream {
-    /// Open the video track of the mp4 at `path` and index its samples (the container's
-    /// index only: no sample data is read, nothing is decoded).
+impl VideoIndex {
+    /// Read the video track's index of the mp4 at `path` (the container's index only: no
+    /// sample data is read, nothing is decoded).
     pub fn open(source: Arc<dyn ByteSource>, path: &str) -> Result<Self, LoadError> {
         let file = source.describe(path);
         let fail = |message: String| LoadError::file(&file, message);
@@ -144,15 +143,12 @@ impl VideoStream {
             })?;
         let timescale = vd.timescale.ok_or_else(|| fail("the video track has no timescale".into()))?;
         let details = vd.encoding_details.as_ref();
-        let (codec_name, decoder): (&'static str, Box<dyn Decode>) = match vd.codec {
-            VideoCodec::AV1 => ("av1", Box::new(av1::Av1::new().map_err(&fail)?)),
-            VideoCodec::H264 => {
-                let avc1 = match details.and_then(|d| d.stsd.as_ref()).map(|s| &s.contents) {
-                    Some(re_mp4::StsdBoxContent::Avc1(avc1)) => avc1.clone(),
-                    _ => return Err(fail("H.264 track without its avcC parameter sets".into())),
-                };
-                ("h264", Box::new(h264::H264::new(avc1).map_err(&fail)?))
-            }
+        let codec = match vd.codec {
+            VideoCodec::AV1 => Codec::Av1,
+            VideoCodec::H264 => match details.and_then(|d| d.stsd.as_ref()).map(|s| &s.contents) {
+                Some(re_mp4::StsdBoxContent::Avc1(avc1)) => Codec::H264(Box::new(avc1.clone())),
+                _ => return Err(fail("H.264 track without its avcC parameter sets".into())),
+            },
             other => {
                 return Err(fail(format!(
                     "{other:?} video is not supported: the built-in decoders read AV1 and H.264 \
@@ -164,80 +160,157 @@ impl VideoStream {
         if width == 0 || height == 0 {
             return Err(fail(format!("video stream has size {width}x{height}")));
         }
+        if u32::try_from(vd.samples.num_elements()).is_err() {
+            return Err(fail(format!(
+                "{} samples, more than an mp4 track can index",
+                vd.samples.num_elements()
+            )));
+        }
 
         let mut samples = Vec::with_capacity(vd.samples.num_elements());
         for (i, state) in vd.samples.iter().enumerate() {
             let Some(meta) = state.sample() else { continue };
             let VideoSource::Span(span) = meta.source else { continue };
-            let bytes = span.start..span.start.saturating_add(span.len);
-            if bytes.end > len {
+            let end = span.start.saturating_add(span.len);
+            if end > len {
                 return Err(fail(format!(
-                    "truncated video: sample {i} lies at bytes {}..{}, past the end of the file ({len} bytes)",
-                    bytes.start, bytes.end
+                    "truncated video: sample {i} lies at bytes {}..{end}, past the end of the file ({len} bytes)",
+                    span.start
                 )));
             }
-            samples.push(Sample { pts: meta.presentation_timestamp.0, bytes, keyframe: meta.is_sync });
+            let len = u32::try_from(span.len).map_err(|_| {
+                fail(format!("sample {i} claims {} bytes, more than an mp4 sample holds", span.len))
+            })?;
+            samples.push(Sample {
+                pts: meta.presentation_timestamp.0,
+                offset: span.start,
+                len,
+                keyframe: meta.is_sync,
+            });
         }
-        // Samples before 0 are pre-roll cut by an edit list: never presented.
-        let mut order: Vec<(i64, usize)> =
-            samples.iter().enumerate().filter(|(_, s)| s.pts >= 0).map(|(i, s)| (s.pts, i)).collect();
+        drop(vd);
+        // Samples before 0 are pre-roll cut by an edit list: never presented. (Indices fit in
+        // u32: checked above.)
+        let mut order: Vec<(i64, u32)> =
+            samples.iter().enumerate().filter(|(_, s)| s.pts >= 0).map(|(i, s)| (s.pts, i as u32)).collect();
         order.sort_unstable();
         order.dedup_by_key(|&mut (p, _)| p);
         if order.is_empty() {
             return Err(fail("video stream has no frames".into()));
         }
-        let keyframes: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].keyframe).collect();
+        let keyframes: Vec<u32> =
+            (0..samples.len() as u32).filter(|&i| samples[i as usize].keyframe).collect();
         if keyframes.is_empty() {
             return Err(fail("video stream has no keyframe".into()));
         }
-        let pts: Vec<i64> = order.iter().map(|&(p, _)| p).collect();
-        Ok(VideoStream {
-            times_s: pts.iter().map(|&p| Time(p).into_secs(timescale)).collect(),
+        Ok(VideoIndex {
+            times_s: order.iter().map(|&(p, _)| Time(p).into_secs(timescale)).collect(),
             sample_of: order.iter().map(|&(_, i)| i).collect(),
-            pts,
             file,
             source,
             path: path.to_owned(),
-            codec_name,
+            codec,
             width,
             height,
             timescale,
             samples,
             keyframes,
-            decoder,
-            cache: GopCache::default(),
-            gop_decodes: 0,
         })
     }
 
+    /// The codec's short name (`av1`, `h264`).
+    pub fn codec_name(&self) -> &'static str {
+        match self.codec {
+            Codec::Av1 => "av1",
+            Codec::H264(_) => "h264",
+        }
+    }
+
+    /// The pts of frame `i` in presentation order.
+    fn pts(&self, i: usize) -> i64 {
+        self.samples[self.sample_of[i] as usize].pts
+    }
+}
+
+/// The video track of an mp4, with random access to frames by presentation time.
+///
+/// # GOP cache
+///
+/// [`frame_at`](Self::frame_at) decodes the GOP holding the wanted frame (from its keyframe
+/// to the next, in decode order), converting its frames to RGB. The RGB frames of the last
+/// [`CACHE_MAX_GOPS`] decoded GOPs are kept, keyed by pts, within a budget of
+/// [`CACHE_MAX_BYTES`]; the least recently used GOP goes first, and the GOP just decoded is
+/// always kept. When a single GOP would not fit in the budget, its frames are kept in
+/// presentation order while they fit, plus the requested frame; a later request for a frame
+/// that was left out decodes the GOP again. So stepping frame by frame inside a GOP, or back
+/// and forth across a few GOPs, decodes each GOP once.
+pub struct VideoStream {
+    index: Arc<VideoIndex>,
+    decoder: Box<dyn Decode>,
+    cache: GopCache,
+    gop_decodes: u64,
+}
+
+impl std::fmt::Debug for VideoStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VideoStream")
+            .field("index", &self.index)
+            .field("cached_gops", &self.cache.gops.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl VideoStream {
+    /// Open the video track of the mp4 at `path` (see [`VideoIndex::open`]).
+    pub fn open(source: Arc<dyn ByteSource>, path: &str) -> Result<Self, LoadError> {
+        Self::new(Arc::new(VideoIndex::open(source, path)?))
+    }
+
+    /// A stream of its own (decoder and GOP cache) over a shared index.
+    pub fn new(index: Arc<VideoIndex>) -> Result<Self, LoadError> {
+        let decoder: Box<dyn Decode> = match &index.codec {
+            Codec::Av1 => Box::new(av1::Av1::new().map_err(|e| LoadError::file(&index.file, e))?),
+            Codec::H264(avc1) => {
+                Box::new(h264::H264::new((**avc1).clone()).map_err(|e| LoadError::file(&index.file, e))?)
+            }
+        };
+        Ok(VideoStream { index, decoder, cache: GopCache::default(), gop_decodes: 0 })
+    }
+
+    /// The index this stream reads, to share with other streams of the file.
+    pub fn index(&self) -> &Arc<VideoIndex> {
+        &self.index
+    }
+
     pub fn width(&self) -> u32 {
-        self.width
+        self.index.width
     }
 
     pub fn height(&self) -> u32 {
-        self.height
+        self.index.height
     }
 
     /// The codec's short name (`av1`, `h264`).
     pub fn codec_name(&self) -> &str {
-        self.codec_name
+        self.index.codec_name()
     }
 
     /// The file as named in errors.
     pub fn file(&self) -> &str {
-        &self.file
+        &self.index.file
     }
 
     /// Presentation times (seconds) of every frame in the file, sorted ascending (from the
     /// container's index, no decoding needed).
     pub fn presentation_times_s(&self) -> &[f64] {
-        &self.times_s
+        &self.index.times_s
     }
 
     /// Presentation times of the keyframes (seconds), sorted ascending.
     pub fn keyframe_times_s(&self) -> Vec<f64> {
+        let ix = &self.index;
         let mut times: Vec<f64> =
-            self.keyframes.iter().map(|&i| Time(self.samples[i].pts).into_secs(self.timescale)).collect();
+            ix.keyframes.iter().map(|&i| Time(ix.samples[i as usize].pts).into_secs(ix.timescale)).collect();
         times.sort_by(f64::total_cmp);
         times
     }
@@ -250,22 +323,23 @@ impl VideoStream {
     /// Decode the frame whose presentation time is nearest to `t_s` (seconds, file
     /// timeline). See the type's docs for the GOP cache.
     pub fn frame_at(&mut self, t_s: f64) -> Result<VideoFrame, LoadError> {
-        let i = nearest_index(&self.times_s, t_s)
-            .ok_or_else(|| LoadError::file(&self.file, format_args!("no frame near t = {t_s} s")))?;
-        let target = self.pts[i];
+        let index = Arc::clone(&self.index);
+        let i = nearest_index(&index.times_s, t_s)
+            .ok_or_else(|| LoadError::file(&index.file, format_args!("no frame near t = {t_s} s")))?;
+        let target = index.pts(i);
         if let Some(frame) = self.cache.get(target) {
             return Ok(frame);
         }
         // The GOP holding the sample: from the last keyframe at or before it (the file's start
         // when there is none) to the next keyframe. An open GOP's leading pictures need the
         // GOP before as well: if the target does not come out, start one keyframe earlier.
-        let sample = self.sample_of[i];
-        let k = self.keyframes.partition_point(|&s| s <= sample);
-        let end = self.keyframes.get(k).copied().unwrap_or(self.samples.len());
+        let sample = index.sample_of[i];
+        let k = index.keyframes.partition_point(|&s| s <= sample);
+        let end = index.keyframes.get(k).map_or(index.samples.len(), |&s| s as usize);
         for back in [1, 2] {
-            let start = k.checked_sub(back).map_or(0, |ki| self.keyframes[ki]);
+            let start = k.checked_sub(back).map_or(0, |ki| index.keyframes[ki] as usize);
             let gop = crate::guard::guarded(|| self.decode_gop(start..end, target)).map_err(|m| {
-                LoadError::file(&self.file, format!("the decoder gave up on this stream: {m}"))
+                LoadError::file(&index.file, format!("the decoder gave up on this stream: {m}"))
             })??;
             if let Some(frame) = gop.frames.get(&target).cloned() {
                 self.cache.insert(gop);
@@ -276,8 +350,8 @@ impl VideoStream {
             }
         }
         Err(LoadError::file(
-            &self.file,
-            format_args!("frame at {:.6} s (pts {target}) is listed but did not decode", self.times_s[i]),
+            &index.file,
+            format_args!("frame at {:.6} s (pts {target}) is listed but did not decode", index.times_s[i]),
         ))
     }
 
@@ -285,15 +359,16 @@ impl VideoStream {
     /// budget in presentation order, and always `target`.
     fn decode_gop(&mut self, range: Range<usize>, target: i64) -> Result<Gop, LoadError> {
         self.gop_decodes += 1;
-        let data = self.read_samples(range.clone())?;
-        let mut wanted: Vec<i64> = self.samples[range.clone()].iter().map(|s| s.pts).collect();
+        let index = &self.index;
+        let data = index.read_samples(range.clone())?;
+        let mut wanted: Vec<i64> = index.samples[range.clone()].iter().map(|s| s.pts).collect();
         wanted.sort_unstable();
         // The frames that fit the budget: the earliest ones, and the target.
-        let frame_bytes = self.width as usize * self.height as usize * 3;
+        let frame_bytes = index.width as usize * index.height as usize * 3;
         let fit = (CACHE_MAX_BYTES / frame_bytes.max(1)).max(1);
         let keep = |pts: i64| pts == target || wanted.binary_search(&pts).is_ok_and(|i| i < fit);
 
-        let (timescale, key_pts) = (self.timescale, self.samples[range.start].pts);
+        let (timescale, key_pts) = (index.timescale, index.samples[range.start].pts);
         let mut gop = Gop { key_pts, frames: BTreeMap::new(), bytes: 0 };
         let mut store = |pts: i64, planes: &Planes<'_>| -> Result<(), String> {
             if !keep(pts) {
@@ -308,35 +383,34 @@ impl VideoStream {
         let decoded = range
             .zip(data)
             .try_for_each(|(i, bytes)| {
-                let s = &self.samples[i];
+                let s = &index.samples[i];
                 self.decoder.push(bytes, s.pts, s.keyframe, &mut store)
             })
             .and_then(|()| self.decoder.finish(&mut store));
         if let Err(e) = decoded {
             self.decoder.reset();
-            return Err(LoadError::file(&self.file, e));
+            return Err(LoadError::file(&index.file, e));
         }
         Ok(gop)
     }
+}
 
+impl VideoIndex {
     /// The bytes of samples `range`: one read when they lie together (the usual mp4 with one
     /// track), one read per sample otherwise.
     fn read_samples(&self, range: Range<usize>) -> Result<Vec<Vec<u8>>, LoadError> {
         let samples = &self.samples[range];
-        let lo = samples.iter().map(|s| s.bytes.start).min().unwrap_or(0);
-        let hi = samples.iter().map(|s| s.bytes.end).max().unwrap_or(0);
-        let total: u64 = samples.iter().map(|s| s.bytes.end - s.bytes.start).sum();
+        let lo = samples.iter().map(|s| s.offset).min().unwrap_or(0);
+        let hi = samples.iter().map(|s| s.bytes().end).max().unwrap_or(0);
+        let total: u64 = samples.iter().map(|s| u64::from(s.len)).sum();
         if hi - lo > total.saturating_mul(2).saturating_add(1 << 20) {
-            return samples
-                .iter()
-                .map(|s| Ok(self.source.read_range(&self.path, s.bytes.clone())?))
-                .collect();
+            return samples.iter().map(|s| Ok(self.source.read_range(&self.path, s.bytes())?)).collect();
         }
         let block = self.source.read_range(&self.path, lo..hi)?;
         samples
             .iter()
             .map(|s| {
-                let (a, b) = ((s.bytes.start - lo) as usize, (s.bytes.end - lo) as usize);
+                let (a, b) = ((s.offset - lo) as usize, (s.bytes().end - lo) as usize);
                 block.get(a..b).map(<[u8]>::to_vec).ok_or_else(|| {
                     LoadError::file(
                         &self.file,
