@@ -151,7 +151,7 @@ pub fn locate(
     let beyond_s =
         (wanted - shown as i64) as f64 / source.dataset.as_ref().map_or(1.0, crate::lerobot::Dataset::fps);
     Ok(FrameLocation::Video {
-        path: window.path.clone(),
+        path: window.path.to_string(),
         time_s: window.from_timestamp_s + row_timestamp(episode, shown) + beyond_s,
     })
 }

@@ -296,7 +296,7 @@ impl Source {
                 let file = self
                     .dataset
                     .as_ref()
-                    .map_or_else(|_| meta.data_path.clone(), |d| d.source().describe(&meta.data_path));
+                    .map_or_else(|_| meta.data_path.to_string(), |d| d.source().describe(&meta.data_path));
                 LoadError::field(&file, field, m)
             })?;
         Ok(LoadedEpisode { meta, columns, actions, camera })

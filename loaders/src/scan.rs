@@ -222,7 +222,10 @@ pub fn episode_stamp(
     let (mut timed, mut has_times) = (h, true);
     let files = std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path));
     for path in files {
-        let stamp = *stamps.entry(path.clone()).or_insert_with(|| dataset.source().stamp(path).ok());
+        let stamp = match stamps.get(&**path) {
+            Some(stamp) => *stamp,
+            None => *stamps.entry(path.to_string()).or_insert(dataset.source().stamp(path).ok()),
+        };
         h.text(path);
         timed.text(path);
         let len = stamp.map_or(u64::MAX, |s| s.len);
@@ -249,7 +252,7 @@ pub fn stat_files(mixture: &Mixture) -> Result<(), crate::ByteError> {
     for dataset in mixture.sources.iter().filter_map(|s| s.dataset.as_ref().ok()) {
         for meta in &dataset.episodes {
             for path in std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path)) {
-                if seen.insert(path.as_str())
+                if seen.insert(&**path)
                     && let Err(e @ crate::ByteError::Pending { .. }) = dataset.source().stamp(path)
                 {
                     pending.get_or_insert(e);

@@ -33,13 +33,13 @@ impl Neighbours {
     /// One sort per camera over the episode index.
     pub fn of(episodes: &[EpisodeMeta]) -> Self {
         let mut by_camera = BTreeMap::new();
-        let cameras: std::collections::BTreeSet<&String> =
+        let cameras: std::collections::BTreeSet<&str> =
             episodes.iter().flat_map(|e| e.videos.keys()).collect();
         for camera in cameras {
             let mut order: Vec<(&str, f64, usize)> = episodes
                 .iter()
                 .enumerate()
-                .filter_map(|(p, e)| e.videos.get(camera).map(|w| (w.path.as_str(), w.from_timestamp_s, p)))
+                .filter_map(|(p, e)| e.videos.get(camera).map(|w| (&*w.path, w.from_timestamp_s, p)))
                 .collect();
             order.sort_by(|a, b| a.0.cmp(b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
             let mut slots = vec![[None, None]; episodes.len()];
@@ -49,7 +49,7 @@ impl Neighbours {
                     slots[pair[0].2][1] = Some(pair[1].2);
                 }
             }
-            by_camera.insert(camera.clone(), slots);
+            by_camera.insert(camera.to_owned(), slots);
         }
         Self { by_camera }
     }
@@ -71,7 +71,7 @@ pub fn metadata_findings(
     let mut out = Vec::new();
     for (camera, w) in &meta.videos {
         let mut push = |frames: f64, what: String| {
-            out.push(WindowFinding { camera: camera.clone(), frames, what });
+            out.push(WindowFinding { camera: camera.to_owned(), frames, what });
         };
         let span = (w.to_timestamp_s - w.from_timestamp_s) * fps;
         let rows = meta.length as f64;
@@ -298,10 +298,10 @@ mod decode {
                         None
                     };
                     if let Some(what) = what {
-                        out.push(WindowFinding { camera: camera.clone(), frames: 1.0, what });
+                        out.push(WindowFinding { camera: camera.to_owned(), frames: 1.0, what });
                     }
                 }
-                self.previous.insert(camera.clone(), (position, thumbs));
+                self.previous.insert(camera.to_owned(), (position, thumbs));
             }
             Ok(out)
         }

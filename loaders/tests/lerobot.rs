@@ -53,12 +53,12 @@ fn both_versions_list_the_same_episodes() {
         let video = &ds.episodes[1].videos["observation.images.cam_high"];
         match version {
             CodebaseVersion::V3_0 => {
-                assert_eq!(video.path, "videos/observation.images.cam_high/chunk-000/file-000.mp4");
+                assert_eq!(&*video.path, "videos/observation.images.cam_high/chunk-000/file-000.mp4");
                 assert_eq!(video.from_timestamp_s, 5.0);
                 assert!((video.to_timestamp_s - 10.233333).abs() < 1e-5);
             }
             _ => {
-                assert_eq!(video.path, "videos/chunk-000/observation.images.cam_high/episode_000001.mp4");
+                assert_eq!(&*video.path, "videos/chunk-000/observation.images.cam_high/episode_000001.mp4");
                 assert_eq!(video.from_timestamp_s, 0.0);
             }
         }
@@ -304,7 +304,7 @@ fn a_written_video_feature_gives_each_episode_its_window() {
     assert!(ds.info.features.iter().any(|(k, f)| k == camera && f.dtype == "video"));
     for (k, ep) in ds.episodes.iter().enumerate() {
         let w = &ep.videos[camera];
-        assert_eq!(w.path, format!("ds/{}", video_file(camera)));
+        assert_eq!(*w.path, format!("ds/{}", video_file(camera)));
         assert_eq!(
             (w.from_timestamp_s, w.to_timestamp_s),
             (k as f64 / 3.0, (k + 1) as f64 / 3.0),
@@ -340,8 +340,10 @@ fn a_large_written_dataset_spans_several_data_files() {
     }
     let ds = Dataset::open(Arc::new(files), "").unwrap();
     assert!(ds.problems.is_empty(), "{:?}", ds.problems);
-    assert_eq!(ds.episodes[9_999].data_path, "data/chunk-000/file-000.parquet");
-    assert_eq!(ds.episodes[10_000].data_path, "data/chunk-000/file-001.parquet");
+    assert_eq!(&*ds.episodes[9_999].data_path, "data/chunk-000/file-000.parquet");
+    assert_eq!(&*ds.episodes[10_000].data_path, "data/chunk-000/file-001.parquet");
+    // One copy of a path for all the episodes of its file.
+    assert!(Arc::ptr_eq(&ds.episodes[0].data_path, &ds.episodes[9_999].data_path));
     for pos in [0, 9_999, 10_000] {
         let ep = ds.read_episode(pos, None).unwrap();
         assert_eq!(ep.len, 1);

@@ -287,7 +287,7 @@ pub fn export(
                 .ok_or_else(|| LoadError::field(&file, key, "the episode has no video window"))?;
             let per_key = copied.entry(key.clone()).or_default();
             let next = per_key.len() as i64;
-            let file_index = *per_key.entry(w.path.clone()).or_insert(next);
+            let file_index = *per_key.entry(w.path.to_string()).or_insert(next);
             let from = w.from_timestamp_s + rows.start as f64 / fps;
             let to = if rows.end == meta.length && rows.start == 0 {
                 w.to_timestamp_s

@@ -25,8 +25,8 @@ use crate::parquet_io;
 /// Where one camera stream of an episode lives.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VideoWindow {
-    /// Path of the mp4 inside the byte source.
-    pub path: String,
+    /// Path of the mp4 inside the byte source (shared by the episodes of a file).
+    pub path: Arc<str>,
     /// Start of the episode in that file (v3.0 files hold many episodes; 0 in v2.x).
     pub from_timestamp_s: f64,
     pub to_timestamp_s: f64,
@@ -40,14 +40,90 @@ pub struct EpisodeMeta {
     pub tasks: Vec<String>,
     /// Index of the first task in the dataset's task table (the batch key's c_task).
     pub task_index: Option<usize>,
-    /// Parquet file holding the rows, inside the byte source.
-    pub data_path: String,
+    /// Parquet file holding the rows, inside the byte source (shared by its episodes).
+    pub data_path: Arc<str>,
     /// Rows of that file that belong to the episode.
     pub file_rows: Range<usize>,
     /// Global `index` range (`dataset_from_index..dataset_to_index`).
     pub dataset_rows: Range<usize>,
     /// `video` features by key.
-    pub videos: BTreeMap<String, VideoWindow>,
+    pub videos: Cameras,
+}
+
+/// An episode's video windows by camera key, sorted by key: a vector, since an episode has a
+/// few cameras and a dataset millions of episodes (a map's smallest node was ~0.7 KB).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Cameras(Vec<(Arc<str>, VideoWindow)>);
+
+impl Cameras {
+    pub fn get(&self, key: &str) -> Option<&VideoWindow> {
+        self.0.binary_search_by(|(k, _)| (**k).cmp(key)).ok().map(|i| &self.0[i].1)
+    }
+
+    pub fn keys(&self) -> impl Iterator<Item = &str> {
+        self.0.iter().map(|(k, _)| &**k)
+    }
+
+    pub fn values(&self) -> impl Iterator<Item = &VideoWindow> {
+        self.0.iter().map(|(_, w)| w)
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &VideoWindow)> {
+        self.into_iter()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+}
+
+/// Later windows of a key replace earlier ones, as in a map.
+impl FromIterator<(Arc<str>, VideoWindow)> for Cameras {
+    fn from_iter<I: IntoIterator<Item = (Arc<str>, VideoWindow)>>(windows: I) -> Self {
+        let mut all: Vec<_> = windows.into_iter().collect();
+        all.reverse();
+        all.sort_by(|a, b| a.0.cmp(&b.0)); // stable: the last of a key comes first
+        all.dedup_by(|later, first| later.0 == first.0);
+        all.shrink_to_fit();
+        Self(all)
+    }
+}
+
+impl<'a> IntoIterator for &'a Cameras {
+    type Item = (&'a str, &'a VideoWindow);
+    type IntoIter = std::iter::Map<
+        std::slice::Iter<'a, (Arc<str>, VideoWindow)>,
+        fn(&'a (Arc<str>, VideoWindow)) -> (&'a str, &'a VideoWindow),
+    >;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter().map(|(k, w)| (&**k, w))
+    }
+}
+
+impl std::ops::Index<&str> for Cameras {
+    type Output = VideoWindow;
+    fn index(&self, key: &str) -> &VideoWindow {
+        self.get(key).unwrap_or_else(|| panic!("no camera `{key}`"))
+    }
+}
+
+/// One shared copy of each path (or camera key) of an episode index.
+#[derive(Debug, Default)]
+struct Interned(std::collections::HashSet<Arc<str>>);
+
+impl Interned {
+    fn get(&mut self, text: &str) -> Arc<str> {
+        if let Some(kept) = self.0.get(text) {
+            return Arc::clone(kept);
+        }
+        let kept: Arc<str> = text.into();
+        self.0.insert(Arc::clone(&kept));
+        kept
+    }
 }
 
 /// An opened dataset: metadata and the episode index, rows read lazily.
@@ -298,7 +374,7 @@ fn read_episodes_v2(
     let path = join(root, "meta/episodes.jsonl")?;
     let file = source.describe(&path);
     let info_file = source.describe(&join(root, "meta/info.json")?);
-    let mut out = Vec::new();
+    let (mut out, mut interned) = (Vec::new(), Interned::default());
     for (line_no, v) in jsonl(source, &path)? {
         let field = |k: &str| format!("line {line_no}: {k}");
         let episode_index = v
@@ -325,18 +401,19 @@ fn read_episodes_v2(
             ]);
             expand_template(t, &values).map_err(|m| LoadError::field(&info_file, "data_path/video_path", m))
         };
-        let data_path = join(root, &template(&info.data_path, "")?)?;
-        let mut videos = BTreeMap::new();
+        let data_path = join(root, &template(&info.data_path, "")?)?.into();
+        let mut videos = Vec::new();
         if let Some(vp) = &info.video_path {
             for (key, _) in info.cameras().filter(|(_, s)| s.dtype == "video") {
                 let window = VideoWindow {
-                    path: join(root, &template(vp, key)?)?,
+                    path: join(root, &template(vp, key)?)?.into(),
                     from_timestamp_s: 0.0,
                     to_timestamp_s: length as f64 / info.fps,
                 };
-                videos.insert(key.to_owned(), window);
+                videos.push((interned.get(key), window));
             }
         }
+        let videos = videos.into_iter().collect();
         out.push(EpisodeMeta {
             episode_index,
             length,
@@ -442,7 +519,7 @@ fn read_episodes_v3(
     }
     let wanted_refs: Vec<&str> = wanted.iter().map(String::as_str).collect();
     let info_file = source.describe(&join(root, "meta/info.json")?);
-    let mut out = Vec::new();
+    let (mut out, mut interned) = (Vec::new(), Interned::default());
     // A dataset created and not yet filled has no episode files at all.
     let files = match episode_meta_files(source.as_ref(), root) {
         Err(_) if info.total_episodes == 0 => Vec::new(),
@@ -468,7 +545,7 @@ fn read_episodes_v3(
         let (index, length) = (ints("episode_index")?, ints("length")?);
         let (chunk, file_idx) = (ints("data/chunk_index")?, ints("data/file_index")?);
         let (from, to) = (ints("dataset_from_index")?, ints("dataset_to_index")?);
-        let tasks = match data.get("tasks") {
+        let mut tasks = match data.get("tasks") {
             Some(Column::TextList { values }) => values.clone(),
             Some(Column::Text { values }) => values.iter().map(|t| t.iter().cloned().collect()).collect(),
             _ => vec![Vec::new(); index.len()],
@@ -491,7 +568,7 @@ fn read_episodes_v3(
             ]);
             let data_rel = expand_template(&info.data_path, &values)
                 .map_err(|m| LoadError::field(&info_file, "data_path", m))?;
-            let mut videos = BTreeMap::new();
+            let mut videos = Vec::new();
             if let Some(vp) = &info.video_path {
                 for (key, vc, vf, vfrom, vto) in &video_cols {
                     let values = BTreeMap::from([
@@ -502,11 +579,11 @@ fn read_episodes_v3(
                     let rel = expand_template(vp, &values)
                         .map_err(|m| LoadError::field(&info_file, "video_path", m))?;
                     let window = VideoWindow {
-                        path: join(root, &rel)?,
+                        path: interned.get(&join(root, &rel)?),
                         from_timestamp_s: vfrom[r],
                         to_timestamp_s: vto[r],
                     };
-                    videos.insert((*key).to_owned(), window);
+                    videos.push((interned.get(key), window));
                 }
             }
             if to[r] < from[r] || to[r] - from[r] != length[r] {
@@ -522,18 +599,18 @@ fn read_episodes_v3(
             out.push(EpisodeMeta {
                 episode_index: index[r],
                 length: length[r],
-                tasks: tasks.get(r).cloned().unwrap_or_default(),
+                tasks: tasks.get_mut(r).map(std::mem::take).unwrap_or_default(),
                 task_index: None,
-                data_path: join(root, &data_rel)?,
+                data_path: interned.get(&join(root, &data_rel)?),
                 file_rows: 0..0,
                 dataset_rows: from[r]..to[r],
-                videos,
+                videos: videos.into_iter().collect(),
             });
         }
     }
     // Rows inside a consolidated file: episodes are stored in global-index order, so a file's
     // first row is the smallest `dataset_from_index` among the episodes it holds.
-    let mut file_start: BTreeMap<String, usize> = BTreeMap::new();
+    let mut file_start: BTreeMap<Arc<str>, usize> = BTreeMap::new();
     for e in &out {
         let s = file_start.entry(e.data_path.clone()).or_insert(e.dataset_rows.start);
         *s = (*s).min(e.dataset_rows.start);
@@ -543,4 +620,29 @@ fn read_episodes_v3(
         e.file_rows = e.dataset_rows.start - s..e.dataset_rows.end - s;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Arc, Cameras, VideoWindow};
+
+    #[test]
+    fn cameras_are_a_sorted_map_whose_later_windows_win() {
+        let window = |path: &str, from_timestamp_s: f64| VideoWindow {
+            path: path.into(),
+            from_timestamp_s,
+            to_timestamp_s: from_timestamp_s + 1.0,
+        };
+        let cameras: Cameras = [("wrist", window("a.mp4", 0.0)), ("high", window("b.mp4", 1.0))]
+            .into_iter()
+            .chain([("wrist", window("c.mp4", 2.0))])
+            .map(|(k, w)| (Arc::<str>::from(k), w))
+            .collect();
+        assert_eq!(cameras.keys().collect::<Vec<_>>(), ["high", "wrist"]);
+        assert_eq!(cameras.len(), 2);
+        assert_eq!(&*cameras["wrist"].path, "c.mp4");
+        assert_eq!(cameras.get("high"), Some(&window("b.mp4", 1.0)));
+        assert_eq!(cameras.get("side"), None);
+        assert!(Cameras::default().is_empty());
+    }
 }
