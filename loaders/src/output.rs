@@ -78,6 +78,19 @@ impl TreeWriter {
         std::fs::write(&path, bytes).map_err(|e| io(&path, &e))
     }
 
+    /// Write one file through `write`, buffered: for outputs too large to build in memory first.
+    pub fn add_written(
+        &mut self,
+        rel: &str,
+        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+    ) -> Result<(), LoadError> {
+        use std::io::Write;
+        let path = self.path_of(rel)?;
+        let file = std::fs::File::create(&path).map_err(|e| io(&path, &e))?;
+        let mut out = std::io::BufWriter::new(file);
+        write(&mut out).and_then(|()| out.flush()).map_err(|e| io(&path, &e))
+    }
+
     /// Put a copy of a file (a hard link where the filesystem allows, else a copy) at `rel`;
     /// the original is never written to.
     pub fn add_copy(&mut self, rel: &str, from: &Path) -> Result<(), LoadError> {

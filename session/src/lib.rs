@@ -38,6 +38,7 @@ pub use doctor::{Candidate, Diagnosis, DoctorJob, Fix, FrameSource, WindowFindin
 pub use document::{KeyEdit, SaveError, source_edits};
 pub use episode::{Episode, EpisodeRef};
 pub use export::{ExportRequest, Selected, UNIFIED_FEATURES};
+pub use outputs::SummaryDocument;
 pub use review::{EpisodeReview, Reviews, fingerprint_hex};
 pub use thresholds::{DiffRow, Scope, ThresholdState};
 pub use triage::{TriageReport, TriageRow};

@@ -80,10 +80,16 @@ impl Session {
         })
     }
 
+    /// `summary.json` as a value (see [`Session::summary_document`]).
+    pub fn summary_json(&self) -> Value {
+        serde_json::to_value(self.summary_document()).unwrap_or(Value::Null)
+    }
+
     /// `summary.json`: `{tool_version, config, sources: [...], episodes: [...]}` (SPEC §11),
     /// with each source's reliability, coverage and chunking under the thresholds in force,
-    /// and the mixture's padding and coverage ratio.
-    pub fn summary_json(&self) -> Value {
+    /// and the mixture's padding and coverage ratio. Serialized, it writes the episodes one at
+    /// a time: as a value they took ~4 KB each (200 MB at 50,000 episodes).
+    pub fn summary_document(&self) -> SummaryDocument<'_> {
         let summary = self.summary();
         let over = self.over_flagging();
         let sources: Vec<Value> = self
@@ -125,9 +131,8 @@ impl Session {
                 })
             })
             .collect();
-        let episodes: Vec<Value> = self.manifest_rows().iter().map(episode_json).collect();
         let reviews = self.reviews();
-        json!({
+        let head = json!({
             "tool_version": crate::TOOL_VERSION,
             "reviews": {
                 "labelled": reviews.labelled(),
@@ -137,13 +142,49 @@ impl Session {
             },
             "config": self.config_json(),
             "sources": sources,
-            "episodes": episodes,
             "padding": {"naive": num(summary.padding_naive), "grouped": num(summary.padding_grouped)},
             "coverage_ratio": {
                 "left": summary.coverage_ratio[0].map_or(Value::Null, num),
                 "right": summary.coverage_ratio[1].map_or(Value::Null, num),
             },
-        })
+        });
+        let Value::Object(head) = head else { unreachable!("built as an object above") };
+        SummaryDocument { head, session: self }
+    }
+}
+
+/// `summary.json` ready to serialize: everything but the episodes as a value, the episodes
+/// read from the session as they are written.
+#[derive(Debug)]
+pub struct SummaryDocument<'a> {
+    head: serde_json::Map<String, Value>,
+    session: &'a Session,
+}
+
+/// The episodes' manifest rows, one at a time.
+struct Episodes<'a>(&'a Session);
+
+impl serde::Serialize for Episodes<'_> {
+    fn serialize<S: serde::Serializer>(&self, out: S) -> Result<S::Ok, S::Error> {
+        out.collect_seq((0..self.0.table().len()).map(|i| episode_json(&self.0.manifest_row(i))))
+    }
+}
+
+impl serde::Serialize for SummaryDocument<'_> {
+    /// Keys in sorted order, as a `serde_json` map keeps them, `episodes` among them.
+    fn serialize<S: serde::Serializer>(&self, out: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        const EPISODES: &str = "episodes";
+        let mut map = out.serialize_map(Some(self.head.len() + 1))?;
+        let (before, after): (Vec<_>, Vec<_>) = self.head.iter().partition(|(k, _)| k.as_str() < EPISODES);
+        for (k, v) in before {
+            map.serialize_entry(k, v)?;
+        }
+        map.serialize_entry(EPISODES, &Episodes(self.session))?;
+        for (k, v) in after {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
     }
 }
 

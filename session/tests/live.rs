@@ -246,3 +246,18 @@ fn global_edits_keep_overrides_and_invalid_values_are_refused() {
     assert!(s.clear_override(1, "spike_sigma").unwrap());
     assert_eq!(s.thresholds(1).spike_sigma, 2.0);
 }
+
+/// `summary.json` is written one episode at a time; the text is that of the whole value
+/// (keys in the same order, compact and pretty).
+#[test]
+fn the_streamed_summary_is_the_summary_value() {
+    let s = session(demo_files());
+    let value = s.summary_json();
+    assert_eq!(serde_json::to_string(&s.summary_document()).unwrap(), value.to_string());
+    assert_eq!(
+        serde_json::to_string_pretty(&s.summary_document()).unwrap(),
+        serde_json::to_string_pretty(&value).unwrap()
+    );
+    assert_eq!(value["episodes"].as_array().map(Vec::len), Some(s.episodes().len()));
+    assert!(s.episodes().len() > 1);
+}

@@ -1,6 +1,7 @@
 //! `acego-view qc [PATH]`: scan a mixture, print the per-source table (or summary.json),
 //! write the manifest, and exit 1 when a `--fail-on` rule fired.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -220,7 +221,10 @@ pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
         eprintln!("manifest: {} and {}", jsonl.display(), parquet.display());
     }
     if args.json {
-        println!("{}", session.summary_json());
+        let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+        serde_json::to_writer(&mut out, &session.summary_document())?;
+        writeln!(out)?;
+        out.flush()?;
     } else {
         print_table(&session);
     }

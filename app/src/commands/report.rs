@@ -287,13 +287,14 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
     let (config, rows) = (session.config_json(), session.manifest_rows());
-    let summary_json = session.summary_json();
     let jsonl = manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
     let parquet = manifest::manifest_parquet(&config, &rows, TOOL_VERSION).map_err(|e| anyhow::anyhow!(e))?;
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
     // however many episodes get pictures, and a failed run leaves the old report intact.
     let mut files = TreeWriter::new(&args.out)?;
-    files.add("summary.json", &serde_json::to_vec_pretty(&summary_json)?)?;
+    files.add_written("summary.json", |out| {
+        Ok(serde_json::to_writer_pretty(out, &session.summary_document())?)
+    })?;
     files.add("manifest.jsonl", &jsonl)?;
     files.add("manifest.parquet", &parquet)?;
     // Per-mixture views.
