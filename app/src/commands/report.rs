@@ -286,17 +286,19 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
-    let (config, rows) = (session.config_json(), session.manifest_rows());
-    let jsonl = manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
-    let parquet = manifest::manifest_parquet(&config, &rows, TOOL_VERSION).map_err(|e| anyhow::anyhow!(e))?;
+    let rows = session.manifest_rows();
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
     // however many episodes get pictures, and a failed run leaves the old report intact.
     let mut files = TreeWriter::new(&args.out)?;
     files.add_written("summary.json", |out| {
         Ok(serde_json::to_writer_pretty(out, &session.summary_document())?)
     })?;
-    files.add("manifest.jsonl", &jsonl)?;
+    // Each manifest file is let go once written, before the pictures' video indexes load.
+    let config = session.config_json();
+    files.add("manifest.jsonl", &manifest::manifest_jsonl(&config, &rows, TOOL_VERSION))?;
+    let parquet = manifest::manifest_parquet(&config, &rows, TOOL_VERSION).map_err(|e| anyhow::anyhow!(e))?;
     files.add("manifest.parquet", &parquet)?;
+    drop(parquet);
     // Per-mixture views.
     let renderer = Renderer::select(args.renderer).map_err(anyhow::Error::msg)?;
     let mut off = Offscreen::new(&renderer);
