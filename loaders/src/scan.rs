@@ -9,6 +9,7 @@
 
 use std::collections::HashMap;
 use std::ops::Range;
+use std::sync::Arc;
 
 use acego_core::qc::{EpisodeInput, EpisodeStats, StatsTable};
 
@@ -207,7 +208,7 @@ impl EpisodeStamp {
 pub fn episode_stamp(
     dataset: &Dataset,
     meta: &EpisodeMeta,
-    stamps: &mut HashMap<String, Option<FileStamp>>,
+    stamps: &mut HashMap<Arc<str>, Option<FileStamp>>,
 ) -> EpisodeStamp {
     let mut h = crate::digest::Digest::new();
     for w in [meta.episode_index, meta.length, meta.file_rows.start, meta.file_rows.end] {
@@ -222,10 +223,7 @@ pub fn episode_stamp(
     let (mut timed, mut has_times) = (h, true);
     let files = std::iter::once(&meta.data_path).chain(meta.videos.values().map(|w| &w.path));
     for path in files {
-        let stamp = match stamps.get(&**path) {
-            Some(stamp) => *stamp,
-            None => *stamps.entry(path.to_string()).or_insert(dataset.source().stamp(path).ok()),
-        };
+        let stamp = *stamps.entry(Arc::clone(path)).or_insert_with(|| dataset.source().stamp(path).ok());
         h.text(path);
         timed.text(path);
         let len = stamp.map_or(u64::MAX, |s| s.len);
