@@ -141,59 +141,98 @@ impl ChunkReader for SourceFile {
     }
 }
 
-/// Files whose parsed footer a [`FooterCache`] keeps: a scan in file order needs the file it
-/// reads and, at a boundary, the one before. A parsed footer costs about 4.6 KB per row
-/// group, so a 10,000-episode v3.0 file's is 46 MB; a file of few episodes, which could
-/// need more at a boundary, has a footer that is cheap to parse again.
+/// Files whose footer a [`FooterCache`] keeps: a scan in file order needs the file it reads
+/// and, at a boundary, the one before.
 const FOOTERS_KEPT: usize = 2;
 
-/// Parquet footers parsed once per file and kept, the least recently used dropped past
+/// The most row groups one parsed footer may hold: the parquet crate numbers them in an `i16`
+/// and refuses a footer of more.
+const GROUPS_PER_PARSE: usize = i16::MAX as usize;
+
+/// Parquet footers read once per file and kept, the least recently used dropped past
 /// [`FOOTERS_KEPT`] files: a v3.0 data file holds thousands of episodes, each a row group,
-/// so its footer grows with them, and parsing it again for every episode made a scan
+/// so its footer grows with them, and reading it again for every episode made a scan
 /// quadratic in the episodes per file. Keyed by path within one byte source.
 #[derive(Debug, Clone, Default)]
-pub struct FooterCache(Arc<Mutex<Vec<(String, ArrowReaderMetadata)>>>);
+pub struct FooterCache(Arc<Mutex<Vec<(String, Arc<Footer>)>>>);
 
 impl FooterCache {
-    /// The footer is parsed under the lock, so workers that reach a new file together
-    /// parse it once (the others wait for it instead of each parsing their own copy).
-    fn get_or_load(&self, file: &SourceFile, path: &str) -> Result<ArrowReaderMetadata, ParquetError> {
+    /// The footer is read under the lock, so workers that reach a new file together read
+    /// it once (the others wait for it instead of each reading their own copy).
+    fn get_or_load(&self, file: &SourceFile, path: &str) -> Result<Arc<Footer>, ParquetError> {
         let mut kept = self.0.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some(i) = kept.iter().position(|(p, _)| p == path) {
             let entry = kept.remove(i);
-            let meta = entry.1.clone();
+            let footer = Arc::clone(&entry.1);
             kept.push(entry);
-            return Ok(meta);
+            return Ok(footer);
         }
         if kept.len() >= FOOTERS_KEPT {
-            kept.remove(0); // before the parse, so at most FOOTERS_KEPT are held at once
+            kept.remove(0); // before the read, so at most FOOTERS_KEPT are held at once
         }
-        let meta = load_footer(file)?;
-        kept.push((path.to_owned(), meta.clone()));
-        Ok(meta)
+        let footer = Arc::new(Footer::read(file)?);
+        kept.push((path.to_owned(), Arc::clone(&footer)));
+        Ok(footer)
     }
 }
 
-/// A file's footer, its Thrift walked by [`crate::thrift_check`] before the parquet crate
-/// decodes it.
+/// A file's footer as its bytes, its Thrift walked by [`crate::thrift_check`], with where
+/// each row group lies in them. The bytes take about a third of what the parsed footer does
+/// (4.6 KB a row group, most of it the column chunks' metadata), so a read parses only the
+/// footer of the row groups it decodes.
+#[derive(Debug)]
+pub struct Footer {
+    bytes: Bytes,
+    layout: crate::thrift_check::Layout,
+}
+
+impl Footer {
+    fn read(file: &impl ChunkReader) -> Result<Self, ParquetError> {
+        let len = file.len();
+        let tail_at =
+            len.checked_sub(8).ok_or_else(|| ParquetError::General(format!("{len} bytes, no footer")))?;
+        let tail = FooterTail::try_from(file.get_bytes(tail_at, 8)?.as_ref())?;
+        let footer_len = tail.metadata_length() as u64;
+        let footer_at = tail_at.checked_sub(footer_len).ok_or_else(|| {
+            ParquetError::General(format!("a footer of {footer_len} bytes in a file of {len}"))
+        })?;
+        let bytes = file.get_bytes(footer_at, footer_len as usize)?;
+        let layout = crate::thrift_check::check(&bytes).map_err(ParquetError::General)?;
+        if let Some(g) = layout.groups.iter().position(|g| g.1 < 0) {
+            return Err(ParquetError::General(format!("row group {g} has {} rows", layout.groups[g].1)));
+        }
+        Ok(Self { bytes, layout })
+    }
+
+    /// Each row group's rows.
+    fn group_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        self.layout.groups.iter().map(|g| g.1 as usize)
+    }
+
+    /// The footer of row groups `groups` alone (at most [`GROUPS_PER_PARSE`]), parsed; the
+    /// row groups are numbered from 0 in it.
+    fn metadata(&self, groups: Range<usize>) -> Result<ArrowReaderMetadata, ParquetError> {
+        let spliced;
+        let bytes = if groups == (0..self.layout.groups.len()) {
+            &self.bytes[..]
+        } else {
+            spliced = self.layout.splice(&self.bytes, groups);
+            &spliced[..]
+        };
+        // Column and size statistics are never read here, and they are most of a footer of
+        // thousands of row groups (one per episode in a v3.0 file).
+        let skip = ParquetMetaDataOptions::new()
+            .with_column_stats_policy(ParquetStatisticsPolicy::SkipAll)
+            .with_size_stats_policy(ParquetStatisticsPolicy::SkipAll);
+        let meta = ParquetMetaDataReader::decode_metadata_with_options(bytes, Some(&skip))?;
+        ArrowReaderMetadata::try_new(Arc::new(meta), ArrowReaderOptions::default())
+    }
+}
+
+/// A file's whole footer, parsed.
 pub(crate) fn load_footer(file: &impl ChunkReader) -> Result<ArrowReaderMetadata, ParquetError> {
-    let len = file.len();
-    let tail_at =
-        len.checked_sub(8).ok_or_else(|| ParquetError::General(format!("{len} bytes, no footer")))?;
-    let tail = FooterTail::try_from(file.get_bytes(tail_at, 8)?.as_ref())?;
-    let footer_len = tail.metadata_length() as u64;
-    let footer_at = tail_at
-        .checked_sub(footer_len)
-        .ok_or_else(|| ParquetError::General(format!("a footer of {footer_len} bytes in a file of {len}")))?;
-    let footer = file.get_bytes(footer_at, footer_len as usize)?;
-    crate::thrift_check::check(&footer).map_err(ParquetError::General)?;
-    // Column and size statistics are never read here, and they are most of a footer of
-    // thousands of row groups (one per episode in a v3.0 file).
-    let skip = ParquetMetaDataOptions::new()
-        .with_column_stats_policy(ParquetStatisticsPolicy::SkipAll)
-        .with_size_stats_policy(ParquetStatisticsPolicy::SkipAll);
-    let meta = ParquetMetaDataReader::decode_metadata_with_options(&footer, Some(&skip))?;
-    ArrowReaderMetadata::try_new(Arc::new(meta), ArrowReaderOptions::default())
+    let footer = Footer::read(file)?;
+    footer.metadata(0..footer.layout.groups.len())
 }
 
 /// Read the named top-level columns (all when `columns` is `None`; names not in the file are
@@ -226,8 +265,46 @@ fn read_rows_unguarded(
 ) -> Result<Vec<RecordBatch>, LoadError> {
     let describe = source.describe(path);
     let bad = |e: ParquetError| LoadError::file(&describe, format!("not a readable parquet file: {e}"));
-    let mut file = SourceFile::open(Arc::clone(source), path)?;
-    let meta = footers.get_or_load(&file, path).map_err(bad)?;
+    let file = SourceFile::open(Arc::clone(source), path)?;
+    let footer = footers.get_or_load(&file, path).map_err(bad)?;
+    let total = footer.group_rows().try_fold(0usize, usize::checked_add);
+    let total = total.ok_or_else(|| LoadError::file(&describe, "its row groups' rows overflow"))?;
+    let rows = rows.unwrap_or(0..total);
+    if rows.end > total {
+        return Err(LoadError::file(
+            &describe,
+            format!("rows {}..{} requested but the file has {total}", rows.start, rows.end),
+        ));
+    }
+    let (groups, first_row) = overlapping_row_groups(footer.group_rows(), &rows);
+    let sizes: Vec<usize> = footer.group_rows().collect();
+    let mut batches = Vec::new();
+    let mut run_row = first_row;
+    for run in groups.chunks(GROUPS_PER_PARSE) {
+        let run_rows: usize = run.iter().map(|&g| sizes[g]).sum();
+        let skip = rows.start.saturating_sub(run_row);
+        let take = rows.end.min(run_row + run_rows).saturating_sub(run_row + skip);
+        run_row += run_rows;
+        let meta = footer.metadata(run[0]..run[0] + run.len()).map_err(bad)?;
+        let reader = run_reader(file.clone(), meta, columns, run.len(), skip..skip + take).map_err(bad)?;
+        for batch in reader {
+            batches.push(
+                batch.map_err(|e| LoadError::file(&describe, format!("not a readable parquet file: {e}")))?,
+            );
+        }
+    }
+    Ok(batches)
+}
+
+/// A reader of the `columns` of rows `rows` of a footer's `groups` row groups (all of them),
+/// their column chunks fetched first.
+fn run_reader(
+    mut file: SourceFile,
+    meta: ArrowReaderMetadata,
+    columns: Option<&[&str]>,
+    groups: usize,
+    rows: Range<usize>,
+) -> Result<parquet::arrow::arrow_reader::ParquetRecordBatchReader, ParquetError> {
     let parquet_meta = meta.metadata().clone();
     let roots: Vec<usize> = match columns {
         Some(columns) => meta
@@ -240,47 +317,30 @@ fn read_rows_unguarded(
             .collect(),
         None => (0..meta.schema().fields().len()).collect(),
     };
-    let total = parquet_meta.file_metadata().num_rows() as usize;
-    let rows = rows.unwrap_or(0..total);
-    if rows.end > total {
-        return Err(LoadError::file(
-            &describe,
-            format!("rows {}..{} requested but the file has {total}", rows.start, rows.end),
-        ));
-    }
-    let (groups, first_row) =
-        overlapping_row_groups(parquet_meta.row_groups().iter().map(|g| g.num_rows() as usize), &rows);
     let schema = parquet_meta.file_metadata().schema_descr();
     let leaves: Vec<usize> =
         (0..schema.num_columns()).filter(|&l| roots.contains(&schema.get_column_root_idx(l))).collect();
-    let ranges = groups
-        .iter()
-        .flat_map(|&g| leaves.iter().map(move |&l| (g, l)))
+    let ranges = (0..groups)
+        .flat_map(|g| leaves.iter().map(move |&l| (g, l)))
         .map(|(g, l)| {
             let (start, len) = parquet_meta.row_group(g).column(l).byte_range();
             start..start + len
         })
         .collect();
-    file.prefetch(ranges).map_err(bad)?;
-    let selected: usize = groups.iter().map(|&g| parquet_meta.row_group(g).num_rows() as usize).sum();
-    let skip = rows.start - first_row;
-    let take = rows.end - rows.start;
+    file.prefetch(ranges)?;
+    let selected: usize = parquet_meta.row_groups().iter().map(|g| g.num_rows() as usize).sum();
     let selection = RowSelection::from(vec![
-        RowSelector::skip(skip),
-        RowSelector::select(take),
-        RowSelector::skip(selected - skip - take),
+        RowSelector::skip(rows.start),
+        RowSelector::select(rows.len()),
+        RowSelector::skip(selected.saturating_sub(rows.end)),
     ]);
     let mask = ProjectionMask::roots(schema, roots);
-    let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
+    ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
         .with_projection(mask)
-        .with_row_groups(groups)
+        .with_row_groups((0..groups).collect())
         .with_row_selection(selection)
         .with_batch_size(8192)
         .build()
-        .map_err(bad)?;
-    reader
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| LoadError::file(&describe, format!("not a readable parquet file: {e}")))
 }
 
 /// Indices of the row groups (given their sizes) overlapping `rows`, and the first row of the
@@ -355,6 +415,129 @@ mod tests {
         assert_eq!(batches[0].column(1).as_ref(), &*batch.column(2).slice(0, batches[0].num_rows()));
         // The file's tail (its size and footer), then every column chunk together, then done.
         assert_eq!(attempts, 3);
+    }
+
+    /// A file of `groups` row groups of 1, 2, 3, 1, 2, 3, ... rows: columns `i` (the row) and
+    /// `x` (a list of two floats, so a column of two leaves), in memory.
+    fn grouped_file(groups: usize) -> (std::sync::Arc<dyn crate::ByteSource>, Vec<i64>) {
+        use arrow_array::{ArrayRef, Int64Array, builder::FixedSizeListBuilder};
+        use std::sync::Arc;
+        let rows: usize = (0..groups).map(|g| g % 3 + 1).sum();
+        let i: Vec<i64> = (0..rows as i64).collect();
+        let mut x = FixedSizeListBuilder::new(arrow_array::builder::Float32Builder::new(), 2);
+        for &r in &i {
+            x.values().append_slice(&[r as f32 * 0.5, -(r as f32)]);
+            x.append(true);
+        }
+        let batch = super::RecordBatch::try_from_iter([
+            ("i", Arc::new(Int64Array::from(i.clone())) as ArrayRef),
+            ("x", Arc::new(x.finish()) as ArrayRef),
+        ])
+        .unwrap();
+        let mut file = Vec::new();
+        let mut w = parquet::arrow::ArrowWriter::try_new(&mut file, batch.schema(), None).unwrap();
+        let mut at = 0;
+        for g in 0..groups {
+            let n = g % 3 + 1;
+            w.write(&batch.slice(at, n)).unwrap();
+            w.flush().unwrap();
+            at += n;
+        }
+        w.close().unwrap();
+        let mut source = crate::MemorySource::new();
+        source.insert("t.parquet", file);
+        (Arc::new(source), i)
+    }
+
+    fn column_i(batches: &[super::RecordBatch]) -> Vec<i64> {
+        use arrow_array::cast::AsArray;
+        batches
+            .iter()
+            .flat_map(|b| {
+                b.column_by_name("i")
+                    .unwrap()
+                    .as_primitive::<arrow_array::types::Int64Type>()
+                    .values()
+                    .to_vec()
+            })
+            .collect()
+    }
+
+    /// A read parses the footer of the row groups it decodes alone (spliced from the file's
+    /// footer): every range, within a group, across groups, at either end, gives the rows
+    /// the parquet crate's own reader of the whole file gives.
+    #[test]
+    fn reads_of_a_few_row_groups_equal_the_whole_files_rows() {
+        let (source, written) = grouped_file(40);
+        let bytes = bytes::Bytes::from(source.read_all("t.parquet").unwrap());
+        let whole: Vec<super::RecordBatch> =
+            parquet::arrow::arrow_reader::ParquetRecordBatchReader::try_new(bytes, 1 << 20)
+                .unwrap()
+                .collect::<Result<_, _>>()
+                .unwrap();
+        let whole = arrow_select::concat::concat_batches(&whole[0].schema(), &whole).unwrap();
+        assert_eq!(column_i(&[whole.clone()]), written);
+        let footers = super::FooterCache::default();
+        let n = written.len();
+        assert_eq!(n, 79);
+        for rows in [0..1, 0..3, 2..3, 5..17, 17..18, 40..77, 77..n, 0..n, 30..30] {
+            let got = read_rows(&footers, &source, "t.parquet", None, Some(rows.clone())).unwrap();
+            let got = arrow_select::concat::concat_batches(&whole.schema(), &got).unwrap();
+            assert_eq!(got, whole.slice(rows.start, rows.len()), "rows {rows:?}");
+            let i = read_rows(&footers, &source, "t.parquet", Some(&["i"]), Some(rows.clone())).unwrap();
+            assert_eq!(column_i(&i), written[rows.clone()], "rows {rows:?}");
+            assert!(i.iter().all(|b| b.num_columns() == 1));
+        }
+        let e = read_rows(&footers, &source, "t.parquet", None, Some(78..80)).unwrap_err();
+        assert!(e.to_string().contains("rows 78..80 requested but the file has 79"), "{e}");
+    }
+
+    /// The parquet crate refuses a footer of more than 32,767 row groups (it numbers them in
+    /// an i16; its writer writes no more, but the format has no such limit and a v3.0 file
+    /// of many short episodes can hold more): such a file reads whole (in runs of row groups)
+    /// and in ranges. The file is a small one whose footer lists its 3 row groups 11,000
+    /// times over (a row group's chunks give their offsets in the file, so the copies read
+    /// the same pages).
+    #[test]
+    fn files_of_more_row_groups_than_an_i16_numbers_read() {
+        let (small, written) = grouped_file(3);
+        let small = small.read_all("t.parquet").unwrap();
+        let footer_len =
+            u32::from_le_bytes(small[small.len() - 8..small.len() - 4].try_into().unwrap()) as usize;
+        let footer_at = small.len() - 8 - footer_len;
+        let footer = &small[footer_at..small.len() - 8];
+        let groups = crate::thrift_check::check(footer).unwrap().groups;
+        let (first, last) = (groups[0].0.clone(), groups[2].0.clone());
+        assert_eq!(footer[first.start - 1], 0x3c, "a short list header: 3 structs");
+        let copies = 11_000;
+        let mut big = small[..footer_at].to_vec();
+        let big_footer_at = big.len();
+        big.extend_from_slice(&footer[..first.start - 1]);
+        big.extend_from_slice(&[0xfc, 0xe8, 0x81, 0x02]); // a list of 33,000 structs
+        for _ in 0..copies {
+            big.extend_from_slice(&footer[first.start..last.end]);
+        }
+        big.extend_from_slice(&footer[last.end..]);
+        let big_len = (big.len() - big_footer_at) as u32;
+        big.extend_from_slice(&big_len.to_le_bytes());
+        big.extend_from_slice(b"PAR1");
+        let e = parquet::file::metadata::ParquetMetaDataReader::new()
+            .parse_and_finish(&bytes::Bytes::from(big.clone()))
+            .unwrap_err();
+        assert!(e.to_string().contains("exceeds i16"), "{e}");
+
+        let mut source = crate::MemorySource::new();
+        source.insert("t.parquet", big);
+        let source: std::sync::Arc<dyn crate::ByteSource> = std::sync::Arc::new(source);
+        let footers = super::FooterCache::default();
+        let expected: Vec<i64> = (0..copies).flat_map(|_| written.iter().copied()).collect();
+        assert_eq!(expected.len(), 66_000);
+        let all = read_rows(&footers, &source, "t.parquet", Some(&["i"]), None).unwrap();
+        assert_eq!(column_i(&all), expected);
+        for rows in [65_995..66_000, 65_530..65_540, 0..2] {
+            let got = read_rows(&footers, &source, "t.parquet", None, Some(rows.clone())).unwrap();
+            assert_eq!(column_i(&got), expected[rows.clone()], "rows {rows:?}");
+        }
     }
 
     #[test]

@@ -8,6 +8,12 @@
 //! the crate reads it as, other fields are walked by their declared type, and since every
 //! item takes at least one byte, a list, map or string claiming more items than bytes
 //! remain is refused. The walk is linear in the footer's size.
+//!
+//! The walk also notes where each row group's struct lies and how many rows it declares
+//! ([`Layout`]), so a reader can decode the footer of a few row groups instead of the
+//! whole file's (see [`Layout::splice`]).
+
+use std::ops::Range;
 
 /// Nesting deeper than this is refused (the parquet crate's own skip limit).
 const MAX_DEPTH: u32 = 64;
@@ -24,11 +30,15 @@ enum Kind {
     Binary,
     Struct(Fields),
     List(&'static Kind),
+    /// A row group's `num_rows`: an integer the walk keeps.
+    Rows,
+    /// The file's list of row groups, whose items' spans the walk keeps.
+    RowGroups,
 }
 
 type Fields = &'static [(i16, Kind)];
 
-use Kind::{Binary, Bool, Byte, Double, Int, List, Struct};
+use Kind::{Binary, Bool, Byte, Double, Int, List, RowGroups, Rows, Struct};
 
 // parquet-format's FileMetaData as parquet 58 reads it (unions are structs of one field;
 // the encryption fields are not read without the crate's `encryption` feature).
@@ -95,7 +105,7 @@ const COLUMN_CHUNK: Fields =
 const ROW_GROUP: Fields = &[
     (1, List(&Struct(COLUMN_CHUNK))),
     (2, Int),
-    (3, Int),
+    (3, Rows),
     (4, List(&Struct(&[(1, Int), (2, Bool), (3, Bool)]))),
     (5, Int),
     (6, Int),
@@ -105,7 +115,7 @@ const FILE_META_DATA: Fields = &[
     (1, Int),
     (2, List(&Struct(SCHEMA_ELEMENT))),
     (3, Int),
-    (4, List(&Struct(ROW_GROUP))),
+    (4, RowGroups),
     (5, List(&Struct(KEY_VALUE))),
     (6, Binary),
     (7, List(&Struct(&[(1, Struct(EMPTY))]))),
@@ -114,40 +124,83 @@ const FILE_META_DATA: Fields = &[
 impl Kind {
     fn name(self) -> &'static str {
         match self {
-            Int => "an integer",
+            Int | Rows => "an integer",
             Byte => "a byte",
             Bool => "a boolean",
             Double => "a double",
             Binary => "a string",
             Struct(_) => "a struct",
-            List(_) => "a list",
+            List(_) | RowGroups => "a list",
         }
     }
 
     /// Whether Thrift type `ty` is read the way this kind is.
     fn is(self, ty: u8) -> bool {
         match self {
-            Int => matches!(ty, 4..=6),
+            Int | Rows => matches!(ty, 4..=6),
             Byte => ty == 3,
             Bool => matches!(ty, 1 | 2),
             Double => ty == 7,
             Binary => ty == 8,
             Struct(_) => ty == 12,
-            List(_) => ty == 9,
+            List(_) | RowGroups => ty == 9,
         }
     }
 }
 
+/// Where a footer's row groups lie in its bytes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Layout {
+    /// The bytes of the row group list's header (empty when the footer has no list).
+    list_header: Range<usize>,
+    /// Each row group's struct and the rows it declares.
+    pub groups: Vec<(Range<usize>, i64)>,
+}
+
+impl Layout {
+    /// A footer equal to `footer` but for its row group list, which holds only `groups`
+    /// (consecutive, at most `i16::MAX` of them: the parquet crate numbers a footer's row
+    /// groups in an `i16`). A group's column chunks give their offsets in the file, so the
+    /// spliced footer reads the file's own bytes.
+    pub fn splice(&self, footer: &[u8], groups: Range<usize>) -> Vec<u8> {
+        let items = match (self.groups.get(groups.start), groups.end.checked_sub(1)) {
+            (Some(first), Some(last)) if groups.start < groups.end => first.0.start..self.groups[last].0.end,
+            _ => self.list_header.end..self.list_header.end,
+        };
+        let after = self.groups.last().map_or(self.list_header.end, |g| g.0.end);
+        let mut out = Vec::with_capacity(self.list_header.start + items.len() + footer.len() - after + 10);
+        out.extend_from_slice(&footer[..self.list_header.start]);
+        let n = groups.len();
+        if n < 15 {
+            out.push((n as u8) << 4 | 12);
+        } else {
+            out.push(0xfc);
+            let mut v = n as u64;
+            while v >= 0x80 {
+                out.push(v as u8 | 0x80);
+                v >>= 7;
+            }
+            out.push(v as u8);
+        }
+        out.extend_from_slice(&footer[items]);
+        out.extend_from_slice(&footer[after..]);
+        out
+    }
+}
+
 /// `Err` names what is wrong and at which byte.
-pub(crate) fn check(footer: &[u8]) -> Result<(), String> {
-    let mut walk = Walk { buf: footer, at: 0 };
+pub(crate) fn check(footer: &[u8]) -> Result<Layout, String> {
+    let mut walk = Walk { buf: footer, at: 0, rows: None, layout: None };
     walk.fields(FILE_META_DATA, 0)?;
-    Ok(())
+    Ok(walk.layout.unwrap_or_default())
 }
 
 struct Walk<'a> {
     buf: &'a [u8],
     at: usize,
+    /// The `num_rows` of the row group being walked.
+    rows: Option<i64>,
+    layout: Option<Layout>,
 }
 
 impl Walk<'_> {
@@ -233,8 +286,36 @@ impl Walk<'_> {
                 }
                 (0..n).try_for_each(|_| self.typed(*item, ty, depth + 1))
             }
+            Rows => {
+                let zigzag = self.varint()?;
+                self.rows = Some((zigzag >> 1) as i64 ^ -((zigzag & 1) as i64));
+                Ok(())
+            }
+            RowGroups => self.row_groups(depth),
             Int | Byte | Bool | Double | Binary => self.value(ty, depth),
         }
+    }
+
+    /// The file's row groups, each walked as the crate reads it and its span kept.
+    fn row_groups(&mut self, depth: u32) -> Result<(), String> {
+        if self.layout.is_some() {
+            return self.fail("a second list of row groups");
+        }
+        let start = self.at;
+        let (n, ty) = self.list_header()?;
+        if n > 0 && ty != 12 {
+            return self.fail(&format!("a list of type {ty} where parquet reads a struct"));
+        }
+        let mut layout = Layout { list_header: start..self.at, groups: Vec::with_capacity(n) };
+        for _ in 0..n {
+            let (start, rows) = (self.at, self.rows.take());
+            self.typed(Struct(ROW_GROUP), 12, depth + 1)?;
+            let rows = std::mem::replace(&mut self.rows, rows);
+            let Some(rows) = rows else { return self.fail("a row group without `num_rows`") };
+            layout.groups.push((start..self.at, rows));
+        }
+        self.layout = Some(layout);
+        Ok(())
     }
 
     /// A list's length (checked against the bytes left) and item type.
@@ -299,7 +380,7 @@ impl Walk<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::check;
+    use super::{Layout, check};
 
     #[test]
     fn claims_beyond_the_bytes_and_wrong_types_are_refused() {
@@ -307,7 +388,7 @@ mod tests {
         let e = check(&[0x29, 0xfc, 0xff, 0xff, 0xff, 0xff, 0x07]).unwrap_err();
         assert!(e.contains("a list of 2147483647 items"), "{e}");
         // field 100 (unknown), a list of 3 booleans in 3 bytes, then stop: fine.
-        assert_eq!(check(&[0x09, 0xc8, 0x01, 0x31, 1, 2, 1, 0]), Ok(()));
+        assert_eq!(check(&[0x09, 0xc8, 0x01, 0x31, 1, 2, 1, 0]), Ok(Layout::default()));
         // the same claiming 4 booleans with 3 bytes left.
         assert!(check(&[0x09, 0xc8, 0x01, 0x41, 1, 2, 1]).unwrap_err().contains("a list of 4 items"));
         // field 6 (created_by), a string longer than what is left.
