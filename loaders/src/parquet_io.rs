@@ -154,7 +154,10 @@ const GROUPS_PER_PARSE: usize = i16::MAX as usize;
 /// so its footer grows with them, and reading it again for every episode made a scan
 /// quadratic in the episodes per file. Keyed by path within one byte source.
 #[derive(Debug, Clone, Default)]
-pub struct FooterCache(Arc<Mutex<Vec<(String, Arc<Footer>)>>>);
+pub struct FooterCache(Arc<Mutex<Vec<FooterEntry>>>);
+
+/// A file's path and its footer.
+type FooterEntry = (String, Arc<Footer>);
 
 impl FooterCache {
     /// The footer is read under the lock, so workers that reach a new file together read
@@ -181,7 +184,7 @@ impl FooterCache {
 /// (4.6 KB a row group, most of it the column chunks' metadata), so a read parses only the
 /// footer of the row groups it decodes.
 #[derive(Debug)]
-pub struct Footer {
+struct Footer {
     bytes: Bytes,
     layout: crate::thrift_check::Layout,
 }
@@ -476,7 +479,7 @@ mod tests {
                 .collect::<Result<_, _>>()
                 .unwrap();
         let whole = arrow_select::concat::concat_batches(&whole[0].schema(), &whole).unwrap();
-        assert_eq!(column_i(&[whole.clone()]), written);
+        assert_eq!(column_i(std::slice::from_ref(&whole)), written);
         let footers = super::FooterCache::default();
         let n = written.len();
         assert_eq!(n, 79);
