@@ -273,7 +273,7 @@ mod decode {
                 }
                 let (t_first, t_last) = (pts[first], pts[end - 1]);
                 let thumb = |stream: &mut crate::video::VideoStream, t: f64| {
-                    stream.frame_at(t).map(|f| Thumb::of(f.width, f.height, &f.rgb))
+                    stream.frame_alone_at(t).map(|f| Thumb::of(f.width, f.height, &f.rgb))
                 };
                 let thumbs = [thumb(stream, t_first)?, thumb(stream, t_last)?];
                 if let Some((p, prev)) = self.previous.get(camera).filter(|(p, _)| p + 1 == position) {

@@ -314,6 +314,23 @@ fn gop_cache_decodes_each_gop_once() {
     assert_eq!(v.gop_decodes(), 80);
 }
 
+/// `frame_alone_at` gives the frame `frame_at` gives (B-frames too) and keeps that frame
+/// alone: another frame of its GOP decodes the GOP again, the same frame does not.
+#[test]
+fn a_frame_alone_is_the_frame_and_keeps_no_other() {
+    let (mut whole, mut alone) = (open_clip(), open_clip());
+    let times = whole.presentation_times_s().to_vec();
+    // GOPs start at frames 0, 10 and 20: 0 and 9 share one, 14 and 10 another.
+    for n in [0, 14, 29, 9, 10] {
+        assert_eq!(alone.frame_alone_at(times[n]).unwrap(), whole.frame_at(times[n]).unwrap(), "frame {n}");
+    }
+    assert_eq!(whole.gop_decodes(), 3, "frames 9 and 10 came from the GOPs kept whole");
+    assert_eq!(alone.gop_decodes(), 5, "frames 9 and 10 decoded their GOPs again");
+    alone.frame_alone_at(times[29]).unwrap();
+    alone.frame_at(times[10]).unwrap();
+    assert_eq!(alone.gop_decodes(), 5, "frames asked for before are kept");
+}
+
 #[test]
 fn h264_bframes_match_ffmpeg_cli_pngs() {
     let mut v = open_clip();

@@ -323,6 +323,18 @@ impl VideoStream {
     /// Decode the frame whose presentation time is nearest to `t_s` (seconds, file
     /// timeline). See the type's docs for the GOP cache.
     pub fn frame_at(&mut self, t_s: f64) -> Result<VideoFrame, LoadError> {
+        self.frame(t_s, true)
+    }
+
+    /// The frame shown at `t_s`, as [`frame_at`](Self::frame_at), with only that frame of its
+    /// GOP converted to RGB and kept: for a reader that wants one or two frames of a GOP (the
+    /// scan's checks want each episode's first and last), converting the others took a fifth
+    /// of a scan of short episodes, and kept up to [`CACHE_MAX_BYTES`] of pictures per stream.
+    pub fn frame_alone_at(&mut self, t_s: f64) -> Result<VideoFrame, LoadError> {
+        self.frame(t_s, false)
+    }
+
+    fn frame(&mut self, t_s: f64, whole_gop: bool) -> Result<VideoFrame, LoadError> {
         let index = Arc::clone(&self.index);
         let i = nearest_index(&index.times_s, t_s)
             .ok_or_else(|| LoadError::file(&index.file, format_args!("no frame near t = {t_s} s")))?;
@@ -338,9 +350,10 @@ impl VideoStream {
         let end = index.keyframes.get(k).map_or(index.samples.len(), |&s| s as usize);
         for back in [1, 2] {
             let start = k.checked_sub(back).map_or(0, |ki| index.keyframes[ki] as usize);
-            let gop = crate::guard::guarded(|| self.decode_gop(start..end, target)).map_err(|m| {
-                LoadError::file(&index.file, format!("the decoder gave up on this stream: {m}"))
-            })??;
+            let gop =
+                crate::guard::guarded(|| self.decode_gop(start..end, target, whole_gop)).map_err(|m| {
+                    LoadError::file(&index.file, format!("the decoder gave up on this stream: {m}"))
+                })??;
             if let Some(frame) = gop.frames.get(&target).cloned() {
                 self.cache.insert(gop);
                 return Ok(frame);
@@ -355,9 +368,9 @@ impl VideoStream {
         ))
     }
 
-    /// Decode samples `range` (decode order), keeping their frames as RGB within the cache
-    /// budget in presentation order, and always `target`.
-    fn decode_gop(&mut self, range: Range<usize>, target: i64) -> Result<Gop, LoadError> {
+    /// Decode samples `range` (decode order), keeping `target` as RGB and, when `whole_gop`,
+    /// the other frames within the cache budget in presentation order.
+    fn decode_gop(&mut self, range: Range<usize>, target: i64, whole_gop: bool) -> Result<Gop, LoadError> {
         self.gop_decodes += 1;
         let index = &self.index;
         let data = index.read_samples(range.clone())?;
@@ -365,7 +378,7 @@ impl VideoStream {
         wanted.sort_unstable();
         // The frames that fit the budget: the earliest ones, and the target.
         let frame_bytes = index.width as usize * index.height as usize * 3;
-        let fit = (CACHE_MAX_BYTES / frame_bytes.max(1)).max(1);
+        let fit = if whole_gop { (CACHE_MAX_BYTES / frame_bytes.max(1)).max(1) } else { 0 };
         let keep = |pts: i64| pts == target || wanted.binary_search(&pts).is_ok_and(|i| i < fit);
 
         let (timescale, key_pts) = (index.timescale, index.samples[range.start].pts);
