@@ -187,6 +187,8 @@ impl FooterCache {
 struct Footer {
     bytes: Bytes,
     layout: crate::thrift_check::Layout,
+    /// The first row of each row group, then the file's rows.
+    starts: Vec<usize>,
 }
 
 impl Footer {
@@ -201,15 +203,14 @@ impl Footer {
         })?;
         let bytes = file.get_bytes(footer_at, footer_len as usize)?;
         let layout = crate::thrift_check::check(&bytes).map_err(ParquetError::General)?;
-        if let Some(g) = layout.groups.iter().position(|g| g.1 < 0) {
-            return Err(ParquetError::General(format!("row group {g} has {} rows", layout.groups[g].1)));
+        let mut starts = Vec::with_capacity(layout.groups.len() + 1);
+        starts.push(0usize);
+        for (g, (_, rows)) in layout.groups.iter().enumerate() {
+            let end = usize::try_from(*rows).ok().and_then(|n| starts[g].checked_add(n));
+            let end = end.ok_or_else(|| ParquetError::General(format!("row group {g} has {rows} rows")))?;
+            starts.push(end);
         }
-        Ok(Self { bytes, layout })
-    }
-
-    /// Each row group's rows.
-    fn group_rows(&self) -> impl Iterator<Item = usize> + '_ {
-        self.layout.groups.iter().map(|g| g.1 as usize)
+        Ok(Self { bytes, layout, starts })
     }
 
     /// The footer of row groups `groups` alone (at most [`GROUPS_PER_PARSE`]), parsed; the
@@ -270,8 +271,8 @@ fn read_rows_unguarded(
     let bad = |e: ParquetError| LoadError::file(&describe, format!("not a readable parquet file: {e}"));
     let file = SourceFile::open(Arc::clone(source), path)?;
     let footer = footers.get_or_load(&file, path).map_err(bad)?;
-    let total = footer.group_rows().try_fold(0usize, usize::checked_add);
-    let total = total.ok_or_else(|| LoadError::file(&describe, "its row groups' rows overflow"))?;
+    let (starts, groups_in_file) = (&footer.starts, footer.layout.groups.len());
+    let total = starts[groups_in_file];
     let rows = rows.unwrap_or(0..total);
     if rows.end > total {
         return Err(LoadError::file(
@@ -279,17 +280,20 @@ fn read_rows_unguarded(
             format!("rows {}..{} requested but the file has {total}", rows.start, rows.end),
         ));
     }
-    let (groups, first_row) = overlapping_row_groups(footer.group_rows(), &rows);
-    let sizes: Vec<usize> = footer.group_rows().collect();
+    let groups = overlapping_row_groups(starts, &rows);
+    if groups.is_empty() {
+        // Nothing to decode (a file without row groups), but the footer must still parse.
+        footer.metadata(0..groups_in_file).map_err(bad)?;
+    }
     let mut batches = Vec::new();
-    let mut run_row = first_row;
-    for run in groups.chunks(GROUPS_PER_PARSE) {
-        let run_rows: usize = run.iter().map(|&g| sizes[g]).sum();
-        let skip = rows.start.saturating_sub(run_row);
-        let take = rows.end.min(run_row + run_rows).saturating_sub(run_row + skip);
-        run_row += run_rows;
-        let meta = footer.metadata(run[0]..run[0] + run.len()).map_err(bad)?;
-        let reader = run_reader(file.clone(), meta, columns, run.len(), skip..skip + take).map_err(bad)?;
+    let mut next = groups.start;
+    while next < groups.end {
+        let run = next..groups.end.min(next + GROUPS_PER_PARSE);
+        next = run.end;
+        let (first, end) = (starts[run.start], starts[run.end]);
+        let wanted = rows.start.max(first) - first..rows.end.min(end).max(rows.start.max(first)) - first;
+        let meta = footer.metadata(run.clone()).map_err(bad)?;
+        let reader = run_reader(file.clone(), meta, columns, run.len(), wanted).map_err(bad)?;
         for batch in reader {
             batches.push(
                 batch.map_err(|e| LoadError::file(&describe, format!("not a readable parquet file: {e}")))?,
@@ -346,19 +350,13 @@ fn run_reader(
         .build()
 }
 
-/// Indices of the row groups (given their sizes) overlapping `rows`, and the first row of the
-/// first of them.
-fn overlapping_row_groups(sizes: impl Iterator<Item = usize>, rows: &Range<usize>) -> (Vec<usize>, usize) {
-    let (mut groups, mut first_row, mut start) = (Vec::new(), None, 0);
-    for (i, n) in sizes.enumerate() {
-        let end = start + n;
-        if end > rows.start && start < rows.end.max(rows.start + 1) {
-            groups.push(i);
-            first_row.get_or_insert(start);
-        }
-        start = end;
-    }
-    (groups, first_row.unwrap_or(rows.start))
+/// The row groups (given each one's first row, then the file's rows) overlapping `rows`; an
+/// empty range of rows overlaps the group holding its start.
+fn overlapping_row_groups(starts: &[usize], rows: &Range<usize>) -> Range<usize> {
+    let groups = starts.len().saturating_sub(1);
+    let first = starts[1..].partition_point(|&end| end <= rows.start);
+    let hi = rows.end.max(rows.start.saturating_add(1));
+    first..starts[..groups].partition_point(|&start| start < hi).max(first)
 }
 
 #[cfg(test)]
@@ -545,10 +543,13 @@ mod tests {
 
     #[test]
     fn row_group_overlap() {
-        let sizes = [150usize, 157, 164];
-        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(150..307)), (vec![1], 150));
-        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(100..200)), (vec![0, 1], 0));
-        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(306..308)), (vec![1, 2], 150));
-        assert_eq!(overlapping_row_groups(sizes.into_iter(), &(0..471)), (vec![0, 1, 2], 0));
+        let starts = [0, 150, 307, 307, 471];
+        assert_eq!(overlapping_row_groups(&starts, &(150..307)), 1..2);
+        assert_eq!(overlapping_row_groups(&starts, &(100..200)), 0..2);
+        assert_eq!(overlapping_row_groups(&starts, &(306..308)), 1..4, "the empty group between");
+        assert_eq!(overlapping_row_groups(&starts, &(0..471)), 0..4);
+        assert_eq!(overlapping_row_groups(&starts, &(470..470)), 3..4);
+        assert_eq!(overlapping_row_groups(&starts, &(471..471)), 4..4, "past the last row");
+        assert_eq!(overlapping_row_groups(&[0], &(0..0)), 0..0, "no row groups");
     }
 }
