@@ -406,4 +406,22 @@ mod tests {
         assert!(check(&deep).unwrap_err().contains("nested deeper"));
         assert!(check(&[0x15]).unwrap_err().contains("ends inside"));
     }
+
+    #[test]
+    fn row_groups_are_located_and_spliced() {
+        // field 4, a list of 2 structs: num_rows (field 3, i64) 5, then 10.
+        let footer = [0x49, 0x2c, 0x36, 0x0a, 0x00, 0x36, 0x14, 0x00, 0x00];
+        let layout = check(&footer).unwrap();
+        assert_eq!(layout.groups, vec![(2..5, 5), (5..8, 10)]);
+        let second = layout.splice(&footer, 1..2);
+        assert_eq!(second, [0x49, 0x1c, 0x36, 0x14, 0x00, 0x00]);
+        assert_eq!(check(&second).unwrap().groups, vec![(2..5, 10)]);
+        assert_eq!(layout.splice(&footer, 0..2), footer);
+        assert_eq!(layout.splice(&footer, 0..0), [0x49, 0x0c, 0x00]);
+        // The list twice (field 4 again, in the long form), and a group without its rows.
+        let e = check(&[0x49, 0x0c, 0x09, 0x08, 0x0c, 0x00]).unwrap_err();
+        assert!(e.contains("a second list of row groups"), "{e}");
+        let e = check(&[0x49, 0x1c, 0x00, 0x00]).unwrap_err();
+        assert!(e.contains("a row group without `num_rows`"), "{e}");
+    }
 }
