@@ -19,14 +19,32 @@ fn sibling(path: &Path, tag: &str) -> PathBuf {
     path.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
+/// What writes an output's bytes, buffered (`Send`, so a Parquet writer can own it).
+pub type Writer<'a> = &'a mut (dyn std::io::Write + Send);
+
+/// Create `path` and write it through `write`, buffered.
+fn write_buffered(path: &Path, write: impl FnOnce(Writer) -> std::io::Result<()>) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    write(&mut out).and_then(|()| out.flush())
+}
+
 /// Write a file atomically (temp file in the same folder, then rename).
 pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
+    write_file_atomic_with(path, |out| out.write_all(bytes))
+}
+
+/// Write a file atomically through `write`: for outputs too large to build in memory first.
+/// A failed write removes its temporary file.
+pub fn write_file_atomic_with(
+    path: &Path,
+    write: impl FnOnce(Writer) -> std::io::Result<()>,
+) -> Result<(), LoadError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
     }
     let tmp = sibling(path, "tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| io(&tmp, &e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    write_buffered(&tmp, write).and_then(|()| std::fs::rename(&tmp, path)).map_err(|e| {
         std::fs::remove_file(&tmp).ok();
         io(path, &e)
     })
@@ -82,13 +100,10 @@ impl TreeWriter {
     pub fn add_written(
         &mut self,
         rel: &str,
-        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+        write: impl FnOnce(Writer) -> std::io::Result<()>,
     ) -> Result<(), LoadError> {
-        use std::io::Write;
         let path = self.path_of(rel)?;
-        let file = std::fs::File::create(&path).map_err(|e| io(&path, &e))?;
-        let mut out = std::io::BufWriter::new(file);
-        write(&mut out).and_then(|()| out.flush()).map_err(|e| io(&path, &e))
+        write_buffered(&path, write).map_err(|e| io(&path, &e))
     }
 
     /// Put a copy of a file (a hard link where the filesystem allows, else a copy) at `rel`;

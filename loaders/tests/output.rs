@@ -1,6 +1,6 @@
 //! Atomic writes: a failed write leaves what was there and no temporary file.
 
-use acego_loaders::output::write_file_atomic;
+use acego_loaders::output::{write_file_atomic, write_file_atomic_with};
 
 #[test]
 fn a_failing_write_leaves_the_original_and_no_temporary_file() {
@@ -14,6 +14,15 @@ fn a_failing_write_leaves_the_original_and_no_temporary_file() {
     std::fs::create_dir_all(blocked.join("inside")).unwrap();
     let e = write_file_atomic(&blocked, b"new text").unwrap_err().to_string();
     assert!(e.contains("taken"), "{e}");
+    assert_eq!(std::fs::read_to_string(&config).unwrap(), "# the user's file\n");
+    // A writer that fails half-way (a full disk, a manifest row that cannot be encoded).
+    let e = write_file_atomic_with(&config, |out| {
+        out.write_all(b"# half")?;
+        Err(std::io::Error::other("no space left"))
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mixture.toml") && e.contains("no space left"), "{e}");
     assert_eq!(std::fs::read_to_string(&config).unwrap(), "# the user's file\n");
     write_file_atomic(&config, b"# saved\n").unwrap();
     assert_eq!(std::fs::read_to_string(&config).unwrap(), "# saved\n");

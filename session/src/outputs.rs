@@ -54,9 +54,9 @@ impl Session {
         }
     }
 
-    /// Every manifest row, in table order.
-    pub fn manifest_rows(&self) -> Vec<ManifestRow> {
-        (0..self.table().len()).map(|i| self.manifest_row(i)).collect()
+    /// Every manifest row, in table order, each made as it is read (a manifest streams).
+    pub fn manifest_rows(&self) -> impl ExactSizeIterator<Item = ManifestRow> + '_ {
+        (0..self.table().len()).map(|i| self.manifest_row(i))
     }
 
     /// The thresholds in force: `qc` (global, as written), `qc_by_source` (in force per

@@ -80,7 +80,7 @@ fn fingerprint(s: &Session, episodes: &[Episode]) -> Vec<(String, String)> {
             format!("{:?}", (0..s.mixture().sources.len()).map(|i| s.thresholds(i)).collect::<Vec<_>>()),
         ),
         ("evaluation".into(), format!("{:?}", s.evaluation())),
-        ("manifest".into(), format!("{:?}", s.manifest_rows())),
+        ("manifest".into(), format!("{:?}", s.manifest_rows().collect::<Vec<_>>())),
         ("summary".into(), format!("{:?}", s.summary())),
         ("summary.json".into(), s.summary_json().to_string()),
     ];

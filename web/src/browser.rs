@@ -186,8 +186,14 @@ impl Platform for Browser {
     }
 
     fn export_manifest(&mut self, session: &Session) -> Result<String, String> {
-        let (config, rows) = (session.config_json(), session.manifest_rows());
-        let jsonl = acego_loaders::manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
+        let mut jsonl = Vec::new();
+        acego_loaders::manifest::write_jsonl(
+            &mut jsonl,
+            &session.config_json(),
+            session.manifest_rows(),
+            TOOL_VERSION,
+        )
+        .map_err(|e| e.to_string())?;
         page::download("manifest.jsonl", "application/x-ndjson", &jsonl)?;
         Ok("downloaded manifest.jsonl".into())
     }

@@ -177,8 +177,12 @@ fn grab(
     let (w, h) = (element.video_width(), element.video_height());
     canvas.set_width(w);
     canvas.set_height(h);
+    // Read back on every seek: a canvas kept in main memory answers `getImageData` without
+    // a round trip to the GPU process (one that never answered hung a CI run's page).
+    let settings = web_sys::ContextAttributes2d::new();
+    settings.set_will_read_frequently(true);
     let g: web_sys::CanvasRenderingContext2d =
-        canvas.get_context("2d")?.ok_or("no 2d context")?.dyn_into()?;
+        canvas.get_context_with_context_options("2d", &settings)?.ok_or("no 2d context")?.dyn_into()?;
     g.draw_image_with_html_video_element(element, 0.0, 0.0)?;
     let rgba = g.get_image_data(0.0, 0.0, f64::from(w), f64::from(h))?.data().0;
     let rgb = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();

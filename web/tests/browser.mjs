@@ -59,11 +59,42 @@ const WEBGPU = [...FLAGS, "--enable-unsafe-webgpu", "--enable-features=Vulkan", 
 const launch = (args) => chromium.launch({ executablePath: process.env.CHROMIUM || "/usr/bin/chromium", args });
 const browser = await launch(WEBGL);
 const context = await browser.newContext({ viewport: { width: 1480, height: 920 }, permissions: ["clipboard-read", "clipboard-write"] });
-const page = await context.newPage();
-page.on("console", (m) => { if (m.type() === "error") console.log(`  [page] ${m.text()}`); });
-page.on("pageerror", (e) => console.log(`  [page error] ${e}`));
+async function newPage() {
+  const p = await context.newPage();
+  p.on("console", (m) => { if (m.type() === "error") console.log(`  [page] ${m.text()}`); });
+  p.on("pageerror", (e) => console.log(`  [page error] ${e}`));
+  return p;
+}
+let page = await newPage();
 
-const state = () => page.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
+/** A page that stopped answering. */
+class Hung extends Error {}
+/** `p.evaluate(fn, arg)`, or `Hung` after `ms`: once in CI a page's renderer stopped
+ *  answering (idle, waiting on Chromium's GPU process) and the run hung with it. */
+async function answer(p, fn, arg, ms = 60000) {
+  let timer;
+  const limit = new Promise((_, reject) => { timer = setTimeout(() => reject(new Hung(`the page did not answer for ${ms / 1000} s`)), ms); });
+  try {
+    return await Promise.race([p.evaluate(fn, arg), limit]);
+  } finally {
+    clearTimeout(timer);
+  }
+}
+/** Run a part of the checks; when its page hangs, say so and run it once more on a new
+ *  page (a second hang fails the run). */
+async function part(name, body) {
+  try {
+    await body();
+  } catch (e) {
+    if (!(e instanceof Hung)) throw e;
+    console.log(`  [hung] ${name}: ${e.message}; once more on a new page`);
+    page.close({ runBeforeUnload: false }).catch(() => {});
+    page = await newPage();
+    await body();
+  }
+}
+
+const state = () => answer(page, () => (window.acegoState ? JSON.parse(window.acegoState) : null));
 /** Wait until the app shows `episode` of `source` at `frame`, its picture decoded. */
 async function shows(source, episode, frame, timeoutMs = 120000) {
   const t0 = Date.now();
@@ -72,7 +103,7 @@ async function shows(source, episode, frame, timeoutMs = 120000) {
     s = await state();
     const shown = s && s.shown;
     if (shown && s.frame === frame && shown.row === frame && shown.episode === episode && (!source || shown.source === source)) return s;
-    if (await page.evaluate(() => window.acegoError)) break;
+    if (await answer(page, () => window.acegoError)) break;
     await page.waitForTimeout(100);
   }
   console.log(`  last state: ${JSON.stringify(s)}`);
@@ -95,7 +126,7 @@ async function settled(timeoutMs = 120000) {
 /** Pixels of a PNG for which the JS expression `test` (over r, g, b) holds: their count
  *  and mean x. Decoded in the page, so no PNG library is needed here. */
 function countPixels(p, png, test) {
-  return p.evaluate(async ({ b64, test }) => {
+  return answer(p, async ({ b64, test }) => {
     const img = new Image();
     img.src = "data:image/png;base64," + b64;
     await img.decode();
@@ -122,7 +153,7 @@ async function colourPixels(file, rgb, tol = 14) {
 
 /** Where the layout drew `view` (the page publishes each visible view's rectangle). */
 async function viewClip(p, view) {
-  const s = await p.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
+  const s = await answer(p, () => (window.acegoState ? JSON.parse(window.acegoState) : null));
   const r = s && s.views && s.views[view];
   return r ? { x: r[0], y: r[1], width: r[2], height: r[3] } : { x: 0, y: 0, width: 1, height: 1 };
 }
@@ -156,57 +187,60 @@ function referenceThumb(file, n) {
 }
 const mae = (a, b) => a.reduce((s, v, i) => s + Math.abs(v - b[i]), 0) / a.length;
 
+let s = null;
 try {
-  // 1. The demo (generated in the page), deep-linked to the spike episode one frame
-  //    before a glitch, then the glitch frame through a typed fragment.
-  const t0 = Date.now();
-  await page.goto(`${base}/index.html#source=ego_demo&episode=7&frame=11&view=heatmap`);
-  let s = await shows("ego_demo", 7, 11);
-  check(s !== null, `demo deep link opens ego_demo episode 7 at frame 11 (${Date.now() - t0} ms)`);
-  check(s && s.episodes === 17, `the demo lists its 17 episodes (${s && s.episodes})`);
-  console.log(`     (rendering through wgpu's ${s && s.renderer} backend)`);
-  const hash = await page.evaluate(() => location.hash);
-  check(hash === "#source=ego_demo&episode=7&frame=11&view=heatmap", `the address keeps the link (${hash})`);
-  await page.waitForTimeout(300);
-  const left = [60, 140, 255];
-  const before = await colourPixels("demo_frame11.png", left);
-  await page.evaluate(() => { location.hash = "#source=ego_demo&episode=7&frame=12&view=heatmap"; });
-  s = await shows("ego_demo", 7, 12);
-  check(s !== null, "a typed fragment moves to frame 12");
-  await page.waitForTimeout(300);
-  const glitch = await colourPixels("demo_frame12_spike.png", left);
-  check(before.n > 40 && glitch.n > 40, `the left-hand overlay is drawn (${before.n}, ${glitch.n} pixels)`);
-  check(glitch.meanX > before.meanX + 5, `at the spike the left-hand overlay jumps right (${before.meanX.toFixed(1)} → ${glitch.meanX.toFixed(1)} px)`);
+  await part("the demo", async () => {
+    // 1. The demo (generated in the page), deep-linked to the spike episode one frame
+    //    before a glitch, then the glitch frame through a typed fragment.
+    const t0 = Date.now();
+    await page.goto(`${base}/index.html#source=ego_demo&episode=7&frame=11&view=heatmap`);
+    s = await shows("ego_demo", 7, 11);
+    check(s !== null, `demo deep link opens ego_demo episode 7 at frame 11 (${Date.now() - t0} ms)`);
+    check(s && s.episodes === 17, `the demo lists its 17 episodes (${s && s.episodes})`);
+    console.log(`     (rendering through wgpu's ${s && s.renderer} backend)`);
+    const hash = await answer(page, () => location.hash);
+    check(hash === "#source=ego_demo&episode=7&frame=11&view=heatmap", `the address keeps the link (${hash})`);
+    await page.waitForTimeout(300);
+    const left = [60, 140, 255];
+    const before = await colourPixels("demo_frame11.png", left);
+    await answer(page, () => { location.hash = "#source=ego_demo&episode=7&frame=12&view=heatmap"; });
+    s = await shows("ego_demo", 7, 12);
+    check(s !== null, "a typed fragment moves to frame 12");
+    await page.waitForTimeout(300);
+    const glitch = await colourPixels("demo_frame12_spike.png", left);
+    check(before.n > 40 && glitch.n > 40, `the left-hand overlay is drawn (${before.n}, ${glitch.n} pixels)`);
+    check(glitch.meanX > before.meanX + 5, `at the spike the left-hand overlay jumps right (${before.meanX.toFixed(1)} → ${glitch.meanX.toFixed(1)} px)`);
 
-  // 2. Stepping in the app rewrites the address.
-  await page.mouse.click(740, 300);
-  await page.keyboard.press("ArrowRight");
-  s = await shows("ego_demo", 7, 13, 20000);
-  check(s !== null, "ArrowRight steps to frame 13");
-  const stepped = await page.evaluate(() => location.hash);
-  check(stepped.includes("frame=13"), `the address follows the playhead (${stepped})`);
-  // "Copy link" (second entry of the menu bar) puts that address on the clipboard.
-  await page.mouse.click(80, 12);
-  await page.waitForTimeout(500);
-  const copied = await page.evaluate(() => navigator.clipboard.readText());
-  check(copied === `${base}/index.html#source=ego_demo&episode=7&frame=13&view=heatmap`, `Copy link copies the deep link (${copied})`);
-  // Review mode: K keeps the episode; the label lives in the browser and survives a reload.
-  await page.mouse.click(740, 300);
-  await page.keyboard.press("k");
-  await page.waitForTimeout(1500);
-  s = await state();
-  const stored = await page.evaluate(() => Object.keys(localStorage).filter((k) => k.startsWith("acego-review:")).map((k) => localStorage.getItem(k)).join(""));
-  check(s && s.reviews === 1 && stored.includes('"label":"keep"') && stored.includes('"episode_index":7'), `K labels the episode, kept in the browser (${s && s.reviews}; ${stored.trim().split("\n").length} line)`);
-  await page.reload();
-  s = await shows("ego_demo", 7, 13, 120000);
-  check(s && s.reviews === 1, `after a reload the label is back (${s && s.reviews})`);
-  await page.mouse.click(740, 300);
-  await page.keyboard.press("c");
-  await page.waitForTimeout(1000);
-  s = await state();
-  check(s && s.reviews === 0, `C clears it again (${s && s.reviews})`);
+    // 2. Stepping in the app rewrites the address.
+    await page.mouse.click(740, 300);
+    await page.keyboard.press("ArrowRight");
+    s = await shows("ego_demo", 7, 13, 20000);
+    check(s !== null, "ArrowRight steps to frame 13");
+    const stepped = await answer(page, () => location.hash);
+    check(stepped.includes("frame=13"), `the address follows the playhead (${stepped})`);
+    // "Copy link" (second entry of the menu bar) puts that address on the clipboard.
+    await page.mouse.click(80, 12);
+    await page.waitForTimeout(500);
+    const copied = await answer(page, () => navigator.clipboard.readText());
+    check(copied === `${base}/index.html#source=ego_demo&episode=7&frame=13&view=heatmap`, `Copy link copies the deep link (${copied})`);
+    // Review mode: K keeps the episode; the label lives in the browser and survives a reload.
+    await page.mouse.click(740, 300);
+    await page.keyboard.press("k");
+    await page.waitForTimeout(1500);
+    s = await state();
+    const stored = await answer(page, () => Object.keys(localStorage).filter((k) => k.startsWith("acego-review:")).map((k) => localStorage.getItem(k)).join(""));
+    check(s && s.reviews === 1 && stored.includes('"label":"keep"') && stored.includes('"episode_index":7'), `K labels the episode, kept in the browser (${s && s.reviews}; ${stored.trim().split("\n").length} line)`);
+    await page.reload();
+    s = await shows("ego_demo", 7, 13, 120000);
+    check(s && s.reviews === 1, `after a reload the label is back (${s && s.reviews})`);
+    await page.mouse.click(740, 300);
+    await page.keyboard.press("c");
+    await page.waitForTimeout(1000);
+    s = await state();
+    check(s && s.reviews === 0, `C clears it again (${s && s.reviews})`);
+  });
 
-  if (haveData) {
+  if (haveData) await part("LeRobot datasets over HTTP", async () => {
     // 3. LeRobot-written datasets over HTTP (range requests, no folder listings), AV1 video
     //    decoded by the browser; the picture matches ffmpeg's decode of the same frame.
     for (const [name, episode, frame, video, n] of [
@@ -270,20 +304,22 @@ try {
     check(paused > 25 && s !== null, `playing the AV1 episode advanced to frame ${paused} and shows it when paused`);
 
     // A dataset that is not there: an error naming the file, and the page keeps working.
-  await page.goto(`${base}/index.html?url=data/no_such_dataset#episode=0`);
-  let missing = null;
-  for (let i = 0; i < 200 && !missing; i++) {
-    const st = await state();
-    missing = st && st.messages.find((m) => m.includes("no_such_dataset/meta/info.json") && m.includes("not found"));
-    if (!missing) await page.waitForTimeout(100);
-  }
-  check(Boolean(missing), `a missing dataset is reported with its file (${missing})`);
+    await page.goto(`${base}/index.html?url=data/no_such_dataset#episode=0`);
+    let missing = null;
+    for (let i = 0; i < 200 && !missing; i++) {
+      const st = await state();
+      missing = st && st.messages.find((m) => m.includes("no_such_dataset/meta/info.json") && m.includes("not found"));
+      if (!missing) await page.waitForTimeout(100);
+    }
+    check(Boolean(missing), `a missing dataset is reported with its file (${missing})`);
+  });
 
   // 5. Drops: a .zip on the canvas (eframe's drop handler), then a folder's files as the
-    //    page's folder walker hands them over; video of the zip plays from memory.
+  //    page's folder walker hands them over; video of the zip plays from memory.
+  if (haveData) await part("drops", async () => {
     await page.goto(`${base}/index.html#frame=0`);
     await shows("ego_demo", 0, 0);
-    await page.evaluate(async () => {
+    await answer(page, async () => {
       const bytes = await (await fetch("/zips/v30.zip")).arrayBuffer();
       const dt = new DataTransfer();
       dt.items.add(new File([bytes], "v30.zip", { type: "application/zip" }));
@@ -291,7 +327,7 @@ try {
     });
     s = await shows("synthetic_bimanual_v30", 0, 0);
     check(s !== null, "a dropped .zip of a LeRobot v3.0 folder opens (episode 0, frame 0)");
-    await page.evaluate(() => { location.hash = "#episode=2&frame=30"; });
+    await answer(page, () => { location.hash = "#episode=2&frame=30"; });
     s = await shows("synthetic_bimanual_v30", 2, 30);
     if (s) {
       const file = path.join(data, "synthetic_bimanual_v30/videos/observation.images.cam_high/chunk-000/file-000.mp4");
@@ -301,7 +337,7 @@ try {
     const v21 = path.join(data, "synthetic_bimanual_v21");
     const files = [];
     (function walk(d) { for (const e of fs.readdirSync(d, { withFileTypes: true })) { const p = path.join(d, e.name); e.isDirectory() ? walk(p) : files.push(path.relative(data, p)); } })(v21);
-    await page.evaluate(async (files) => {
+    await answer(page, async (files) => {
       const m = await import("/acego_web.js");
       const contents = await Promise.all(files.map(async (f) => new Uint8Array(await (await fetch("/data/" + f)).arrayBuffer())));
       m.openFiles(files, contents);
@@ -309,64 +345,68 @@ try {
     s = await shows("synthetic_bimanual_v21", 0, 0);
     check(s !== null, `a dropped folder (${files.length} files) opens as its own source`);
     await page.screenshot({ path: path.join(outDir, "dropped_folder.png") });
-  }
+  });
 
   // 6. The 3D view (this project's WGSL renderer) in the page: WebGL2 here, then WebGPU.
-  const link3d = `${base}/index.html?3d#source=robot_demo&episode=0&frame=10&view=3d`;
-  await page.goto(link3d);
-  s = await shows("robot_demo", 0, 10);
-  await page.waitForTimeout(500);
-  const webglGrey = await scenePixels(page, "scene3d_webgl.png");
-  check(s && s.renderer === "Gl" && webglGrey.n > 2000, `3D view on WebGL2: the robot is drawn (${webglGrey.n} grey pixels; backend ${s && s.renderer})`);
-  const gpuBrowser = await launch(WEBGPU);
-  try {
-    const gpuPage = await gpuBrowser.newPage({ viewport: { width: 1480, height: 920 } });
-    await gpuPage.goto(link3d);
-    let g = null;
-    for (let i = 0; i < 600 && !(g && g.shown); i++) {
-      g = await gpuPage.evaluate(() => (window.acegoState ? JSON.parse(window.acegoState) : null));
-      await gpuPage.waitForTimeout(100);
+  await part("the 3D view", async () => {
+    const link3d = `${base}/index.html?3d#source=robot_demo&episode=0&frame=10&view=3d`;
+    await page.goto(link3d);
+    s = await shows("robot_demo", 0, 10);
+    await page.waitForTimeout(500);
+    const webglGrey = await scenePixels(page, "scene3d_webgl.png");
+    check(s && s.renderer === "Gl" && webglGrey.n > 2000, `3D view on WebGL2: the robot is drawn (${webglGrey.n} grey pixels; backend ${s && s.renderer})`);
+    const gpuBrowser = await launch(WEBGPU);
+    try {
+      const gpuPage = await gpuBrowser.newPage({ viewport: { width: 1480, height: 920 } });
+      await gpuPage.goto(link3d);
+      let g = null;
+      for (let i = 0; i < 600 && !(g && g.shown); i++) {
+        g = await answer(gpuPage, () => (window.acegoState ? JSON.parse(window.acegoState) : null));
+        await gpuPage.waitForTimeout(100);
+      }
+      await gpuPage.waitForTimeout(500);
+      const gpuGrey = await scenePixels(gpuPage, "scene3d_webgpu.png");
+      check(g && g.renderer === "BrowserWebGpu" && g.shown.row === 10 && Math.abs(gpuGrey.fraction - webglGrey.fraction) < 0.1 * webglGrey.fraction,
+        `3D view on WebGPU: the same scene (${(100 * gpuGrey.fraction).toFixed(1)}% grey pixels vs ${(100 * webglGrey.fraction).toFixed(1)}%; backend ${g && g.renderer})`);
+    } finally {
+      await gpuBrowser.close();
     }
-    await gpuPage.waitForTimeout(500);
-    const gpuGrey = await scenePixels(gpuPage, "scene3d_webgpu.png");
-    check(g && g.renderer === "BrowserWebGpu" && g.shown.row === 10 && Math.abs(gpuGrey.fraction - webglGrey.fraction) < 0.1 * webglGrey.fraction,
-      `3D view on WebGPU: the same scene (${(100 * gpuGrey.fraction).toFixed(1)}% grey pixels vs ${(100 * webglGrey.fraction).toFixed(1)}%; backend ${g && g.renderer})`);
-  } finally {
-    await gpuBrowser.close();
-  }
+  });
 
-  // 7. Compare: a deep link with a compare set, an alignment, a clock and a layout preset
-  //    opens as linked (a human and a robot episode of the same task, both at φ = 0.5); the
-  //    layout is kept in the browser's storage for the next visit.
-  await page.goto(`${base}/index.html#view=compare&layout=compare&compare=ego_demo:0,robot_demo:0&align=phase&at=0.5`);
-  let cmp = null;
-  for (let t0 = Date.now(); Date.now() - t0 < 120000; await page.waitForTimeout(200)) {
-    cmp = await state();
-    if (cmp && cmp.compare && cmp.compare.length === 2 && cmp.compare.every((c) => c.step !== null) && cmp.views && cmp.views.compare) break;
-  }
-  const steps = cmp && cmp.compare ? cmp.compare.map((c) => `${c.source}#${c.episode_index}@${c.step}`).join(" ") : "";
-  // φ = 0.5 → t = round(φ·L − H_d/2): 150 steps, H_d 60 → 45; 120 steps, H_d 40 → 40.
-  check(cmp && cmp.layout === "compare" && steps === "ego_demo#0@45 robot_demo#0@40", `a compare link opens both episodes at φ = 0.5 (${steps}; layout ${cmp && cmp.layout})`);
-  const linked = await page.evaluate(() => location.hash);
-  check(linked.includes("layout=compare") && linked.includes("compare=ego_demo:0,robot_demo:0") && linked.includes("align=phase") && linked.includes("at=0.5"),
-    `the address keeps the compare set (${linked})`);
-  await page.waitForTimeout(1500);
-  const clip = await viewClip(page, "compare");
-  const half = { ...clip, width: Math.floor(clip.width / 2) };
-  const blue = "Math.abs(r - 60) <= 20 && Math.abs(g - 140) <= 20 && Math.abs(b - 255) <= 20";
-  const leftPane = await countPixels(page, await page.screenshot({ path: path.join(outDir, "compare.png"), clip }), blue);
-  const robotPane = await countPixels(page, await page.screenshot({ clip: { ...half, x: clip.x + half.width } }), blue);
-  const humanPane = await countPixels(page, await page.screenshot({ clip: half }), blue);
-  check(humanPane.n > 200 && robotPane.n > 200, `both panes draw their episode's left hand / arm (${humanPane.n} and ${robotPane.n} blue pixels of ${leftPane.n})`);
-  await page.waitForTimeout(2500);
-  await page.goto(`${base}/index.html#frame=0`);
-  let kept = null;
-  for (let t0 = Date.now(); Date.now() - t0 < 60000 && !(kept && kept.episodes); await page.waitForTimeout(200)) kept = await state();
-  check(kept && kept.layout === "compare", `the chosen layout is kept in the browser for the next visit (${kept && kept.layout})`);
+  await part("compare", async () => {
+    // 7. Compare: a deep link with a compare set, an alignment, a clock and a layout preset
+    //    opens as linked (a human and a robot episode of the same task, both at φ = 0.5); the
+    //    layout is kept in the browser's storage for the next visit.
+    await page.goto(`${base}/index.html#view=compare&layout=compare&compare=ego_demo:0,robot_demo:0&align=phase&at=0.5`);
+    let cmp = null;
+    for (let t0 = Date.now(); Date.now() - t0 < 120000; await page.waitForTimeout(200)) {
+      cmp = await state();
+      if (cmp && cmp.compare && cmp.compare.length === 2 && cmp.compare.every((c) => c.step !== null) && cmp.views && cmp.views.compare) break;
+    }
+    const steps = cmp && cmp.compare ? cmp.compare.map((c) => `${c.source}#${c.episode_index}@${c.step}`).join(" ") : "";
+    // φ = 0.5 → t = round(φ·L − H_d/2): 150 steps, H_d 60 → 45; 120 steps, H_d 40 → 40.
+    check(cmp && cmp.layout === "compare" && steps === "ego_demo#0@45 robot_demo#0@40", `a compare link opens both episodes at φ = 0.5 (${steps}; layout ${cmp && cmp.layout})`);
+    const linked = await answer(page, () => location.hash);
+    check(linked.includes("layout=compare") && linked.includes("compare=ego_demo:0,robot_demo:0") && linked.includes("align=phase") && linked.includes("at=0.5"),
+      `the address keeps the compare set (${linked})`);
+    await page.waitForTimeout(1500);
+    const clip = await viewClip(page, "compare");
+    const half = { ...clip, width: Math.floor(clip.width / 2) };
+    const blue = "Math.abs(r - 60) <= 20 && Math.abs(g - 140) <= 20 && Math.abs(b - 255) <= 20";
+    const leftPane = await countPixels(page, await page.screenshot({ path: path.join(outDir, "compare.png"), clip }), blue);
+    const robotPane = await countPixels(page, await page.screenshot({ clip: { ...half, x: clip.x + half.width } }), blue);
+    const humanPane = await countPixels(page, await page.screenshot({ clip: half }), blue);
+    check(humanPane.n > 200 && robotPane.n > 200, `both panes draw their episode's left hand / arm (${humanPane.n} and ${robotPane.n} blue pixels of ${leftPane.n})`);
+    await page.waitForTimeout(2500);
+    await page.goto(`${base}/index.html#frame=0`);
+    let kept = null;
+    for (let t0 = Date.now(); Date.now() - t0 < 60000 && !(kept && kept.episodes); await page.waitForTimeout(200)) kept = await state();
+    check(kept && kept.layout === "compare", `the chosen layout is kept in the browser for the next visit (${kept && kept.layout})`);
+  });
 
   // 8. The doctor tab on that source: it diagnoses by itself, decoding its frames with the
   //    browser's AV1 decoder, and names the video's lag.
-  if (doctorData) {
+  if (doctorData) await part("the doctor", async () => {
     const t1 = Date.now();
     await page.goto(`${base}/index.html?url=doctor#episode=0&frame=40&view=doctor`);
     let d = null;
@@ -378,7 +418,8 @@ try {
     await page.screenshot({ path: path.join(outDir, "doctor.png") });
     check(doc && doc.best === "video lags the data by 3 steps" && doc.motion > 0.8 && doc.frames_decoded > 100,
       `the doctor names the video's +3 lag from frames the browser decoded (${JSON.stringify(doc)}, ${Date.now() - t1} ms)`);
-  } else if (process.env.ACEGO_STRICT) {
+  });
+  else if (process.env.ACEGO_STRICT) {
     check(false, "ACEGO_DOCTOR_DATA is set in CI");
   }
 } finally {

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use acego_core::qc::{Rule, Verdict};
 use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
-use acego_loaders::output::{ensure_outside_sources, write_file_atomic};
+use acego_loaders::output::{ensure_outside_sources, write_file_atomic_with};
 use acego_loaders::scan::ScanOptions;
 use acego_session::{Session, TOOL_VERSION, TriageReport, thresholds_in_force};
 
@@ -62,11 +62,15 @@ pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
 pub fn write_manifest(session: &Session, out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
     ensure_outside_sources(session.mixture(), out)?;
     let (jsonl, parquet) = (out.with_extension("jsonl"), out.with_extension("parquet"));
-    let (config, rows) = (session.config_json(), session.manifest_rows());
-    write_file_atomic(&jsonl, &manifest::manifest_jsonl(&config, &rows, TOOL_VERSION))?;
-    let bytes = manifest::manifest_parquet(&config, &rows, TOOL_VERSION)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", parquet.display()))?;
-    write_file_atomic(&parquet, &bytes)?;
+    // Both stream from the session, a row at a time: a million episodes' manifest is never
+    // built in memory.
+    let config = session.config_json();
+    write_file_atomic_with(&jsonl, |out| {
+        manifest::write_jsonl(out, &config, session.manifest_rows(), TOOL_VERSION)
+    })?;
+    write_file_atomic_with(&parquet, |out| {
+        manifest::write_parquet(out, &config, session.manifest_rows(), TOOL_VERSION)
+    })?;
     Ok((jsonl, parquet))
 }
 

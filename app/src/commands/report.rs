@@ -286,19 +286,17 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
-    let rows = session.manifest_rows();
+    let rows: Vec<_> = session.manifest_rows().collect();
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
     // however many episodes get pictures, and a failed run leaves the old report intact.
     let mut files = TreeWriter::new(&args.out)?;
     files.add_written("summary.json", |out| {
         Ok(serde_json::to_writer_pretty(out, &session.summary_document())?)
     })?;
-    // Each manifest file is let go once written, before the pictures' video indexes load.
     let config = session.config_json();
-    files.add("manifest.jsonl", &manifest::manifest_jsonl(&config, &rows, TOOL_VERSION))?;
-    let parquet = manifest::manifest_parquet(&config, &rows, TOOL_VERSION).map_err(|e| anyhow::anyhow!(e))?;
-    files.add("manifest.parquet", &parquet)?;
-    drop(parquet);
+    files.add_written("manifest.jsonl", |out| manifest::write_jsonl(out, &config, &rows, TOOL_VERSION))?;
+    files
+        .add_written("manifest.parquet", |out| manifest::write_parquet(out, &config, &rows, TOOL_VERSION))?;
     // Per-mixture views.
     let renderer = Renderer::select(args.renderer).map_err(anyhow::Error::msg)?;
     let mut off = Offscreen::new(&renderer);

@@ -9,7 +9,7 @@ use std::sync::mpsc::{Receiver, channel};
 
 use acego_loaders::frames::{FrameReader, RgbImage};
 use acego_loaders::mixture::{LoadedEpisode, Source};
-use acego_loaders::output::write_file_atomic;
+use acego_loaders::output::{write_file_atomic, write_file_atomic_with};
 use acego_loaders::scan::ScanOptions;
 use acego_session::{Session, TOOL_VERSION};
 use acego_viewers::workbench::{Platform, UiState, Workbench};
@@ -116,12 +116,16 @@ impl Platform for Desktop {
         let Some(out) = rfd::FileDialog::new().set_file_name("manifest.jsonl").save_file() else {
             return Ok("export cancelled".into());
         };
-        let (config, rows) = (session.config_json(), session.manifest_rows());
-        let jsonl = acego_loaders::manifest::manifest_jsonl(&config, &rows, TOOL_VERSION);
-        write_file_atomic(&out.with_extension("jsonl"), &jsonl).map_err(|e| e.to_string())?;
-        let pq = acego_loaders::manifest::manifest_parquet(&config, &rows, TOOL_VERSION)
-            .map_err(|e| format!("{}: {e}", out.display()))?;
-        write_file_atomic(&out.with_extension("parquet"), &pq).map_err(|e| e.to_string())?;
+        use acego_loaders::manifest::{write_jsonl, write_parquet};
+        let config = session.config_json();
+        write_file_atomic_with(&out.with_extension("jsonl"), |w| {
+            write_jsonl(w, &config, session.manifest_rows(), TOOL_VERSION)
+        })
+        .map_err(|e| e.to_string())?;
+        write_file_atomic_with(&out.with_extension("parquet"), |w| {
+            write_parquet(w, &config, session.manifest_rows(), TOOL_VERSION)
+        })
+        .map_err(|e| e.to_string())?;
         Ok(format!("manifest written to {}", out.with_extension("jsonl").display()))
     }
 
