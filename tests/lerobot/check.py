@@ -25,7 +25,6 @@ def main():
     args = ap.parse_args()
     os.environ["HF_HUB_OFFLINE"] = "1"
     os.environ["HF_DATASETS_OFFLINE"] = "1"
-    os.environ["HF_DATASETS_CACHE"] = tempfile.mkdtemp(prefix="acego-lerobot-cache-")
     try:
         import numpy as np
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -75,4 +74,7 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # A fresh datasets cache for each check, removed afterwards.
+    with tempfile.TemporaryDirectory(prefix="acego-lerobot-cache-") as cache:
+        os.environ["HF_DATASETS_CACHE"] = cache
+        sys.exit(main())
