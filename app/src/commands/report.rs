@@ -253,30 +253,54 @@ fn episode_filter(spec: Option<&str>) -> impl Fn(&str, u32) -> bool + '_ {
     }
 }
 
-/// SARIF 2.1.0: one result per rule that fired on an episode.
-fn sarif(rows: &[manifest::ManifestRow]) -> serde_json::Value {
-    let results: Vec<serde_json::Value> = rows
-        .iter()
-        .flat_map(|r| {
-            r.reasons.iter().map(move |reason| {
+/// SARIF 2.1.0: one result per rule that fired on an episode, serialized as the session's
+/// rows are read (at 50,000 episodes the document built as one value took ~600 MB). Keys in
+/// sorted order, as a `serde_json::Value` writes them.
+struct Sarif<'a>(&'a Session);
+
+impl serde::Serialize for Sarif<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut doc = s.serialize_map(Some(3))?;
+        doc.serialize_entry("$schema", "https://json.schemastore.org/sarif-2.1.0.json")?;
+        doc.serialize_entry("runs", &[SarifRun(self.0)])?;
+        doc.serialize_entry("version", "2.1.0")?;
+        doc.end()
+    }
+}
+
+struct SarifRun<'a>(&'a Session);
+
+impl serde::Serialize for SarifRun<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let rules: Vec<serde_json::Value> = Rule::ALL
+            .iter()
+            .map(|r| serde_json::json!({"id": r.id(), "shortDescription": {"text": r.description()}}))
+            .collect();
+        let tool = serde_json::json!({"driver": {"name": "acego-view", "version": env!("CARGO_PKG_VERSION"), "rules": rules}});
+        let mut run = s.serialize_map(Some(2))?;
+        run.serialize_entry("results", &SarifResults(self.0))?;
+        run.serialize_entry("tool", &tool)?;
+        run.end()
+    }
+}
+
+struct SarifResults<'a>(&'a Session);
+
+impl serde::Serialize for SarifResults<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.manifest_rows().flat_map(|r| {
+            r.reasons.iter().map(|reason| {
                 serde_json::json!({
                     "ruleId": reason.rule,
                     "level": if r.verdict == "reject" { "error" } else { "warning" },
                     "message": {"text": format!("{} episode {}: {} (value {}, threshold {})", r.source, r.episode_index, reason.detail, num(reason.value), num(reason.threshold))},
                     "locations": [{"physicalLocation": {"artifactLocation": {"uri": format!("{}/episode/{}", r.source, r.episode_index)}}}],
                 })
-            })
-        })
-        .collect();
-    let rules: Vec<serde_json::Value> = Rule::ALL
-        .iter()
-        .map(|r| serde_json::json!({"id": r.id(), "shortDescription": {"text": r.description()}}))
-        .collect();
-    serde_json::json!({
-        "version": "2.1.0",
-        "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
-        "runs": [{"tool": {"driver": {"name": "acego-view", "version": env!("CARGO_PKG_VERSION"), "rules": rules}}, "results": results}],
-    })
+            }).collect::<Vec<_>>()
+        }))
+    }
 }
 
 pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
@@ -286,7 +310,6 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
-    let rows: Vec<_> = session.manifest_rows().collect();
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
     // however many episodes get pictures, and a failed run leaves the old report intact.
     let mut files = TreeWriter::new(&args.out)?;
@@ -294,9 +317,14 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         Ok(serde_json::to_writer_pretty(out, &session.summary_document())?)
     })?;
     let config = session.config_json();
-    files.add_written("manifest.jsonl", |out| manifest::write_jsonl(out, &config, &rows, TOOL_VERSION))?;
-    files
-        .add_written("manifest.parquet", |out| manifest::write_parquet(out, &config, &rows, TOOL_VERSION))?;
+    // The manifest, the table of index.html and the SARIF read the session's rows one at a
+    // time: none of them is held for every episode.
+    files.add_written("manifest.jsonl", |out| {
+        manifest::write_jsonl(out, &config, session.manifest_rows(), TOOL_VERSION)
+    })?;
+    files.add_written("manifest.parquet", |out| {
+        manifest::write_parquet(out, &config, session.manifest_rows(), TOOL_VERSION)
+    })?;
     // Per-mixture views.
     let renderer = Renderer::select(args.renderer).map_err(anyhow::Error::msg)?;
     let mut off = Offscreen::new(&renderer);
@@ -318,7 +346,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
     // Pictures given per (source, rule), and which rows have them.
     let mut pages: BTreeMap<(usize, Rule), usize> = BTreeMap::new();
-    let mut paged = vec![false; rows.len()];
+    let mut paged = vec![false; session.table().len()];
     let mut sections = String::new();
     let total = session.episodes().len();
     let mut progress = crate::progress::Progress::new("rendering");
@@ -351,10 +379,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             }
         }
         paged[e.row] = true;
-        sections += &episode_section(&mut off, &session, e, &rows[e.row], &mut frames, &mut files)?;
+        let row = session.manifest_row(e.row);
+        sections += &episode_section(&mut off, &session, e, &row, &mut frames, &mut files)?;
     }
     let doctor = doctor_section(&mut off, &session, &mut frames, &mut files)?;
-    let unpaged = (0..rows.len()).filter(|&i| !paged[i] && rows[i].verdict != "keep").count();
+    let unpaged =
+        session.manifest_rows().zip(&paged).filter(|(r, paged)| !**paged && r.verdict != "keep").count();
     if unpaged > 0 && args.episodes.is_none() {
         let what = if unpaged == 1 { "episode has" } else { "episodes have" };
         sections = format!(
@@ -363,9 +393,11 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             args.pages_per_rule
         );
     }
-    files.add("index.html", index_html(&session, &rows, &paged, &doctor, &sections).as_bytes())?;
+    files.add_written("index.html", |out| write_index_html(out, &session, &paged, &doctor, &sections))?;
     if let Some(path) = &args.sarif {
-        acego_loaders::output::write_file_atomic(path, &serde_json::to_vec_pretty(&sarif(&rows))?)?;
+        acego_loaders::output::write_file_atomic_with(path, |out| {
+            Ok(serde_json::to_writer_pretty(out, &Sarif(&session))?)
+        })?;
     }
     files.finish()?;
     eprintln!("report: {}", args.out.join("index.html").display());
@@ -624,14 +656,15 @@ fn robot_imgs(session: &Session) -> String {
     out
 }
 
-/// `paged[row]`: the episode has a section (the table links it).
-fn index_html(
+/// The report's page, its table written a row at a time. `paged[row]`: the episode has a
+/// section (the table links it).
+fn write_index_html(
+    out: acego_loaders::output::Writer,
     session: &Session,
-    rows: &[manifest::ManifestRow],
     paged: &[bool],
     doctor: &str,
     sections: &str,
-) -> String {
+) -> std::io::Result<()> {
     let mut cards = String::new();
     for (s, c) in session.counts().iter().enumerate() {
         let summary = &session.summary().sources[s];
@@ -660,40 +693,8 @@ fn index_html(
             esc(&per_rule.join(", "))
         ).ok();
     }
-    let mut table = String::from(
-        "<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>from</th><th>rules</th><th>hours</th><th>reasons</th><th>review</th></tr></thead><tbody>",
-    );
-    for (r, paged) in rows.iter().zip(paged) {
-        let reasons: Vec<&str> = r.reasons.iter().map(|x| x.rule).collect();
-        let episode = if *paged {
-            format!(
-                "<a href=\"#{}\">{}</a>",
-                esc(&format!("episodes/{}_{:06}", r.source, r.episode_index)),
-                r.episode_index
-            )
-        } else {
-            r.episode_index.to_string()
-        };
-        write!(
-            table,
-            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>",
-            esc(&r.source),
-            episode,
-            r.verdict,
-            r.verdict,
-            r.verdict_source,
-            r.rule_verdict,
-            r.rule_verdict,
-            r.hours,
-            reasons.join(", "),
-            esc(&r.review.as_ref().map_or_else(String::new, |v| {
-                let conflict = if v.conflict { " (conflict)" } else { "" };
-                format!("{}{conflict} {}", v.label.unwrap_or("cleared"), v.tags.join(", "))
-            }))
-        ).ok();
-    }
-    table += "</tbody></table>";
-    format!(
+    write!(
+        out,
         r#"<!doctype html><html><head><meta charset="utf-8"><title>acego-view report</title><style>
 body{{font-family:sans-serif;background:#16181c;color:#ddd;margin:24px}} a{{color:#7ab}}
 .card{{display:inline-block;vertical-align:top;background:#22252b;padding:8px 16px;margin:4px;border-radius:6px}}
@@ -708,7 +709,45 @@ section{{border-top:1px solid #333;margin-top:16px}}
 <h2>Verdicts</h2><img src="qc_counts.png" alt="verdict counts">
 {robots}
 <h2>Doctor</h2>{doctor}
-<h2>Episodes</h2><p>Click a column to sort.</p>{table}
+<h2>Episodes</h2><p>Click a column to sort.</p>"#,
+        tool = TOOL_VERSION,
+        robots = robot_imgs(session),
+    )?;
+    out.write_all(
+        b"<table id=\"episodes\"><thead><tr><th>source</th><th>episode</th><th>verdict</th><th>from</th><th>rules</th><th>hours</th><th>reasons</th><th>review</th></tr></thead><tbody>",
+    )?;
+    for (r, paged) in session.manifest_rows().zip(paged) {
+        let reasons: Vec<&str> = r.reasons.iter().map(|x| x.rule).collect();
+        let episode = if *paged {
+            format!(
+                "<a href=\"#{}\">{}</a>",
+                esc(&format!("episodes/{}_{:06}", r.source, r.episode_index)),
+                r.episode_index
+            )
+        } else {
+            r.episode_index.to_string()
+        };
+        write!(
+            out,
+            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>",
+            esc(&r.source),
+            episode,
+            r.verdict,
+            r.verdict,
+            r.verdict_source,
+            r.rule_verdict,
+            r.rule_verdict,
+            r.hours,
+            reasons.join(", "),
+            esc(&r.review.as_ref().map_or_else(String::new, |v| {
+                let conflict = if v.conflict { " (conflict)" } else { "" };
+                format!("{}{conflict} {}", v.label.unwrap_or("cleared"), v.tags.join(", "))
+            }))
+        )?;
+    }
+    write!(
+        out,
+        r#"</tbody></table>
 <h2>Flagged episodes and a sample of kept ones</h2>{sections}
 <script>
 document.querySelectorAll('#episodes th').forEach((th, col) => th.addEventListener('click', () => {{
@@ -719,8 +758,6 @@ document.querySelectorAll('#episodes th').forEach((th, col) => th.addEventListen
   rows.sort((a, b) => (key(a) > key(b) ? 1 : key(a) < key(b) ? -1 : 0) * (asc ? 1 : -1));
   rows.forEach(r => body.appendChild(r));
 }}));
-</script></body></html>"#,
-        tool = TOOL_VERSION,
-        robots = robot_imgs(session),
+</script></body></html>"#
     )
 }
