@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use acego_core::qc::{Rule, Verdict};
+use acego_loaders::LoadError;
 use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
 use acego_loaders::output::{ensure_outside_sources, write_file_atomic_with};
@@ -61,6 +62,11 @@ pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
 /// replaced).
 pub fn write_manifest(session: &Session, out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
     ensure_outside_sources(session.mixture(), out)?;
+    Ok(write_manifest_files(session, out)?)
+}
+
+/// The two manifest files of `--manifest OUT` and the GUI's Export, wherever `out` points.
+pub fn write_manifest_files(session: &Session, out: &Path) -> Result<(PathBuf, PathBuf), LoadError> {
     let (jsonl, parquet) = (out.with_extension("jsonl"), out.with_extension("parquet"));
     // Both stream from the session, a row at a time: a million episodes' manifest is never
     // built in memory.

@@ -9,9 +9,9 @@ use std::sync::mpsc::{Receiver, channel};
 
 use acego_loaders::frames::{FrameReader, RgbImage};
 use acego_loaders::mixture::{LoadedEpisode, Source};
-use acego_loaders::output::{write_file_atomic, write_file_atomic_with};
+use acego_loaders::output::write_file_atomic;
 use acego_loaders::scan::ScanOptions;
-use acego_session::{Session, TOOL_VERSION};
+use acego_session::Session;
 use acego_viewers::workbench::{Platform, UiState, Workbench};
 
 pub use acego_viewers::layout::{Layouts, Preset, View};
@@ -116,17 +116,9 @@ impl Platform for Desktop {
         let Some(out) = rfd::FileDialog::new().set_file_name("manifest.jsonl").save_file() else {
             return Ok("export cancelled".into());
         };
-        use acego_loaders::manifest::{write_jsonl, write_parquet};
-        let config = session.config_json();
-        write_file_atomic_with(&out.with_extension("jsonl"), |w| {
-            write_jsonl(w, &config, session.manifest_rows(), TOOL_VERSION)
-        })
-        .map_err(|e| e.to_string())?;
-        write_file_atomic_with(&out.with_extension("parquet"), |w| {
-            write_parquet(w, &config, session.manifest_rows(), TOOL_VERSION)
-        })
-        .map_err(|e| e.to_string())?;
-        Ok(format!("manifest written to {}", out.with_extension("jsonl").display()))
+        let (jsonl, _) =
+            crate::commands::qc::write_manifest_files(session, &out).map_err(|e| e.to_string())?;
+        Ok(format!("manifest written to {}", jsonl.display()))
     }
 
     fn location(&self) -> String {
