@@ -80,6 +80,45 @@ impl Chains {
         };
         points.iter().filter(|q| q.iter().all(|v| v.is_finite())).all(|q| left_of_all(q.xy()))
     }
+
+    /// Grow the hull by `points` (finite, in [`point_order`], −0 as +0) in place; returns
+    /// those of them that are its vertices now (the only points by which a hull over it
+    /// can grow in turn). Each point is put on a chain it lies outside of, found by binary
+    /// search, and takes off the vertices it hides: a join costs a few vertices, not the hull.
+    fn grow(&mut self, points: &[[f32; 2]]) -> Vec<[f32; 2]> {
+        for p in points {
+            insert(&mut self.lower, *p, false);
+            insert(&mut self.upper, *p, true);
+        }
+        let on = |c: &[[f32; 2]], p: &[f32; 2]| c.binary_search_by(|q| order(q, p)).is_ok();
+        points.iter().filter(|p| on(&self.lower, p) || on(&self.upper, p)).copied().collect()
+    }
+}
+
+/// Whether `y` stays on a chain between `x` and `z` (in [`point_order`]): the orientation
+/// test of [`chain`], with its arguments in the order [`chain`] gives them (the upper chain
+/// is walked from its last point back), so that both decide alike.
+fn keeps(x: [f32; 2], y: [f32; 2], z: [f32; 2], upper: bool) -> bool {
+    let (o, a, b) = if upper { (z.xy(), y.xy(), x.xy()) } else { (x.xy(), y.xy(), z.xy()) };
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]) > 0.0
+}
+
+/// Put `p` on the monotone chain `c` (in [`point_order`]) when it lies outside it, taking
+/// off the vertices on either side that it leaves short of a strict turn.
+fn insert(c: &mut Vec<[f32; 2]>, p: [f32; 2], upper: bool) {
+    let Err(i) = c.binary_search_by(|q| order(q, &p)) else { return };
+    if i > 0 && i < c.len() && !keeps(c[i - 1], p, c[i], upper) {
+        return;
+    }
+    let mut from = i;
+    while from >= 2 && !keeps(c[from - 2], c[from - 1], p, upper) {
+        from -= 1;
+    }
+    let mut to = i;
+    while to + 1 < c.len() && !keeps(p, c[to], c[to + 1], upper) {
+        to += 1;
+    }
+    c.splice(from..to, [p]);
 }
 
 /// One chain side of every block: the points on that chain of each row's own hull (the
@@ -147,6 +186,9 @@ pub(crate) struct LiveCoverage {
     /// Blocks whose hull may have changed since the last refresh, as a list and a bitmap.
     dirty: Vec<u32>,
     dirty_blocks: Vec<u64>,
+    /// Blocks whose hull a join has grown in place since the last refresh (one join each:
+    /// a second makes the block dirty, so that many joins cost one walk of its points).
+    grown_blocks: Vec<u64>,
     /// The tree, heap order (node 1 the root, node `width + b` block `b`'s hull).
     nodes: Vec<Chains>,
     width: usize,
@@ -192,6 +234,7 @@ impl LiveCoverage {
         out.kept = vec![0; blocks];
         out.holders = vec![0; blocks];
         out.dirty_blocks = vec![0; blocks.div_ceil(64)];
+        out.grown_blocks = vec![0; blocks.div_ceil(64)];
         out.width = blocks.next_power_of_two();
         out.nodes = vec![Chains::default(); 2 * out.width];
         out
@@ -199,20 +242,55 @@ impl LiveCoverage {
 
     /// Row `k` (whose points are `points`, as given to [`new`](Self::new)) is kept now, or
     /// not. A row joining a block whose hull is current and already holds its points, or a
-    /// row leaving that holds none of the block's vertices, leaves the block's hull as it is.
+    /// row leaving that holds none of the block's vertices, leaves the block's hull as it is;
+    /// a row joining outside a current hull grows it in place.
     pub(crate) fn set(&mut self, k: usize, kept: bool, points: &[[f32; 2]]) {
         let (b, bit) = (k / BLOCK_ROWS, 1u64 << (k % BLOCK_ROWS));
         let Some(mask) = self.kept.get_mut(b) else { return };
+        let (word, flag) = (b / 64, 1u64 << (b % 64));
+        if self.dirty_blocks[word] & flag != 0 {
+            *mask = if kept { *mask | bit } else { *mask & !bit };
+            return;
+        }
         let changes = if kept {
+            let joins_empty = *mask == 0;
             *mask |= bit;
-            self.dirty_blocks[b / 64] >> (b % 64) & 1 == 1 || !self.nodes[self.width + b].holds(points)
+            if joins_empty || self.grown_blocks[word] & flag != 0 {
+                !self.nodes[self.width + b].holds(points)
+            } else {
+                self.grown_blocks[word] |= flag;
+                self.grow(b, bit, points);
+                false
+            }
         } else {
             *mask &= !bit;
             self.holders[b] & bit != 0
         };
         if changes {
-            self.dirty_blocks[b / 64] |= 1 << (b % 64);
+            self.dirty_blocks[word] |= flag;
             self.dirty.push(b as u32);
+        }
+    }
+
+    /// Row `bit` of block `b` joins with `points`: the block's hull grows by them in place,
+    /// then each node above by the points that became vertices below it, up to the first
+    /// that none of them moves. (A node grown while a dirty block waits stays the hull of its
+    /// children as they are, so the refresh's comparisons with it hold.)
+    fn grow(&mut self, b: usize, bit: u64, points: &[[f32; 2]]) {
+        let mut row: Vec<[f32; 2]> =
+            points.iter().filter(|q| q.iter().all(|v| v.is_finite())).map(|q| q.map(|v| v + 0.0)).collect();
+        row.sort_unstable_by(order);
+        row.dedup();
+        let mut n = self.width + b;
+        let mut gained = self.nodes[n].grow(&row);
+        if !gained.is_empty() {
+            // A superset of the holders: a row whose points the join covered only makes its
+            // leaving walk the block's points.
+            self.holders[b] |= bit;
+        }
+        while n > 1 && !gained.is_empty() {
+            n /= 2;
+            gained = self.nodes[n].grow(&gained);
         }
     }
 
@@ -240,6 +318,7 @@ impl LiveCoverage {
             self.replace(self.width + b, Chains { lower, upper }, &mut changed);
         }
         self.dirty_blocks.iter_mut().for_each(|w| *w = 0);
+        self.grown_blocks.iter_mut().for_each(|w| *w = 0);
         self.dirty = dirty;
         self.dirty.clear();
         let (mut merged, mut lower, mut upper) = (Vec::new(), Vec::new(), Vec::new());
@@ -504,6 +583,43 @@ mod tests {
                 }
                 if step % 3 == 2 {
                     continue; // several edits between two refreshes
+                }
+                live.refresh(&arena);
+                let all: Vec<[f64; 2]> = (0..rows)
+                    .filter(|&k| kept[k])
+                    .flat_map(|k| points[k].iter().map(|p| p.map(f64::from)))
+                    .collect();
+                assert_eq!(live.vertices(), convex_hull(&all), "round {round}, step {step}");
+            }
+        }
+    }
+
+    /// Rows joining one or a few at a time, each into a block whose hull is current (the
+    /// path that grows the hulls in place, up the tree), with a leaving row now and then:
+    /// after every refresh the hull is the one of all kept points.
+    #[test]
+    fn single_joins_grow_the_hull_exactly() {
+        let mut rng = rng(21);
+        for round in 0..8 {
+            let rows = [2, 65, 300, 2000][round % 4];
+            let side = if round < 4 { 6.0 } else { 1e5 };
+            let points: Vec<Vec<[f32; 2]>> = (0..rows)
+                .map(|_| {
+                    let n = 1 + (rng() * 6.0) as usize;
+                    grid_points(n, side, &mut rng).iter().map(|p| p.map(|v| v as f32)).collect()
+                })
+                .collect();
+            let (arena, spans) = arena(&points);
+            let mut live = LiveCoverage::new(rows, &arena, |k| spans[k].clone());
+            let mut kept: Vec<bool> = (0..rows).map(|_| rng() < 0.3).collect();
+            (0..rows).filter(|&k| kept[k]).for_each(|k| live.set(k, true, &points[k]));
+            live.refresh(&arena);
+            for step in 0..300 {
+                for _ in 0..1 + (rng() * 3.0) as usize {
+                    let k = (rng() * rows as f64) as usize;
+                    let join = !kept[k] || rng() < 0.1;
+                    kept[k] = join;
+                    live.set(k, join, &points[k]);
                 }
                 live.refresh(&arena);
                 let all: Vec<[f64; 2]> = (0..rows)
