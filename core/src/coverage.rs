@@ -51,6 +51,13 @@ impl Point for [f32; 2] {
 /// Rows per block of [`LiveCoverage`]: a block's kept rows are the bits of a `u64`.
 const BLOCK_ROWS: usize = 64;
 
+/// Joins into one block between two refreshes that grow its hull in place.
+const GROWS: u8 = 4;
+
+/// Joins between two refreshes that grow the nodes above their block at once; later ones
+/// leave the nodes above to the refresh, which merges each parent once for all its children.
+const CLIMBS: usize = 8192;
+
 /// A hull as its two monotone chains, each in [`point_order`]: the lower one and the upper
 /// one, both from the first point to the last. A point on a chain of a union lies on that
 /// chain of the part it comes from, so the chains of a union are the chains of its parts'
@@ -186,9 +193,15 @@ pub(crate) struct LiveCoverage {
     /// Blocks whose hull may have changed since the last refresh, as a list and a bitmap.
     dirty: Vec<u32>,
     dirty_blocks: Vec<u64>,
-    /// Blocks whose hull a join has grown in place since the last refresh (one join each:
-    /// a second makes the block dirty, so that many joins cost one walk of its points).
-    grown_blocks: Vec<u64>,
+    /// Per block, the joins that grew it in place since the last refresh (past
+    /// [`GROWS`], a join makes the block dirty: many joins cost one walk of its points, not
+    /// a growth each); the joins that grew the nodes above at once, and the grown blocks'
+    /// nodes whose parents wait for the refresh (past [`CLIMBS`] joins, one merge of a
+    /// parent serves all its grown children).
+    grows: Vec<u8>,
+    climbs: usize,
+    climb_limit: usize,
+    grown: Vec<usize>,
     /// The tree, heap order (node 1 the root, node `width + b` block `b`'s hull).
     nodes: Vec<Chains>,
     width: usize,
@@ -234,7 +247,8 @@ impl LiveCoverage {
         out.kept = vec![0; blocks];
         out.holders = vec![0; blocks];
         out.dirty_blocks = vec![0; blocks.div_ceil(64)];
-        out.grown_blocks = vec![0; blocks.div_ceil(64)];
+        out.grows = vec![0; blocks];
+        out.climb_limit = CLIMBS;
         out.width = blocks.next_power_of_two();
         out.nodes = vec![Chains::default(); 2 * out.width];
         out
@@ -253,12 +267,12 @@ impl LiveCoverage {
             return;
         }
         let changes = if kept {
-            let joins_empty = *mask == 0;
+            let grows = *mask != 0 && self.grows[b] < GROWS;
             *mask |= bit;
-            if joins_empty || self.grown_blocks[word] & flag != 0 {
+            if !grows {
                 !self.nodes[self.width + b].holds(points)
             } else {
-                self.grown_blocks[word] |= flag;
+                self.grows[b] += 1;
                 self.grow(b, bit, points);
                 false
             }
@@ -274,8 +288,9 @@ impl LiveCoverage {
 
     /// Row `bit` of block `b` joins with `points`: the block's hull grows by them in place,
     /// then each node above by the points that became vertices below it, up to the first
-    /// that none of them moves. (A node grown while a dirty block waits stays the hull of its
-    /// children as they are, so the refresh's comparisons with it hold.)
+    /// that none of them moves (or the refresh merges its parent). A node grown while a
+    /// dirty block waits stays the hull of its children as they are, so the refresh's
+    /// comparisons with it hold.
     fn grow(&mut self, b: usize, bit: u64, points: &[[f32; 2]]) {
         let mut row: Vec<[f32; 2]> =
             points.iter().filter(|q| q.iter().all(|v| v.is_finite())).map(|q| q.map(|v| v + 0.0)).collect();
@@ -283,11 +298,19 @@ impl LiveCoverage {
         row.dedup();
         let mut n = self.width + b;
         let mut gained = self.nodes[n].grow(&row);
-        if !gained.is_empty() {
-            // A superset of the holders: a row whose points the join covered only makes its
-            // leaving walk the block's points.
-            self.holders[b] |= bit;
+        if gained.is_empty() {
+            return;
         }
+        // A superset of the holders: a row whose points the join covered only makes its
+        // leaving walk the block's points.
+        self.holders[b] |= bit;
+        if self.climbs >= self.climb_limit {
+            if n > 1 {
+                self.grown.push(n);
+            }
+            return;
+        }
+        self.climbs += 1;
         while n > 1 && !gained.is_empty() {
             n /= 2;
             gained = self.nodes[n].grow(&gained);
@@ -296,7 +319,7 @@ impl LiveCoverage {
 
     /// Bring the hull up to the rows kept now (`points` as given to [`new`](Self::new)).
     pub(crate) fn refresh(&mut self, points: &[[f32; 2]]) {
-        if self.dirty.is_empty() {
+        if self.dirty.is_empty() && self.grown.is_empty() {
             return;
         }
         let mut dirty = std::mem::take(&mut self.dirty);
@@ -318,7 +341,11 @@ impl LiveCoverage {
             self.replace(self.width + b, Chains { lower, upper }, &mut changed);
         }
         self.dirty_blocks.iter_mut().for_each(|w| *w = 0);
-        self.grown_blocks.iter_mut().for_each(|w| *w = 0);
+        self.grows.iter_mut().for_each(|g| *g = 0);
+        self.climbs = 0;
+        changed.append(&mut self.grown);
+        changed.sort_unstable();
+        changed.dedup();
         self.dirty = dirty;
         self.dirty.clear();
         let (mut merged, mut lower, mut upper) = (Vec::new(), Vec::new(), Vec::new());
@@ -600,9 +627,9 @@ mod tests {
     #[test]
     fn single_joins_grow_the_hull_exactly() {
         let mut rng = rng(21);
-        for round in 0..8 {
+        for round in 0..16 {
             let rows = [2, 65, 300, 2000][round % 4];
-            let side = if round < 4 { 6.0 } else { 1e5 };
+            let side = if round % 8 < 4 { 6.0 } else { 1e5 };
             let points: Vec<Vec<[f32; 2]>> = (0..rows)
                 .map(|_| {
                     let n = 1 + (rng() * 6.0) as usize;
@@ -611,6 +638,8 @@ mod tests {
                 .collect();
             let (arena, spans) = arena(&points);
             let mut live = LiveCoverage::new(rows, &arena, |k| spans[k].clone());
+            // Half the rounds leave every grown parent to the refresh.
+            live.climb_limit = if round < 8 { CLIMBS } else { 0 };
             let mut kept: Vec<bool> = (0..rows).map(|_| rng() < 0.3).collect();
             (0..rows).filter(|&k| kept[k]).for_each(|k| live.set(k, true, &points[k]));
             live.refresh(&arena);
