@@ -283,6 +283,14 @@ impl SummaryState {
             })
             .collect();
         let robot_reference = self.robot_reference(sources, &fps);
+        // Each source's and arm's plot points on a thread: each reads every row of its source.
+        let mut plot: Vec<[Vec<[f64; 2]>; 2]> = vec![Default::default(); self.sources.len()];
+        let this = &*self;
+        let jobs = plot.iter_mut().zip(&this.sources).flat_map(|(arms, st)| {
+            let arms = arms.iter_mut().enumerate();
+            arms.map(move |(h, out)| Box::new(move || *out = this.plot_points(table, st, h)) as Job<'_>)
+        });
+        run_all(jobs.collect());
         let mut out = Vec::with_capacity(self.sources.len());
         let mut masses = Vec::new();
         for (s, st) in self.sources.iter().enumerate() {
@@ -318,7 +326,7 @@ impl SummaryState {
             let coverage = [0, 1].map(|h| {
                 let hull = st.cover[h].vertices();
                 let area_m2 = polygon_area(&hull);
-                ArmCoverage { hull, area_m2, points: self.plot_points(table, st, h) }
+                ArmCoverage { hull, area_m2, points: std::mem::take(&mut plot[s][h]) }
             });
             let hb = horizon_bucket(st.horizon_steps, self.chunking.horizon_bucket_steps);
             let mut batch_keys = BTreeMap::new();
