@@ -319,6 +319,9 @@ impl LiveCoverage {
 
     /// Bring the hull up to the rows kept now (`points` as given to [`new`](Self::new)).
     pub(crate) fn refresh(&mut self, points: &[[f32; 2]]) {
+        // The joins since the last refresh grew the tree in place: each limit starts again.
+        self.grows.iter_mut().for_each(|g| *g = 0);
+        self.climbs = 0;
         if self.dirty.is_empty() && self.grown.is_empty() {
             return;
         }
@@ -341,8 +344,6 @@ impl LiveCoverage {
             self.replace(self.width + b, Chains { lower, upper }, &mut changed);
         }
         self.dirty_blocks.iter_mut().for_each(|w| *w = 0);
-        self.grows.iter_mut().for_each(|g| *g = 0);
-        self.climbs = 0;
         changed.append(&mut self.grown);
         changed.sort_unstable();
         changed.dedup();
