@@ -582,6 +582,22 @@ mod tests {
         (arena, spans)
     }
 
+    /// After a refresh, the live hull is the one of every kept row's points.
+    fn assert_refreshed_to_kept(
+        live: &mut LiveCoverage,
+        arena: &[[f32; 2]],
+        points: &[Vec<[f32; 2]>],
+        kept: &[bool],
+        (round, step): (usize, usize),
+    ) {
+        live.refresh(arena);
+        let all: Vec<[f64; 2]> = (0..points.len())
+            .filter(|&k| kept[k])
+            .flat_map(|k| points[k].iter().map(|p| p.map(f64::from)))
+            .collect();
+        assert_eq!(live.vertices(), convex_hull(&all), "round {round}, step {step}");
+    }
+
     #[test]
     fn the_live_hull_follows_any_edits() {
         let mut rng = rng(9);
@@ -612,12 +628,7 @@ mod tests {
                 if step % 3 == 2 {
                     continue; // several edits between two refreshes
                 }
-                live.refresh(&arena);
-                let all: Vec<[f64; 2]> = (0..rows)
-                    .filter(|&k| kept[k])
-                    .flat_map(|k| points[k].iter().map(|p| p.map(f64::from)))
-                    .collect();
-                assert_eq!(live.vertices(), convex_hull(&all), "round {round}, step {step}");
+                assert_refreshed_to_kept(&mut live, &arena, &points, &kept, (round, step));
             }
         }
     }
@@ -651,12 +662,7 @@ mod tests {
                     kept[k] = join;
                     live.set(k, join, &points[k]);
                 }
-                live.refresh(&arena);
-                let all: Vec<[f64; 2]> = (0..rows)
-                    .filter(|&k| kept[k])
-                    .flat_map(|k| points[k].iter().map(|p| p.map(f64::from)))
-                    .collect();
-                assert_eq!(live.vertices(), convex_hull(&all), "round {round}, step {step}");
+                assert_refreshed_to_kept(&mut live, &arena, &points, &kept, (round, step));
             }
         }
     }
