@@ -88,10 +88,18 @@ pub struct Session {
     robots: Vec<Option<Result<LoadedRobot, String>>>,
     episodes: Vec<EpisodeRef>,
     generation: u64,
+    /// This process's name for `table`, new with every table the session takes.
+    table_id: u64,
     /// How the table was scanned (a config change rescans the same way).
     options: ScanOptions,
     /// Source-config changes since the last save, in words (`source.key = value`).
     config_edits: Vec<String>,
+}
+
+/// A name for a table no session in this process has had.
+fn next_table_id() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 /// Load the robot a source names, through the mixture's registry.
@@ -197,6 +205,7 @@ impl Session {
             robots,
             episodes,
             generation: 0,
+            table_id: next_table_id(),
             options: ScanOptions::default(),
             config_edits: Vec::new(),
             infos,
@@ -251,6 +260,13 @@ impl Session {
     /// generation is stale.
     pub fn generation(&self) -> u64 {
         self.generation
+    }
+
+    /// Unique in this process to the table the session holds (a grow or a rescan takes a
+    /// new one): what is derived from the statistics alone, such as a sort order, is stale
+    /// when it changes.
+    pub fn table_id(&self) -> u64 {
+        self.table_id
     }
 
     pub fn source_name(&self, s: usize) -> &str {

@@ -70,37 +70,100 @@ impl SortKey {
 
 /// The episodes passing the filter, in the chosen order, as positions in
 /// [`Session::episodes`]: 4 bytes a row, where copying a million 24-byte references (and
-/// gathering them again in sorted order) took half the list's frame budget.
-pub fn filtered(session: &Session, f: &ListFilter) -> Vec<u32> {
-    let episodes = session.episodes();
+/// gathering them again in sorted order) took half the list's frame budget. A sorted list
+/// is the kept order of every episode (`orders`) with the failing ones left out.
+pub fn filtered(session: &Session, f: &ListFilter, orders: &mut SortCache) -> Vec<u32> {
+    let n = session.episodes().len();
     // No condition: every position, without a test per episode.
     let every = f.source.is_none() && f.kind.is_none() && f.verdict.is_none() && f.rule.is_none();
-    let mut v: Vec<u32> = if every { (0..episodes.len() as u32).collect() } else { passing(session, f) };
-    if f.sort != SortKey::Index || f.descending {
-        let order = stable_order(&v, |i| f.sort.value(session, &episodes[*i as usize]), THREADED_SORT);
-        // Every episode passed: `v` is 0..n and the order is already the positions.
-        v = if v.len() == episodes.len() {
-            order
-        } else {
-            order.into_iter().map(|p| v[p as usize]).collect()
-        };
-        if f.descending {
-            v.reverse();
+    let passes = |i: usize| passes(session, f, i);
+    let mut v: Vec<u32> = match (f.sort, every) {
+        (SortKey::Index, true) => (0..n as u32).collect(),
+        (SortKey::Index, false) => (0..n).filter(|i| passes(*i)).map(|i| i as u32).collect(),
+        (sort, true) => orders.order(session, sort).to_vec(),
+        (sort, false) => {
+            // Tested in position order (the session's columns read front to back), then
+            // looked up in sorted order in a table of a byte per episode.
+            let pass: Vec<bool> = (0..n).map(passes).collect();
+            let count = pass.iter().filter(|p| **p).count();
+            if orders.holds(session, sort) || count * FEW_PASS >= n {
+                orders.order(session, sort).iter().copied().filter(|p| pass[*p as usize]).collect()
+            } else {
+                // Few pass and no order is kept: sorting them alone costs less.
+                let subset: Vec<u32> = (0..n as u32).filter(|p| pass[*p as usize]).collect();
+                let episodes = session.episodes();
+                let order =
+                    stable_order(&subset, |p| sort.value(session, &episodes[*p as usize]), THREADED_SORT);
+                order.into_iter().map(|i| subset[i as usize]).collect()
+            }
         }
+    };
+    if f.descending {
+        v.reverse();
     }
     v
 }
 
-/// Positions of the episodes that pass the filter's conditions.
-fn passing(session: &Session, f: &ListFilter) -> Vec<u32> {
-    let episodes = session.episodes().iter().enumerate();
-    episodes
-        .filter(|(_, e)| f.source.is_none_or(|s| s == e.source))
-        .filter(|(_, e)| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
-        .filter(|(_, e)| f.verdict.is_none_or(|v| session.verdict(e) == v))
-        .filter(|(_, e)| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
-        .map(|(i, _)| i as u32)
-        .collect()
+/// Whether the episode at position `i` passes the filter's conditions.
+fn passes(session: &Session, f: &ListFilter, i: usize) -> bool {
+    let e = &session.episodes()[i];
+    f.source.is_none_or(|s| s == e.source)
+        && f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k)
+        && f.verdict.is_none_or(|v| session.verdict(e) == v)
+        && f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r))
+}
+
+/// Every episode's position in one key's stable ascending order, kept while the key's
+/// values stay: a filter change or an edit of another threshold then costs one pass over
+/// it (a million keys take most of the list's frame budget to compute and sort).
+#[derive(Debug, Default)]
+pub struct SortCache {
+    stamp: Option<OrderStamp>,
+    order: Vec<u32>,
+}
+
+/// What a kept order's keys were computed from.
+#[derive(Debug, PartialEq)]
+struct OrderStamp {
+    key: SortKey,
+    table_id: u64,
+    /// Per source, the spike threshold a spike fraction counts over (empty for other keys).
+    kappas: Vec<u64>,
+}
+
+/// A filtered list where fewer than one in this many episodes pass sorts them alone,
+/// unless the key's order over every episode is already kept.
+const FEW_PASS: usize = 4;
+
+impl OrderStamp {
+    fn of(session: &Session, key: SortKey) -> Self {
+        let kappas = match key {
+            SortKey::SpikeFraction => (0..session.mixture().sources.len())
+                .map(|s| session.thresholds(s).spike_sigma.to_bits())
+                .collect(),
+            _ => Vec::new(),
+        };
+        OrderStamp { key, table_id: session.table_id(), kappas }
+    }
+}
+
+impl SortCache {
+    /// Whether `key`'s order over the session's episodes is kept as it stands.
+    fn holds(&self, session: &Session, key: SortKey) -> bool {
+        self.stamp.as_ref() == Some(&OrderStamp::of(session, key))
+    }
+
+    /// Every episode in `key`'s order, sorted again only when the table or what the key
+    /// reads of the thresholds changed since the last call.
+    fn order(&mut self, session: &Session, key: SortKey) -> &[u32] {
+        let stamp = OrderStamp::of(session, key);
+        if self.stamp.as_ref() != Some(&stamp) {
+            let episodes = session.episodes();
+            self.order = stable_order(episodes, |e| key.value(session, e), THREADED_SORT);
+            self.stamp = Some(stamp);
+        }
+        &self.order
+    }
 }
 
 /// Lists at least this long compute and sort their keys on threads (a million spike

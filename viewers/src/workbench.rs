@@ -87,6 +87,8 @@ pub struct Workbench {
     rows: Vec<u32>,
     /// The session generation `rows` was filtered at.
     rows_generation: u64,
+    /// The list's sort order over every episode, kept between filter changes.
+    orders: episode_list::SortCache,
     pub selected: Option<EpisodeRef>,
     pub episode: Option<Episode>,
     /// The frame to show once the selected episode has loaded (deep links).
@@ -137,6 +139,7 @@ impl Default for Workbench {
             filter: ListFilter::default(),
             rows: Vec::new(),
             rows_generation: 0,
+            orders: episode_list::SortCache::default(),
             selected: None,
             episode: None,
             wanted_frame: 0,
@@ -193,7 +196,7 @@ impl Workbench {
         self.episode = None;
         // Pins name rows of the previous mixture.
         self.compare = CompareState::default();
-        self.rows = episode_list::filtered(&session, &self.filter);
+        self.rows = episode_list::filtered(&session, &self.filter, &mut self.orders);
         self.selected = self.rows.first().map(|i| session.episodes()[*i as usize]);
         self.rows_generation = session.generation();
         self.session = Some(session);
@@ -231,6 +234,7 @@ impl Workbench {
         self.episode = None;
         self.selected = None;
         self.rows.clear();
+        self.orders = episode_list::SortCache::default();
         self.compare = CompareState::default();
     }
 
@@ -743,7 +747,7 @@ impl Workbench {
             ui.separator();
             ui.heading(format!("Episodes ({})", self.rows.len()));
             if episode_list::filter_bar(ui, session, &mut self.filter) {
-                self.rows = episode_list::filtered(session, &self.filter);
+                self.rows = episode_list::filtered(session, &self.filter, &mut self.orders);
             }
             ui.label("N / P: next / previous flagged episode · V: pin for compare");
             clicked = episode_list::list(ui, session, &self.rows, self.selected);
@@ -814,7 +818,7 @@ impl Workbench {
             && session.generation() != self.rows_generation
         {
             self.rows_generation = session.generation();
-            self.rows = episode_list::filtered(session, &self.filter);
+            self.rows = episode_list::filtered(session, &self.filter, &mut self.orders);
         }
         if let Some(edit) = review {
             self.apply_review(ReviewAction::Edit(edit), platform);
