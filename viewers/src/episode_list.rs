@@ -76,21 +76,21 @@ pub fn filtered(session: &Session, f: &ListFilter, orders: &mut SortCache) -> Ve
     let n = session.episodes().len();
     // No condition: every position, without a test per episode.
     let every = f.source.is_none() && f.kind.is_none() && f.verdict.is_none() && f.rule.is_none();
-    let passes = |i: usize| passes(session, f, i);
     let mut v: Vec<u32> = match (f.sort, every) {
         (SortKey::Index, true) => (0..n as u32).collect(),
-        (SortKey::Index, false) => (0..n).filter(|i| passes(*i)).map(|i| i as u32).collect(),
+        (SortKey::Index, false) => passing(session, f),
         (sort, true) => orders.order(session, sort).to_vec(),
         (sort, false) => {
-            // Tested in position order (the session's columns read front to back), then
-            // looked up in sorted order in a table of a byte per episode.
-            let pass: Vec<bool> = (0..n).map(passes).collect();
-            let count = pass.iter().filter(|p| **p).count();
-            if orders.holds(session, sort) || count * FEW_PASS >= n {
+            let subset = passing(session, f);
+            if orders.holds(session, sort) || subset.len() * FEW_PASS >= n {
+                // Looked up in sorted order in a table of a byte per episode.
+                let mut pass = vec![false; n];
+                for p in &subset {
+                    pass[*p as usize] = true;
+                }
                 orders.order(session, sort).iter().copied().filter(|p| pass[*p as usize]).collect()
             } else {
                 // Few pass and no order is kept: sorting them alone costs less.
-                let subset: Vec<u32> = (0..n as u32).filter(|p| pass[*p as usize]).collect();
                 let episodes = session.episodes();
                 let order =
                     stable_order(&subset, |p| sort.value(session, &episodes[*p as usize]), THREADED_SORT);
@@ -104,13 +104,16 @@ pub fn filtered(session: &Session, f: &ListFilter, orders: &mut SortCache) -> Ve
     v
 }
 
-/// Whether the episode at position `i` passes the filter's conditions.
-fn passes(session: &Session, f: &ListFilter, i: usize) -> bool {
-    let e = &session.episodes()[i];
-    f.source.is_none_or(|s| s == e.source)
-        && f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k)
-        && f.verdict.is_none_or(|v| session.verdict(e) == v)
-        && f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r))
+/// Positions of the episodes that pass the filter's conditions.
+fn passing(session: &Session, f: &ListFilter) -> Vec<u32> {
+    let episodes = session.episodes().iter().enumerate();
+    episodes
+        .filter(|(_, e)| f.source.is_none_or(|s| s == e.source))
+        .filter(|(_, e)| f.kind.is_none_or(|k| session.mixture().sources[e.source].kind() == k))
+        .filter(|(_, e)| f.verdict.is_none_or(|v| session.verdict(e) == v))
+        .filter(|(_, e)| f.rule.is_none_or(|r| session.evaluation().rows[e.row].fired(r)))
+        .map(|(i, _)| i as u32)
+        .collect()
 }
 
 /// Every episode's position in one key's stable ascending order, kept while the key's
@@ -131,9 +134,10 @@ struct OrderStamp {
     kappas: Vec<u64>,
 }
 
-/// A filtered list where fewer than one in this many episodes pass sorts them alone,
+/// A filtered list where fewer than one in this many episodes pass sorts them alone (the
+/// subset costs less than a sort of every episode to keep),
 /// unless the key's order over every episode is already kept.
-const FEW_PASS: usize = 4;
+const FEW_PASS: usize = 2;
 
 impl OrderStamp {
     fn of(session: &Session, key: SortKey) -> Self {
