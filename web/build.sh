@@ -15,7 +15,8 @@ wasm=$out/acego_web_bg.wasm
 before=$(stat -c %s "$wasm")
 if [ "${WASM_OPT:-1}" != 0 ] && [ -x web/node_modules/.bin/wasm-opt ]; then
   # The features rustc's wasm32 target emits by default, plus SIMD (.cargo/config.toml).
-  web/node_modules/.bin/wasm-opt ${WASM_OPT_FLAGS:--Oz} --enable-bulk-memory --enable-nontrapping-float-to-int \
+  # -O1 over -Oz: 3.59 MB gzip against 3.81 (11.1 MB raw against 10.1) in 2 minutes, not 10.
+  web/node_modules/.bin/wasm-opt ${WASM_OPT_FLAGS:--O1} --enable-bulk-memory --enable-nontrapping-float-to-int \
     --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue --enable-simd \
     -o "$wasm.opt" "$wasm"
   mv "$wasm.opt" "$wasm"
