@@ -23,7 +23,9 @@ fn valid() -> &'static (Mixture, Vec<u8>) {
     })
 }
 
-fuzz_target!(|data: &[u8]| {
+// The valid table is built before the first input: built there (~8 s with coverage
+// instrumentation on this machine), it ran past libFuzzer's 10 s timeout in a slow phase.
+fuzz_target!(init: { valid(); }, |data: &[u8]| {
     let (m, table) = valid();
     let _ = stats_file::decode("raw", bytes::Bytes::copy_from_slice(data), m);
     // First 4 bytes: where to cut; then (offset u32, xor byte) edits.
