@@ -390,6 +390,32 @@ fn a_calibration_suggestion_applies_with_one_click() {
     assert_eq!(s.thresholds(1).static_energy, before, "other sources keep theirs");
 }
 
+/// A source with nothing to draw in 3D (no robot, no intrinsics, no layout: the shared
+/// LeRobot dataset as written) says so in the 3D view instead of a black panel; the demo's
+/// robot episode draws its scene.
+#[test]
+fn an_empty_3d_scene_says_why() {
+    if common::cpu_rendering()
+        && common::skip("the 3D view needs the wgpu renderer (the CPU one shows a note)")
+    {
+        return;
+    }
+    let Some(src) = common::shared("synthetic_bimanual_v30") else { return };
+    let m = acego_loaders::mixture::open_path(&src).unwrap();
+    let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
+    let mut h = harness(GuiApp::with_session(Session::new(m, s)));
+    select(&mut h, 0, 0, 10);
+    h.state_mut().bench.show_view(View::Scene3d);
+    h.run();
+    let note = "nothing to draw in 3D for `synthetic_bimanual_v30`: no robot";
+    assert!(h.query_by_label_contains(note).is_some(), "the empty scene is explained");
+    let mut h = harness(demo_app());
+    select(&mut h, 1, 0, 30);
+    h.state_mut().bench.show_view(View::Scene3d);
+    h.run();
+    assert!(h.query_by_label_contains("nothing to draw in 3D").is_none(), "the robot's scene draws");
+}
+
 /// The default layouts: a robot episode shows camera and 3D side by side, a human one camera
 /// and heatmap; both full size above the data views.
 #[test]

@@ -164,10 +164,14 @@ fn legend(painter: &egui::Painter, rect: Rect, data: &Episode) {
     let font = egui::FontId::proportional(12.0);
     let mut y = rect.min.y + 6.0;
     let x = rect.min.x + 8.0;
+    // Wrapped to the view's width: a narrow camera view would clip a long line.
+    let wrap_width = (rect.max.x - x - 16.0).max(40.0);
     let mut line = |text: String, color: Color32| {
         painter.rect_filled(Rect::from_min_size(pos2(x, y + 3.0), vec2(8.0, 8.0)), 1.0, color);
-        painter.text(pos2(x + 12.0, y), egui::Align2::LEFT_TOP, text, font.clone(), color);
-        y += 15.0;
+        let galley = painter.layout(text, font.clone(), color, wrap_width);
+        let rows = galley.rows.len().max(1);
+        painter.galley(pos2(x + 12.0, y), galley, color);
+        y += 15.0 * rows as f32;
     };
     if data.projections().is_none() {
         line("no camera-space trajectories (no layout or no intrinsics)".into(), Color32::LIGHT_GRAY);

@@ -59,6 +59,9 @@ impl Panes<'_> {
             }
             View::Plots => plots::show(ui, ep, self.frame, self.plot_selection),
             View::Scene3d => match self.render_state {
+                _ if let Some(why) = crate::scene3d::nothing_to_draw(session, ep) => {
+                    ui.weak(why);
+                }
                 Some(rs) => {
                     let scene = self.scene.get_or_insert_with(|| ScenePanel::new(&rs.device));
                     scene.show(ui, rs, session, ep, self.frame);

@@ -286,6 +286,26 @@ pub fn episode_scene(
     (scene, [0.0, -1.0, 0.0])
 }
 
+/// Why [`episode_scene`] would draw nothing for this episode, if it would (no robot that
+/// loaded, no camera intrinsics, no camera-space actions): a black panel would look like a
+/// broken renderer.
+pub fn nothing_to_draw(session: &acego_session::Session, data: &acego_session::Episode) -> Option<String> {
+    let s = data.reference.source;
+    let robot = session.robot(s);
+    let actions = data.loaded.actions.is_some() && data.actions().is_some();
+    if matches!(robot, Some(Ok(_))) || data.loaded.camera.is_some() || actions {
+        return None;
+    }
+    let name = session.source_name(s);
+    Some(match robot {
+        Some(Err(e)) => format!("nothing to draw in 3D: the robot of `{name}` did not load: {e}"),
+        _ => format!(
+            "nothing to draw in 3D for `{name}`: no robot (`robot` in its mixture source), no camera \
+             intrinsics and no camera-space trajectories (no action layout)"
+        ),
+    })
+}
+
 /// Joint values at step `t` from numeric columns whose per-dimension names are URDF joints
 /// (absent joints stay at zero when posed).
 pub fn joint_values(
