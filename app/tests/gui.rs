@@ -391,15 +391,10 @@ fn a_calibration_suggestion_applies_with_one_click() {
 }
 
 /// A source with nothing to draw in 3D (no robot, no intrinsics, no layout: the shared
-/// LeRobot dataset as written) says so in the 3D view instead of a black panel; the demo's
-/// robot episode draws its scene.
+/// LeRobot dataset as written) says so in the 3D view instead of a black panel, on either
+/// renderer (the note comes before any drawing); the demo's robot episode gets no note.
 #[test]
 fn an_empty_3d_scene_says_why() {
-    if common::cpu_rendering()
-        && common::skip("the 3D view needs the wgpu renderer (the CPU one shows a note)")
-    {
-        return;
-    }
     let Some(src) = common::shared("synthetic_bimanual_v30") else { return };
     let m = acego_loaders::mixture::open_path(&src).unwrap();
     let s = scan(&m, &ScanOptions::default(), &mut |_, _| {});
