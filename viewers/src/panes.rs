@@ -58,15 +58,15 @@ impl Panes<'_> {
                 heatmap::show(ui, ep, self.frame, self.heatmap_texture, w_data, params);
             }
             View::Plots => plots::show(ui, ep, self.frame, self.plot_selection),
-            View::Scene3d => match self.render_state {
-                _ if let Some(why) = crate::scene3d::nothing_to_draw(session, ep) => {
+            View::Scene3d => match (crate::scene3d::nothing_to_draw(session, ep), self.render_state) {
+                (Some(why), _) => {
                     ui.weak(why);
                 }
-                Some(rs) => {
+                (None, Some(rs)) => {
                     let scene = self.scene.get_or_insert_with(|| ScenePanel::new(&rs.device));
                     scene.show(ui, rs, session, ep, self.frame);
                 }
-                None => {
+                (None, None) => {
                     ui.label("the 3D view needs the window's wgpu renderer");
                 }
             },
