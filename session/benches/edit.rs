@@ -40,10 +40,15 @@ fn main() {
     println!("statistics file: {} bytes ({} per episode)", bytes.len(), bytes.len() / n);
     drop(bytes);
     let want = digest(&Session::new(mixture, scanned.table));
-    let status = std::process::Command::new(std::env::current_exe().expect("this bench"))
-        .args(["--open", &file.display().to_string(), &want.to_string()])
-        .status();
-    std::fs::remove_file(&file).ok();
+    let open_args = ["--open".to_owned(), file.display().to_string(), want.to_string()];
+    let status =
+        std::process::Command::new(std::env::current_exe().expect("this bench")).args(&open_args).status();
+    // `ACEGO_BENCH_KEEP_TABLE=1` keeps the file, to profile the open alone with these arguments.
+    if std::env::var_os("ACEGO_BENCH_KEEP_TABLE").is_some() {
+        println!("kept the table: rerun the open with {}", open_args.join(" "));
+    } else {
+        std::fs::remove_file(&file).ok();
+    }
     assert!(status.expect("run the open").success(), "the open failed");
 }
 
