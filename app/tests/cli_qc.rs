@@ -175,6 +175,25 @@ fn calibrate_prints_agreement_and_the_threshold_the_labels_ask_for() {
     assert!(text.contains("flips 1 episode(s), 0 disagreement(s) left"), "{text}");
 }
 
+/// A source named longer than the table's usual column (the LeRobot-written dataset's folder
+/// name, 22 characters) widens the column: every count ends under its heading's last letter.
+#[test]
+fn the_table_keeps_its_columns_under_a_long_source_name() {
+    let Some(v30) = common::shared("synthetic_bimanual_v30") else { return };
+    let out = qc(&[v30.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let header = text.lines().next().unwrap();
+    let row =
+        text.lines().find(|l| l.starts_with("synthetic_bimanual_v30 ")).unwrap_or_else(|| panic!("{text}"));
+    for heading in ["episodes", "hours", "kept", "rejected", "fixup"] {
+        let end = header.find(heading).unwrap() + heading.len();
+        let (before, after) = row.split_at(end);
+        assert!(before.ends_with(|c: char| c.is_ascii_digit()), "{heading}:\n{header}\n{row}");
+        assert!(after.is_empty() || after.starts_with(' '), "{heading}:\n{header}\n{row}");
+    }
+}
+
 /// Write the demo to `dir`.
 fn qc_demo(dir: &std::path::Path) -> bool {
     Command::new(env!("CARGO_BIN_EXE_acego-view"))
