@@ -89,9 +89,9 @@ fn name_width(mixture: &Mixture) -> usize {
 fn print_table(session: &Session) {
     let evaluation = session.evaluation();
     let fired: Vec<Rule> = Rule::ALL.into_iter().filter(|r| evaluation.fired(*r) > 0).collect();
-    let w = name_width(session.mixture());
+    let name_w = name_width(session.mixture());
     print!(
-        "{:<w$} {:<12} {:>8} {:>8} {:>6} {:>8} {:>6}",
+        "{:<name_w$} {:<12} {:>8} {:>8} {:>6} {:>8} {:>6}",
         "source", "kind", "episodes", "hours", "kept", "rejected", "fixup"
     );
     for r in &fired {
@@ -100,7 +100,7 @@ fn print_table(session: &Session) {
     println!();
     for (s, counts) in session.mixture().sources.iter().zip(session.counts()) {
         print!(
-            "{:<w$} {:<12} {:>8} {:>8.3} {:>6} {:>8} {:>6}",
+            "{:<name_w$} {:<12} {:>8} {:>8.3} {:>6} {:>8} {:>6}",
             s.config.name,
             s.kind().as_str(),
             counts.episodes,
@@ -117,7 +117,7 @@ fn print_table(session: &Session) {
     let summary = session.summary();
     println!();
     for s in &summary.sources {
-        let mut line = format!("{:<w$} f = {} Hz, H_d = {} steps", s.name, s.fps_hz, s.horizon_steps);
+        let mut line = format!("{:<name_w$} f = {} Hz, H_d = {} steps", s.name, s.fps_hz, s.horizon_steps);
         if let Some(r) = &s.reliability {
             line += &format!(
                 ", w_data = {:.2}/{:.2}, effective position weight = {:.3}, signal share = {:.1}%",
@@ -148,11 +148,11 @@ fn print_calibration(session: &Session) {
     println!();
     let labelled: usize = (0..session.mixture().sources.len()).map(|s| session.labelled_rows(s).len()).sum();
     println!("calibration against {labelled} labelled episodes");
-    let w = name_width(session.mixture());
+    let name_w = name_width(session.mixture());
     for r in session.calibration() {
         let c = r.confusion;
         println!(
-            "{:<w$} {:<20} TP {:>3} FP {:>3} FN {:>3} TN {:>3}  precision {:>4}  recall {:>4}",
+            "{:<name_w$} {:<20} TP {:>3} FP {:>3} FN {:>3} TN {:>3}  precision {:>4}  recall {:>4}",
             session.source_name(r.source),
             r.rule.id(),
             c.true_positive,
@@ -200,8 +200,8 @@ fn triage(mixture: &Mixture, json: bool, fail_on: &[Rule]) -> ExitCode {
             .map(|r| (r, report.fired(r)))
             .filter(|(_, n)| n.iter().sum::<usize>() > 0)
             .collect();
-        let w = name_width(mixture);
-        print!("{:<w$} {:<12} {:>8} {:>8} {:>8}", "source", "kind", "episodes", "rejected", "pending");
+        let name_w = name_width(mixture);
+        print!("{:<name_w$} {:<12} {:>8} {:>8} {:>8}", "source", "kind", "episodes", "rejected", "pending");
         for (r, _) in &fired {
             print!(" {:>w$}", r.id(), w = r.id().len().max(4));
         }
@@ -209,7 +209,7 @@ fn triage(mixture: &Mixture, json: bool, fail_on: &[Rule]) -> ExitCode {
         for (s, (episodes, rejected)) in report.counts().into_iter().enumerate() {
             let source = &mixture.sources[s];
             print!(
-                "{:<w$} {:<12} {:>8} {:>8} {:>8}",
+                "{:<name_w$} {:<12} {:>8} {:>8} {:>8}",
                 source.config.name,
                 source.kind().as_str(),
                 episodes,
