@@ -260,7 +260,9 @@ fn info_cases(out: &mut Vec<Case>) {
     for (key, value) in refused {
         let pointer: &'static str = Box::leak(format!("/{key}").into_boxed_str());
         let leaf = key.rsplit('/').next().unwrap();
-        let words: Vec<&str> = vec!["info.json", leaf];
+        let mut words: Vec<&str> = vec!["info.json", leaf];
+        // An absurd number is shown as the file writes it, not as its 309 digits.
+        words.extend((value == "1e308").then_some("1e308 is outside"));
         out.push(case(
             format!("info {key} = {value}"),
             Base::Robot,

@@ -257,3 +257,51 @@ fn a_closed_pipe_ends_quietly() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// The table's `unreadable` count comes with its causes: one line per distinct error,
+/// naming the file and the episodes it failed (a LeRobot-written v2.1 dataset with one
+/// episode's file truncated and another's a FIFO).
+#[test]
+fn unreadable_episodes_are_named_with_their_file_and_error() {
+    let Some(v21) = common::shared("synthetic_bimanual_v21") else { return };
+    let root = common::tmp("qc-unreadable");
+    let ds = root.join("broken_v21");
+    common::copy_dir(&v21, &ds);
+    let chunk = ds.join("data/chunk-000");
+    let bytes = std::fs::read(chunk.join("episode_000001.parquet")).unwrap();
+    std::fs::write(chunk.join("episode_000001.parquet"), &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::remove_file(chunk.join("episode_000002.parquet")).unwrap();
+    let fifo = std::process::Command::new("mkfifo").arg(chunk.join("episode_000002.parquet")).status();
+    assert!(fifo.unwrap().success(), "mkfifo");
+    let out = qc(&["--no-stats", ds.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split_whitespace().collect();
+    let row: Vec<&str> =
+        text.lines().find(|l| l.starts_with("broken_v21 ")).unwrap().split_whitespace().collect();
+    let column = header.iter().position(|h| *h == "unreadable").unwrap_or_else(|| panic!("{text}"));
+    assert_eq!(row[column], "2", "{text}");
+    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("unreadable: ")).collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    assert!(
+        lines[0].starts_with("unreadable: `broken_v21` episode 1: ")
+            && lines[0].contains("episode_000001.parquet"),
+        "{text}"
+    );
+    assert!(
+        lines[1].starts_with("unreadable: `broken_v21` episode 2: ")
+            && lines[1].contains("episode_000002.parquet"),
+        "{text}"
+    );
+    assert!(lines[1].contains("not a regular file"), "{text}");
+    // A v3.0 file holds several episodes: its error is one line naming all of them.
+    let Some(v30) = common::shared("synthetic_bimanual_v30") else { return };
+    let ds = root.join("broken_v30");
+    common::copy_dir(&v30, &ds);
+    std::fs::write(ds.join("data/chunk-000/file-000.parquet"), b"PAR1 not parquet").unwrap();
+    let text = String::from_utf8(qc(&["--no-stats", ds.to_str().unwrap()]).stdout).unwrap();
+    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("unreadable: ")).collect();
+    assert_eq!(lines.len(), 1, "{text}");
+    assert!(lines[0].starts_with("unreadable: `broken_v30` episodes 0, 1, 2: "), "{text}");
+    assert!(lines[0].contains("file-000.parquet"), "{text}");
+}

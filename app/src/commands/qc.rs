@@ -141,6 +141,52 @@ fn print_table(session: &Session) {
             println!("note: {n}");
         }
     }
+    for line in unreadable_lines(session) {
+        println!("{line}");
+    }
+}
+
+/// Episodes a group of unreadable ones names before it counts the rest.
+const NAMED_EPISODES: usize = 8;
+/// Distinct errors printed per source; `--json` carries every episode's.
+const NAMED_ERRORS: usize = 5;
+
+/// Why episodes are unreadable: per source, one line per distinct error (a bad file fails
+/// all its episodes alike) with the episodes it failed, so the table's count has its cause
+/// beside it.
+fn unreadable_lines(session: &Session) -> Vec<String> {
+    let table = session.table();
+    let mut lines = Vec::new();
+    for (s, source) in session.mixture().sources.iter().enumerate() {
+        // Errors in the order their first episode comes, each with its episode indices.
+        let mut groups: Vec<(&str, Vec<u32>)> = Vec::new();
+        let mut group_of: std::collections::HashMap<&str, usize> = Default::default();
+        let rows = session.episodes().iter().filter(|e| e.source == s);
+        for (error, row) in rows.filter_map(|e| Some((table.error(e.row)?, e.row))) {
+            let g = *group_of.entry(error).or_insert_with(|| {
+                groups.push((error, Vec::new()));
+                groups.len() - 1
+            });
+            groups[g].1.push(table.episode_index[row]);
+        }
+        for (error, episodes) in groups.iter().take(NAMED_ERRORS) {
+            let mut named: Vec<String> = episodes.iter().take(NAMED_EPISODES).map(u32::to_string).collect();
+            if episodes.len() > NAMED_EPISODES {
+                named.push(format!("… ({} in all)", episodes.len()));
+            }
+            let noun = if episodes.len() == 1 { "episode" } else { "episodes" };
+            lines.push(format!("unreadable: `{}` {noun} {}: {error}", source.config.name, named.join(", ")));
+        }
+        if groups.len() > NAMED_ERRORS {
+            let rest: usize = groups[NAMED_ERRORS..].iter().map(|(_, e)| e.len()).sum();
+            lines.push(format!(
+                "unreadable: `{}`: {} other errors in {rest} episodes (every one in --json)",
+                source.config.name,
+                groups.len() - NAMED_ERRORS
+            ));
+        }
+    }
+    lines
 }
 
 fn print_calibration(session: &Session) {

@@ -144,7 +144,9 @@ impl DatasetInfo {
         };
         let fps = number("fps")?;
         if !(MIN_FPS..=MAX_FPS).contains(&fps) {
-            return Err(LoadError::field(file, "fps", format!("{fps} is outside [{MIN_FPS}, {MAX_FPS}]")));
+            // An absurd value in exponent form: 1e308 written out is 309 digits.
+            let shown = if fps.abs() < 1e9 { fps.to_string() } else { format!("{fps:e}") };
+            return Err(LoadError::field(file, "fps", format!("{shown} is outside [{MIN_FPS}, {MAX_FPS}]")));
         }
         let string = |k: &str| -> Result<String, LoadError> {
             field(k)?.as_str().map(str::to_owned).ok_or_else(|| LoadError::field(file, k, "not a string"))
