@@ -271,7 +271,7 @@ fn unreadable_episodes_are_named_with_their_file_and_error() {
     let bytes = std::fs::read(chunk.join("episode_000001.parquet")).unwrap();
     std::fs::write(chunk.join("episode_000001.parquet"), &bytes[..bytes.len() / 2]).unwrap();
     std::fs::remove_file(chunk.join("episode_000002.parquet")).unwrap();
-    let fifo = std::process::Command::new("mkfifo").arg(chunk.join("episode_000002.parquet")).status();
+    let fifo = Command::new("mkfifo").arg(chunk.join("episode_000002.parquet")).status();
     assert!(fifo.unwrap().success(), "mkfifo");
     let out = qc(&["--no-stats", ds.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
