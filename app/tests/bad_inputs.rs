@@ -304,7 +304,7 @@ fn info_cases(out: &mut Vec<Case>) {
     out.push(case("info.json truncated", Base::Robot, Refused, &["info.json"], truncate(INFO, 0.5)));
     out.push(case("info.json missing", Base::Robot, Refused, &["info.json", "not found"], remove(INFO)));
     out.push(case("info.json a FIFO", Base::Robot, Refused, &["info.json", "regular"], fifo(INFO)));
-    out.push(case("info.json a folder", Base::Robot, Refused, &["info.json"], directory(INFO)));
+    out.push(case("info.json a folder", Base::Robot, Refused, &["info.json", "regular"], directory(INFO)));
     out.push(case(
         "info.json a link out of the dataset",
         Base::Robot,

@@ -260,7 +260,7 @@ fn a_closed_pipe_ends_quietly() {
 
 /// The table's `unreadable` count comes with its causes: one line per distinct error,
 /// naming the file and the episodes it failed (a LeRobot-written v2.1 dataset with one
-/// episode's file truncated and another's a FIFO).
+/// episode's file truncated, another's a FIFO, and in v3.0 a folder where the data file was).
 #[test]
 fn unreadable_episodes_are_named_with_their_file_and_error() {
     let Some(v21) = common::shared("synthetic_bimanual_v21") else { return };
@@ -298,10 +298,12 @@ fn unreadable_episodes_are_named_with_their_file_and_error() {
     let Some(v30) = common::shared("synthetic_bimanual_v30") else { return };
     let ds = root.join("broken_v30");
     common::copy_dir(&v30, &ds);
-    std::fs::write(ds.join("data/chunk-000/file-000.parquet"), b"PAR1 not parquet").unwrap();
+    let data = ds.join("data/chunk-000/file-000.parquet");
+    std::fs::remove_file(&data).unwrap();
+    std::fs::create_dir(&data).unwrap();
     let text = String::from_utf8(qc(&["--no-stats", ds.to_str().unwrap()]).stdout).unwrap();
     let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("unreadable: ")).collect();
     assert_eq!(lines.len(), 1, "{text}");
     assert!(lines[0].starts_with("unreadable: `broken_v30` episodes 0, 1, 2: "), "{text}");
-    assert!(lines[0].contains("file-000.parquet"), "{text}");
+    assert!(lines[0].contains("file-000.parquet: not a regular file"), "{text}");
 }

@@ -130,10 +130,11 @@ impl MemorySource {
             for name in source.list(&join(root, &dir)?)? {
                 let rel = if dir.is_empty() { name } else { format!("{dir}/{name}") };
                 let path = join(root, &rel)?;
-                // Folders are what `len` cannot size.
+                // Folders are what `len` cannot size (not regular on a disk, absent in memory);
+                // listing anything else that is not regular (a FIFO) fails.
                 match source.len(&path) {
                     Ok(_) => out.insert(&rel, source.read_all(&path)?),
-                    Err(ByteError::NotFound { .. }) => stack.push(rel),
+                    Err(ByteError::NotFound { .. } | ByteError::NotRegular { .. }) => stack.push(rel),
                     Err(e) => return Err(e),
                 }
             }
@@ -244,17 +245,11 @@ mod local {
     }
 
     impl LocalSource {
-        /// A regular file's metadata (a folder reads as not found, a FIFO or device as not
-        /// regular).
+        /// A regular file's metadata (a folder, FIFO or device is not regular: "not found"
+        /// would send the user looking for a file that is there).
         fn file_metadata(&self, path: &str) -> Result<std::fs::Metadata, ByteError> {
             let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
-            if meta.is_file() {
-                Ok(meta)
-            } else if meta.is_dir() {
-                Err(ByteError::NotFound { path: self.describe(path) })
-            } else {
-                Err(ByteError::NotRegular { path: self.describe(path) })
-            }
+            if meta.is_file() { Ok(meta) } else { Err(ByteError::NotRegular { path: self.describe(path) }) }
         }
 
         /// Open a regular file (checked before opening: opening a FIFO blocks) and its size.
