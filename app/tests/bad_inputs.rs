@@ -261,8 +261,10 @@ fn info_cases(out: &mut Vec<Case>) {
         let pointer: &'static str = Box::leak(format!("/{key}").into_boxed_str());
         let leaf = key.rsplit('/').next().unwrap();
         let mut words: Vec<&str> = vec!["info.json", leaf];
-        // An absurd number is shown as the file writes it, not as its 309 digits.
-        words.extend((value == "1e308").then_some("1e308 is outside"));
+        // An absurd number is shown as the file writes it, not as its 300 digits.
+        if key == "fps" && value.starts_with("1e") {
+            words.push(Box::leak(format!("{value} is outside").into_boxed_str()));
+        }
         out.push(case(
             format!("info {key} = {value}"),
             Base::Robot,

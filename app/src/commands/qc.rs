@@ -179,10 +179,11 @@ fn unreadable_lines(session: &Session) -> Vec<String> {
         }
         if groups.len() > NAMED_ERRORS {
             let rest: usize = groups[NAMED_ERRORS..].iter().map(|(_, e)| e.len()).sum();
+            let (n, name) = (groups.len() - NAMED_ERRORS, &source.config.name);
+            let (errors, episodes) =
+                (if n == 1 { "error" } else { "errors" }, if rest == 1 { "episode" } else { "episodes" });
             lines.push(format!(
-                "unreadable: `{}`: {} other errors in {rest} episodes (every one in --json)",
-                source.config.name,
-                groups.len() - NAMED_ERRORS
+                "unreadable: `{name}`: {n} other {errors} in {rest} {episodes} (every one in --json)"
             ));
         }
     }
@@ -297,4 +298,51 @@ pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
         print_calibration(&session);
     }
     Ok(gate(&session, &fail_on))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use acego_core::qc::{EpisodeStats, StatsTable};
+    use acego_loaders::MemorySource;
+
+    use super::*;
+
+    /// Episodes of one source failed by `errors[k]` (or read when `None`).
+    fn session(errors: &[Option<String>]) -> Session {
+        let mut files = MemorySource::new();
+        let config = "[[source]]\nname = \"cam\"\nkind = \"robot\"\npath = \"cam\"\n";
+        files.insert("mixture.toml", config.as_bytes().to_vec());
+        let mixture = Mixture::open_config(Arc::new(files), "mixture.toml").expect("config");
+        let mut table = StatsTable { source_fps_hz: vec![30.0], ..Default::default() };
+        for (k, error) in errors.iter().enumerate() {
+            table.push(0, 100 + k as u32, &EpisodeStats::unreadable(30.0, 60, false));
+            if let Some(e) = error {
+                table.set_unreadable(k, e.clone());
+            }
+        }
+        Session::new(mixture, table)
+    }
+
+    #[test]
+    fn unreadable_lines_group_by_error_and_count_what_they_leave_out() {
+        // One file failing 10 episodes, a read one between, then 6 errors of one episode each.
+        let mut errors: Vec<Option<String>> = vec![Some("a.parquet: corrupt".into()); 10];
+        errors.insert(3, None);
+        errors.extend((0..6).map(|k| Some(format!("e{k}.parquet: missing"))));
+        let lines = unreadable_lines(&session(&errors));
+        assert_eq!(
+            lines,
+            [
+                "unreadable: `cam` episodes 100, 101, 102, 104, 105, 106, 107, 108, … (10 in all): a.parquet: corrupt",
+                "unreadable: `cam` episode 111: e0.parquet: missing",
+                "unreadable: `cam` episode 112: e1.parquet: missing",
+                "unreadable: `cam` episode 113: e2.parquet: missing",
+                "unreadable: `cam` episode 114: e3.parquet: missing",
+                "unreadable: `cam`: 2 other errors in 2 episodes (every one in --json)",
+            ]
+        );
+        assert!(unreadable_lines(&session(&[None, None])).is_empty());
+    }
 }

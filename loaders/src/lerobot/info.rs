@@ -144,8 +144,9 @@ impl DatasetInfo {
         };
         let fps = number("fps")?;
         if !(MIN_FPS..=MAX_FPS).contains(&fps) {
-            // An absurd value in exponent form: 1e308 written out is 309 digits.
-            let shown = if fps.abs() < 1e9 { fps.to_string() } else { format!("{fps:e}") };
+            // An absurd value in exponent form: 1e308 or 1e-300 written out is 300 digits.
+            let plain = fps == 0.0 || (1e-3..1e9).contains(&fps.abs());
+            let shown = if plain { fps.to_string() } else { format!("{fps:e}") };
             return Err(LoadError::field(file, "fps", format!("{shown} is outside [{MIN_FPS}, {MAX_FPS}]")));
         }
         let string = |k: &str| -> Result<String, LoadError> {
