@@ -294,6 +294,14 @@ fn unreadable_episodes_are_named_with_their_file_and_error() {
         "{text}"
     );
     assert!(lines[1].contains("not a regular file"), "{text}");
+    // `scan` says the same, and `qc` with the table it wrote again (the errors are stored).
+    let stats = root.join("broken_v21.acego-stats");
+    let scan = common::acego(&["scan", ds.to_str().unwrap(), "--out", stats.to_str().unwrap()]);
+    let scanned = String::from_utf8(scan.stdout).unwrap();
+    assert_eq!(scanned.lines().filter(|l| l.starts_with("unreadable: ")).collect::<Vec<_>>(), lines);
+    let reopened = qc(&["--stats", stats.to_str().unwrap(), ds.to_str().unwrap()]);
+    let reopened = String::from_utf8(reopened.stdout).unwrap();
+    assert_eq!(reopened.lines().filter(|l| l.starts_with("unreadable: ")).collect::<Vec<_>>(), lines);
     // A v3.0 file holds several episodes: its error is one line naming all of them.
     let Some(v30) = common::shared("synthetic_bimanual_v30") else { return };
     let ds = root.join("broken_v30");

@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use acego_core::qc::{Rule, Verdict};
+use acego_core::qc::{Rule, StatsTable, Verdict};
 use acego_loaders::LoadError;
 use acego_loaders::manifest;
 use acego_loaders::mixture::Mixture;
@@ -141,7 +141,7 @@ fn print_table(session: &Session) {
             println!("note: {n}");
         }
     }
-    for line in unreadable_lines(session) {
+    for line in unreadable_lines(session.mixture(), session.table()) {
         println!("{line}");
     }
 }
@@ -151,18 +151,17 @@ const NAMED_EPISODES: usize = 8;
 /// Distinct errors printed per source; `--json` carries every episode's.
 const NAMED_ERRORS: usize = 5;
 
-/// Why episodes are unreadable: per source, one line per distinct error (a bad file fails
-/// all its episodes alike) with the episodes it failed, so the table's count has its cause
-/// beside it.
-fn unreadable_lines(session: &Session) -> Vec<String> {
-    let table = session.table();
+/// Why episodes are unreadable (`qc`'s table and `scan` print these): per source, one line
+/// per distinct error (a bad file fails all its episodes alike) with the episodes it failed,
+/// so a count of unreadable episodes has its cause beside it.
+pub fn unreadable_lines(mixture: &Mixture, table: &StatsTable) -> Vec<String> {
     let mut lines = Vec::new();
-    for (s, source) in session.mixture().sources.iter().enumerate() {
+    for (s, source) in mixture.sources.iter().enumerate() {
         // Errors in the order their first episode comes, each with its episode indices.
         let mut groups: Vec<(&str, Vec<u32>)> = Vec::new();
         let mut group_of: std::collections::HashMap<&str, usize> = Default::default();
-        let rows = session.episodes().iter().filter(|e| e.source == s);
-        for (error, row) in rows.filter_map(|e| Some((table.error(e.row)?, e.row))) {
+        let rows = (0..table.len()).filter(|&i| usize::from(table.source[i]) == s);
+        for (error, row) in rows.filter_map(|i| Some((table.error(i)?, i))) {
             let g = *group_of.entry(error).or_insert_with(|| {
                 groups.push((error, Vec::new()));
                 groups.len() - 1
@@ -304,13 +303,13 @@ pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
 mod tests {
     use std::sync::Arc;
 
-    use acego_core::qc::{EpisodeStats, StatsTable};
+    use acego_core::qc::EpisodeStats;
     use acego_loaders::MemorySource;
 
     use super::*;
 
-    /// Episodes of one source failed by `errors[k]` (or read when `None`).
-    fn session(errors: &[Option<String>]) -> Session {
+    /// The lines for episodes of one source failed by `errors[k]` (or read when `None`).
+    fn lines(errors: &[Option<String>]) -> Vec<String> {
         let mut files = MemorySource::new();
         let config = "[[source]]\nname = \"cam\"\nkind = \"robot\"\npath = \"cam\"\n";
         files.insert("mixture.toml", config.as_bytes().to_vec());
@@ -322,7 +321,7 @@ mod tests {
                 table.set_unreadable(k, e.clone());
             }
         }
-        Session::new(mixture, table)
+        unreadable_lines(&mixture, &table)
     }
 
     #[test]
@@ -331,9 +330,8 @@ mod tests {
         let mut errors: Vec<Option<String>> = vec![Some("a.parquet: corrupt".into()); 10];
         errors.insert(3, None);
         errors.extend((0..6).map(|k| Some(format!("e{k}.parquet: missing"))));
-        let lines = unreadable_lines(&session(&errors));
         assert_eq!(
-            lines,
+            lines(&errors),
             [
                 "unreadable: `cam` episodes 100, 101, 102, 104, 105, 106, 107, 108, … (10 in all): a.parquet: corrupt",
                 "unreadable: `cam` episode 111: e0.parquet: missing",
@@ -343,6 +341,6 @@ mod tests {
                 "unreadable: `cam`: 2 other errors in 2 episodes (every one in --json)",
             ]
         );
-        assert!(unreadable_lines(&session(&[None, None])).is_empty());
+        assert!(lines(&[None, None]).is_empty());
     }
 }

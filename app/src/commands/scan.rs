@@ -40,6 +40,9 @@ pub fn run(args: &ScanArgs) -> anyhow::Result<ExitCode> {
         scanned.reused,
         rows - scanned.reused
     );
+    for line in crate::commands::qc::unreadable_lines(&mixture, &scanned.table) {
+        println!("{line}");
+    }
     println!(
         "wrote {}: {} bytes ({} per episode)",
         file.display(),
