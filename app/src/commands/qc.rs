@@ -155,19 +155,21 @@ const NAMED_ERRORS: usize = 5;
 /// per distinct error (a bad file fails all its episodes alike) with the episodes it failed,
 /// so a count of unreadable episodes has its cause beside it.
 pub fn unreadable_lines(mixture: &Mixture, table: &StatsTable) -> Vec<String> {
+    // Per source, the errors in the order their first row comes, each with its episodes:
+    // one pass over the table's errors (a few rows), not over its rows.
+    let mut groups: Vec<Vec<(&str, Vec<u32>)>> = vec![Vec::new(); mixture.sources.len()];
+    let mut group_of: std::collections::HashMap<(usize, &str), usize> = Default::default();
+    for (&row, error) in &table.errors {
+        let Some(&source) = table.source.get(row as usize) else { continue };
+        let Some(groups) = groups.get_mut(usize::from(source)) else { continue };
+        let g = *group_of.entry((usize::from(source), error.as_str())).or_insert_with(|| {
+            groups.push((error.as_str(), Vec::new()));
+            groups.len() - 1
+        });
+        groups[g].1.push(table.episode_index[row as usize]);
+    }
     let mut lines = Vec::new();
-    for (s, source) in mixture.sources.iter().enumerate() {
-        // Errors in the order their first episode comes, each with its episode indices.
-        let mut groups: Vec<(&str, Vec<u32>)> = Vec::new();
-        let mut group_of: std::collections::HashMap<&str, usize> = Default::default();
-        let rows = (0..table.len()).filter(|&i| usize::from(table.source[i]) == s);
-        for (error, row) in rows.filter_map(|i| Some((table.error(i)?, i))) {
-            let g = *group_of.entry(error).or_insert_with(|| {
-                groups.push((error, Vec::new()));
-                groups.len() - 1
-            });
-            groups[g].1.push(table.episode_index[row]);
-        }
+    for (source, groups) in mixture.sources.iter().zip(&groups) {
         for (error, episodes) in groups.iter().take(NAMED_ERRORS) {
             let mut named: Vec<String> = episodes.iter().take(NAMED_EPISODES).map(u32::to_string).collect();
             if episodes.len() > NAMED_EPISODES {
@@ -308,15 +310,17 @@ mod tests {
 
     use super::*;
 
-    /// The lines for episodes of one source failed by `errors[k]` (or read when `None`).
-    fn lines(errors: &[Option<String>]) -> Vec<String> {
+    /// The lines for rows `(source, error)` (read when `None`) of sources `cam` and `arm`;
+    /// row k is episode 100 + k.
+    fn lines(rows: &[(u16, Option<String>)]) -> Vec<String> {
         let mut files = MemorySource::new();
-        let config = "[[source]]\nname = \"cam\"\nkind = \"robot\"\npath = \"cam\"\n";
+        let config = "[[source]]\nname = \"cam\"\nkind = \"robot\"\npath = \"cam\"\n\
+                      [[source]]\nname = \"arm\"\nkind = \"robot\"\npath = \"arm\"\n";
         files.insert("mixture.toml", config.as_bytes().to_vec());
         let mixture = Mixture::open_config(Arc::new(files), "mixture.toml").expect("config");
-        let mut table = StatsTable { source_fps_hz: vec![30.0], ..Default::default() };
-        for (k, error) in errors.iter().enumerate() {
-            table.push(0, 100 + k as u32, &EpisodeStats::unreadable(30.0, 60, false));
+        let mut table = StatsTable { source_fps_hz: vec![30.0; 2], ..Default::default() };
+        for (k, (source, error)) in rows.iter().enumerate() {
+            table.push(*source, 100 + k as u32, &EpisodeStats::unreadable(30.0, 60, false));
             if let Some(e) = error {
                 table.set_unreadable(k, e.clone());
             }
@@ -327,11 +331,11 @@ mod tests {
     #[test]
     fn unreadable_lines_group_by_error_and_count_what_they_leave_out() {
         // One file failing 10 episodes, a read one between, then 6 errors of one episode each.
-        let mut errors: Vec<Option<String>> = vec![Some("a.parquet: corrupt".into()); 10];
-        errors.insert(3, None);
-        errors.extend((0..6).map(|k| Some(format!("e{k}.parquet: missing"))));
+        let mut rows: Vec<(u16, Option<String>)> = vec![(0, Some("a.parquet: corrupt".into())); 10];
+        rows.insert(3, (0, None));
+        rows.extend((0..6).map(|k| (0, Some(format!("e{k}.parquet: missing")))));
         assert_eq!(
-            lines(&errors),
+            lines(&rows),
             [
                 "unreadable: `cam` episodes 100, 101, 102, 104, 105, 106, 107, 108, … (10 in all): a.parquet: corrupt",
                 "unreadable: `cam` episode 111: e0.parquet: missing",
@@ -341,6 +345,15 @@ mod tests {
                 "unreadable: `cam`: 2 other errors in 2 episodes (every one in --json)",
             ]
         );
-        assert!(lines(&[None, None]).is_empty());
+        // The same words in two sources are two errors, each under its source, in source order.
+        let bad = || Some("x.parquet: bad".to_owned());
+        assert_eq!(
+            lines(&[(1, bad()), (0, bad()), (0, None), (1, bad())]),
+            [
+                "unreadable: `cam` episode 101: x.parquet: bad",
+                "unreadable: `arm` episodes 100, 103: x.parquet: bad"
+            ]
+        );
+        assert!(lines(&[(0, None), (1, None)]).is_empty());
     }
 }
