@@ -10,6 +10,7 @@ pub mod chunking;
 pub mod coverage;
 pub mod doctor;
 pub mod morphology;
+pub mod number;
 pub mod parallel;
 pub mod qc;
 pub mod reliability;

@@ -63,7 +63,10 @@ impl ReliabilityParams {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                return Err((key, format!("{v} is outside the valid range [{lo}, {hi}]")));
+                return Err((
+                    key,
+                    format!("{} is outside the valid range [{lo}, {hi}]", crate::number::shown(v)),
+                ));
             }
         }
         if self.w_data_min > self.w_data_max {

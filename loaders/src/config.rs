@@ -216,7 +216,7 @@ pub fn in_range(v: f64, lo: f64, hi: f64) -> Result<(), String> {
     if !v.is_finite() {
         Err(format!("{v} is not a finite number"))
     } else if !(lo..=hi).contains(&v) {
-        Err(format!("{v} is outside the valid range [{lo}, {hi}]"))
+        Err(format!("{} is outside the valid range [{lo}, {hi}]", acego_core::number::shown(v)))
     } else {
         Ok(())
     }
@@ -287,7 +287,8 @@ impl ChunkingConfig {
             if v == 0 || v > hi { Err(format!("{v} is outside the valid range [1, {hi}]")) } else { Ok(()) }
         };
         if !(self.target_s > 0.0 && self.target_s <= 3600.0) {
-            return Err(("target_s", format!("{} is outside the valid range (0, 3600] s", self.target_s)));
+            let shown = acego_core::number::shown(self.target_s);
+            return Err(("target_s", format!("{shown} is outside the valid range (0, 3600] s")));
         }
         count(self.phase_buckets, 10_000).map_err(|m| ("phase_buckets", m))?;
         count(self.horizon_bucket_steps, 1_000_000).map_err(|m| ("horizon_bucket_steps", m))?;

@@ -104,7 +104,8 @@ impl ThresholdSpec {
         match number {
             Some(v) if !v.is_finite() => Err(format!("{v} is not a finite number")),
             Some(v) if !(self.min..=self.max).contains(&v) => Err(format!(
-                "{v} is outside the valid range [{}, {}]{}",
+                "{} is outside the valid range [{}, {}]{}",
+                crate::number::shown(v),
                 self.min,
                 self.max,
                 self.unit_suffix()

@@ -144,9 +144,7 @@ impl DatasetInfo {
         };
         let fps = number("fps")?;
         if !(MIN_FPS..=MAX_FPS).contains(&fps) {
-            // An absurd value in exponent form: 1e308 or 1e-300 written out is 300 digits.
-            let plain = fps == 0.0 || (1e-3..1e9).contains(&fps.abs());
-            let shown = if plain { fps.to_string() } else { format!("{fps:e}") };
+            let shown = acego_core::number::shown(fps);
             return Err(LoadError::field(file, "fps", format!("{shown} is outside [{MIN_FPS}, {MAX_FPS}]")));
         }
         let string = |k: &str| -> Result<String, LoadError> {
