@@ -254,10 +254,7 @@ mod local {
 
         /// Open a regular file (checked before opening: opening a FIFO blocks) and its size.
         fn open_regular(&self, path: &str) -> Result<(std::fs::File, u64), ByteError> {
-            let meta = std::fs::metadata(self.full(path)).map_err(|e| self.io(path, &e))?;
-            if !meta.is_file() {
-                return Err(ByteError::NotRegular { path: self.describe(path) });
-            }
+            self.file_metadata(path)?;
             let f = std::fs::File::open(self.full(path)).map_err(|e| self.io(path, &e))?;
             let len = f.metadata().map_err(|e| self.io(path, &e))?.len();
             Ok((f, len))
