@@ -17,7 +17,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             // One line, whatever the chain of causes: CI logs and shells read it.
-            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            eprintln!("error: {}", commands::one_line(format_args!("{e:#}")));
             ExitCode::from(2)
         }
     }

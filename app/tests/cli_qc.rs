@@ -314,4 +314,16 @@ fn unreadable_episodes_are_named_with_their_file_and_error() {
     assert_eq!(lines.len(), 1, "{text}");
     assert!(lines[0].starts_with("unreadable: `broken_v30` episodes 0, 1, 2: "), "{text}");
     assert!(lines[0].contains("file-000.parquet: not a regular file"), "{text}");
+    // A hostile path template: its newline and terminal escape are printed escaped, on one line.
+    let ds = root.join("hostile_v30");
+    common::copy_dir(&v30, &ds);
+    let info = ds.join("meta/info.json");
+    let text = std::fs::read_to_string(&info).unwrap();
+    assert!(text.contains("/file-{file_index"), "{text}");
+    std::fs::write(&info, text.replace("/file-{file_index", "/fi\\nle\\u001b[31m-{file_index")).unwrap();
+    let text = String::from_utf8(qc(&["--no-stats", ds.to_str().unwrap()]).stdout).unwrap();
+    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("unreadable: ")).collect();
+    assert_eq!(lines.len(), 1, "{text}");
+    assert!(lines[0].contains("/fi\\nle\\u{1b}[31m-000.parquet: not found"), "{text}");
+    assert!(!text.contains('\x1b'), "{text}");
 }

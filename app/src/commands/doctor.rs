@@ -53,7 +53,7 @@ fn projection(args: &DoctorProjectionArgs) -> anyhow::Result<ExitCode> {
     for &s in &sources {
         match session.doctor_projection(s) {
             Ok(d) => diagnoses.push(d),
-            Err(e) => eprintln!("warning: {e}"),
+            Err(e) => eprintln!("warning: {}", super::one_line(e)),
         }
     }
     if args.json {

@@ -77,7 +77,7 @@ fn write(
         let data = match session.load_episode(e) {
             Ok(d) => d,
             Err(err) => {
-                eprintln!("warning: skipping {source} episode {index}: {err}");
+                eprintln!("warning: skipping {source} episode {index}: {}", super::one_line(err));
                 continue;
             }
         };
@@ -214,7 +214,10 @@ impl Videos {
             .entry((source.config.name.clone(), file.to_owned()))
             .or_insert_with(|| {
                 log_video(rec, source, file)
-                    .map_err(|e| eprintln!("warning: {}: video not exported: {e:#}", source.config.name))
+                    .map_err(|e| {
+                        let why = super::one_line(format_args!("{e:#}"));
+                        eprintln!("warning: {}: video not exported: {why}", source.config.name);
+                    })
                     .ok()
             })
             .as_ref()

@@ -38,7 +38,7 @@ pub fn check(mixture: Mixture, options: &ScanOptions, stats: &StatsArgs, opened:
         eprintln!("statistics table: {reused} of {rows} episodes unchanged, {} scanned", rows - reused);
     }
     for problem in problems {
-        eprintln!("warning: {problem}");
+        eprintln!("warning: {}", super::one_line(problem));
     }
     session
 }
@@ -176,7 +176,11 @@ pub fn unreadable_lines(mixture: &Mixture, table: &StatsTable) -> Vec<String> {
                 named.push(format!("… ({} in all)", episodes.len()));
             }
             let noun = if episodes.len() == 1 { "episode" } else { "episodes" };
-            lines.push(format!("unreadable: `{}` {noun} {}: {error}", source.config.name, named.join(", ")));
+            lines.push(super::one_line(format_args!(
+                "unreadable: `{}` {noun} {}: {error}",
+                source.config.name,
+                named.join(", ")
+            )));
         }
         if groups.len() > NAMED_ERRORS {
             let rest: usize = groups[NAMED_ERRORS..].iter().map(|(_, e)| e.len()).sum();
@@ -238,7 +242,7 @@ fn print_calibration(session: &Session) {
 fn triage(mixture: &Mixture, json: bool, fail_on: &[Rule]) -> ExitCode {
     let report = TriageReport::of(mixture, &thresholds_in_force(mixture));
     for problem in &report.problems {
-        eprintln!("warning: {problem}");
+        eprintln!("warning: {}", super::one_line(problem));
     }
     if json {
         println!("{}", report.json());

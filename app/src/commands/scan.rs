@@ -28,7 +28,7 @@ pub fn run(args: &ScanArgs) -> anyhow::Result<ExitCode> {
     });
     let elapsed = started.elapsed().as_secs_f64();
     for w in &warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", super::one_line(w));
     }
     let bytes = stats_file::encode(&mixture, &options, &scanned).map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(&out)?;
