@@ -314,6 +314,14 @@ fn a_v21_dataset_exports_as_v30_and_as_v21() {
             lerobot_frames(&exported);
         }
     }
+    // A misspelt `--source` is named as such (it said "no episode has one of the selected
+    // verdicts"), and nothing is written.
+    let out = dir.join("misspelt");
+    let run = acego(&["export", data.to_str().unwrap(), "--out", out.to_str().unwrap(), "--source", "v21"]);
+    assert_eq!(run.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("--source v21: no such source (sources: synthetic_bimanual_v21)"), "{err}");
+    assert!(!out.exists(), "{err}");
 }
 
 /// The writer's `video` feature (the memory bench's datasets): the LeRobot library opens three

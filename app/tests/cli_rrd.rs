@@ -233,4 +233,24 @@ fn an_unreadable_episode_is_skipped_with_a_warning() {
     assert!(rows.contains_key("/synthetic_bimanual_v21/episode_000002/qc"));
     assert!(!rows.keys().any(|k| k.contains("episode_000001")));
     assert!(!out.with_extension("rrd.partial").exists(), "written atomically");
+    // Nothing to export is an error that leaves no file: a misspelt source (before any scan),
+    // episodes that match nothing, and a selection that could not be read.
+    let none = copy.with_extension("none.rrd");
+    let only = |extra: &[&str]| {
+        let mut args = vec!["export-rrd", copy.to_str().unwrap(), "--out", none.to_str().unwrap()];
+        args.extend(extra);
+        let run = acego(&args);
+        assert_eq!(run.status.code(), Some(2), "{extra:?}");
+        assert!(!none.exists(), "{extra:?} left a file");
+        String::from_utf8_lossy(&run.stderr).into_owned()
+    };
+    let err = only(&["--source", "synthetic_bimanual"]);
+    assert!(
+        err.contains("--source synthetic_bimanual: no such source (sources: synthetic_bimanual_v21)"),
+        "{err}"
+    );
+    let err = only(&["--episodes", "7,9"]);
+    assert!(err.contains("no episode matches --source/--episodes; nothing exported"), "{err}");
+    let err = only(&["--episodes", "1"]);
+    assert!(err.contains("none of the 1 selected episodes could be read; nothing exported"), "{err}");
 }

@@ -25,18 +25,10 @@ fn open(path: Option<&std::path::Path>) -> anyhow::Result<Session> {
 
 /// The sources to diagnose: named, all, or those the projection rule rejects episodes of.
 pub fn chosen_sources(session: &Session, names: &[String], all: bool) -> anyhow::Result<Vec<usize>> {
-    let n = session.mixture().sources.len();
     if !names.is_empty() {
-        return names
-            .iter()
-            .map(|name| {
-                (0..n).find(|&s| session.source_name(s) == name).ok_or_else(|| {
-                    let known: Vec<&str> = (0..n).map(|s| session.source_name(s)).collect();
-                    anyhow::anyhow!("--source {name}: no such source (sources: {})", known.join(", "))
-                })
-            })
-            .collect();
+        return super::sources_named(session.mixture(), names);
     }
+    let n = session.mixture().sources.len();
     let failing = |s: usize| {
         session
             .episodes()

@@ -41,6 +41,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
     let format = parse_format(&args.format)?;
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), None)?;
+    super::sources_named(&mixture, &args.source)?;
     ensure_outside_sources(&mixture, &args.out.join("mixture.toml"))?;
     let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     let request =

@@ -1,6 +1,7 @@
 //! `acego-view export-rrd [PATH] --out FILE.rrd`: episodes with their QC verdicts and
 //! reliability weights as a Rerun recording (re_sdk 0.36), on `frame_index` and `time`
-//! timelines. Unreadable episodes are skipped with a warning; the file is written atomically.
+//! timelines. Unreadable episodes are skipped with a warning; the file is written atomically,
+//! and not at all when no selected episode could be read (exit 2).
 //!
 //! Video cameras stay encoded: each mp4 an exported episode uses is logged once, as it is
 //! stored, as a static `AssetVideo` (a v3.0 file shared by many episodes is logged once), and
@@ -35,6 +36,7 @@ pub fn episode_path(source: &str, index: u32) -> String {
 pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), None)?;
+    super::sources_named(&mixture, args.source.as_slice())?;
     ensure_outside_sources(&mixture, &args.out)?;
     let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -43,29 +45,36 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     }
     // Written beside the target and renamed; a failure leaves nothing behind.
     let tmp = args.out.with_extension(format!("rrd.partial-{}", std::process::id()));
-    let exported = match write(args, &session, &tmp) {
+    let (selected, exported) = match write(args, &session, &tmp) {
         Ok(n) => n,
         Err(e) => {
             std::fs::remove_file(&tmp).ok();
             return Err(e);
         }
     };
+    if exported == 0 {
+        std::fs::remove_file(&tmp).ok();
+        match selected {
+            0 => anyhow::bail!("no episode matches --source/--episodes; nothing exported"),
+            n => anyhow::bail!("none of the {n} selected episodes could be read; nothing exported"),
+        }
+    }
     std::fs::rename(&tmp, &args.out).with_context(|| format!("{}", args.out.display()))?;
     eprintln!("exported {exported} episodes to {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
-/// Log the selected episodes into `tmp`; the number exported.
+/// Log the selected episodes into `tmp`: how many were selected and how many exported.
 fn write(
     args: &ExportRrdArgs,
     session: &acego_session::Session,
     tmp: &std::path::Path,
-) -> anyhow::Result<usize> {
+) -> anyhow::Result<(usize, usize)> {
     let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
         .save(tmp)
         .with_context(|| format!("{}", tmp.display()))?;
     let mut videos = Videos::default();
-    let mut exported = 0;
+    let (mut selected, mut exported) = (0, 0);
     for &e in session.episodes() {
         let source = session.source_name(e.source).to_owned();
         let index = session.table().episode_index[e.row];
@@ -74,6 +83,7 @@ fn write(
         {
             continue;
         }
+        selected += 1;
         let data = match session.load_episode(e) {
             Ok(d) => d,
             Err(err) => {
@@ -164,7 +174,7 @@ fn write(
         exported += 1;
     }
     rec.flush_blocking()?;
-    Ok(exported)
+    Ok((selected, exported))
 }
 
 fn log_frame(

@@ -9,6 +9,25 @@ pub mod qc;
 pub mod report;
 pub mod scan;
 
+/// The sources `--source` names, by index: a name the mixture lacks is an error naming the
+/// ones it has (checked before a scan, so a typo never quietly selects nothing).
+pub fn sources_named(
+    mixture: &acego_loaders::mixture::Mixture,
+    names: &[String],
+) -> anyhow::Result<Vec<usize>> {
+    let known = || mixture.sources.iter().map(|s| s.config.name.as_str()).collect::<Vec<_>>().join(", ");
+    names
+        .iter()
+        .map(|name| {
+            mixture
+                .sources
+                .iter()
+                .position(|s| s.config.name == *name)
+                .ok_or_else(|| anyhow::anyhow!("--source {name}: no such source (sources: {})", known()))
+        })
+        .collect()
+}
+
 /// `text` as one printable line: every control character (a newline or an ESC in a hostile
 /// file name, a multi-line cause) written as its escape, so a message stays one line of a
 /// CI log and cannot drive the terminal.
