@@ -35,6 +35,8 @@ enum Base {
 enum Cmd {
     Qc,
     Report,
+    /// `report` whose `--sarif` file is the case's target.
+    Sarif,
     ExportRrd,
     Export,
     Graph,
@@ -902,21 +904,28 @@ fn urdf_cases(out: &mut Vec<Case>) {
     }
 }
 
-/// Output paths that would write into an input: refused before anything is written.
+/// Output paths that would write into an input, or replace a folder holding one: refused
+/// before anything is written.
 fn output_cases(out: &mut Vec<Case>) {
-    for (cmd, target) in [
-        (Cmd::ExportRrd, "robot_demo/meta/x.rrd"),
-        (Cmd::ExportRrd, "robot_demo/x.rrd"),
-        (Cmd::ExportRrd, "link_into_dataset/x.rrd"),
-        (Cmd::ExportRrd, "robots/acego_bimanual/x.rrd"),
-        (Cmd::Report, "robot_demo/report"),
-        (Cmd::Report, "robot_demo/meta"),
-        (Cmd::Report, "link_into_dataset/report"),
-        (Cmd::Report, "robots/report"),
-        (Cmd::Export, "robot_demo/export"),
-        (Cmd::Export, "link_into_dataset/export"),
-        (Cmd::Qc, "robot_demo/manifest.jsonl"),
-        (Cmd::Qc, "link_into_dataset/manifest.jsonl"),
+    for (cmd, target, word) in [
+        (Cmd::ExportRrd, "robot_demo/meta/x.rrd", "inside"),
+        (Cmd::ExportRrd, "robot_demo/x.rrd", "inside"),
+        (Cmd::ExportRrd, "link_into_dataset/x.rrd", "inside"),
+        (Cmd::ExportRrd, "robots/acego_bimanual/x.rrd", "inside"),
+        (Cmd::ExportRrd, "mixture.toml", "is the mixture file"),
+        (Cmd::Report, "robot_demo/report", "inside"),
+        (Cmd::Report, "robot_demo/meta", "inside"),
+        (Cmd::Report, "link_into_dataset/report", "inside"),
+        (Cmd::Report, "robots/report", "inside"),
+        (Cmd::Report, ".", "holds source dataset `robot_demo`"),
+        (Cmd::Sarif, "mixture.toml", "is the mixture file"),
+        (Cmd::Sarif, "robot_demo/x.sarif", "inside"),
+        (Cmd::Export, "robot_demo/export", "inside"),
+        (Cmd::Export, "link_into_dataset/export", "inside"),
+        (Cmd::Export, ".", "holds source dataset `robot_demo`"),
+        (Cmd::Qc, "robot_demo/manifest.jsonl", "inside"),
+        (Cmd::Qc, "link_into_dataset/manifest.jsonl", "inside"),
+        (Cmd::Qc, "mixture.review.jsonl", "is review file mixture.review.jsonl"),
     ] {
         out.push(Case {
             name: format!("{cmd:?} --out {target}"),
@@ -924,9 +933,10 @@ fn output_cases(out: &mut Vec<Case>) {
             edit: Box::new(|dir| {
                 std::os::unix::fs::symlink(dir.join("robot_demo/meta"), dir.join("link_into_dataset"))
                     .unwrap();
+                std::fs::write(dir.join("mixture.review.jsonl"), "").unwrap();
             }),
             expect: Expect::Refused,
-            words: vec!["inside".into()],
+            words: vec![word.into()],
             cmds: vec![(cmd, Expect::Refused)],
         });
         let last = out.last_mut().unwrap();
@@ -1038,6 +1048,15 @@ fn args_for(cmd: Cmd, c: &Case, input: &Path, out: &Path) -> Vec<std::ffi::OsStr
             os("--out"),
             path(&out_for(out.join("report"))),
         ],
+        Cmd::Sarif => vec![
+            os("--headless"),
+            os("report"),
+            path(input),
+            os("--out"),
+            path(&out.join("report")),
+            os("--sarif"),
+            path(&out_for(out.join("report.sarif"))),
+        ],
         Cmd::ExportRrd => vec![os("export-rrd"), path(input), os("--out"), path(&out_for(out.join("x.rrd")))],
         Cmd::Export => vec![os("export"), path(input), os("--out"), path(&out_for(out.join("export")))],
         Cmd::Graph => vec![os("graph"), path(&input.parent().unwrap().join(URDF))],
@@ -1102,8 +1121,15 @@ fn check(c: &Case, bases: &Path, work: &Path) -> Vec<String> {
                 }
             }
             Expect::Accepted => {
-                // `export` with no episode left to write says so and exits 2: an outcome here.
-                let nothing_left = cmd == Cmd::Export && r.stderr.contains("nothing exported");
+                // `export` and `export-rrd` with no episode left to write say so and exit 2
+                // (and write nothing): an outcome here.
+                let written = match cmd {
+                    Cmd::Export => Some(out.join("export")),
+                    Cmd::ExportRrd => Some(out.join("x.rrd")),
+                    _ => None,
+                };
+                let nothing_left =
+                    written.is_some_and(|w| !w.exists()) && r.stderr.contains("nothing exported");
                 if code != 0 && code != 1 && !nothing_left {
                     problems.push(format!("{what}: exit {code}, want 0 or 1\n{}", r.stderr));
                 } else if !missing.is_empty() && cmd == Cmd::Qc {

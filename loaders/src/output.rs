@@ -157,9 +157,11 @@ impl Drop for TreeWriter {
     }
 }
 
-/// Refuse an output that would land inside a source dataset or a robot's package root. The
-/// target is resolved through symlinks: its deepest existing ancestor canonicalized, the rest
-/// appended, so neither a link in the path nor a folder not created yet gets around it.
+/// Refuse an output (a file, or a folder it replaces whole) that would land inside a source
+/// dataset or a robot's package root, or that is or holds one of them, the mixture's TOML or
+/// its review files. The target is resolved through symlinks: its deepest existing ancestor
+/// canonicalized, the rest appended, so neither a link in the path nor a folder not created
+/// yet gets around it.
 pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> Result<(), LoadError> {
     let target = resolve(out);
     let mut protected: Vec<(String, PathBuf)> = Vec::new();
@@ -183,17 +185,43 @@ pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> Result<(), LoadE
             }
         }
     }
+    protected.extend(own_files(mixture));
     for (what, root) in protected {
         // Only trees on disk can be written into.
         let Ok(root) = std::fs::canonicalize(&root) else { continue };
-        if target.starts_with(&root) {
-            return Err(LoadError::file(
-                out.display().to_string(),
-                format!("inside {what} ({}); write outputs elsewhere", root.display()),
-            ));
-        }
+        let clash = if target == root {
+            format!("is {what}")
+        } else if target.starts_with(&root) {
+            format!("inside {what} ({})", root.display())
+        } else if root.starts_with(&target) {
+            format!("holds {what} ({}), which writing it would replace", root.display())
+        } else {
+            continue;
+        };
+        return Err(LoadError::file(out.display().to_string(), format!("{clash}; write outputs elsewhere")));
     }
     Ok(())
+}
+
+/// The mixture's own files on disk: its TOML and the reviewers' files beside it (for a bare
+/// dataset folder, `FOLDER.review*.jsonl` beside the folder).
+fn own_files(mixture: &Mixture) -> Vec<(String, PathBuf)> {
+    let opened = PathBuf::from(mixture.files.describe(mixture.config_path.as_deref().unwrap_or("")));
+    let mut files = Vec::new();
+    if mixture.config_path.is_some() {
+        files.push(("the mixture file".to_owned(), opened.clone()));
+    }
+    let (Some(dir), Some(name)) = (opened.parent(), opened.file_name().and_then(|n| n.to_str())) else {
+        return files;
+    };
+    let stem = name.strip_suffix(".toml").unwrap_or(name);
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        if entry.file_name().to_str().is_some_and(|n| crate::review::is_review_file(stem, n)) {
+            files.push((format!("review file {}", entry.file_name().to_string_lossy()), entry.path()));
+        }
+    }
+    files
 }
 
 /// `p` made absolute and free of symlinks as far as it exists.

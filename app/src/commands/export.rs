@@ -42,7 +42,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), None)?;
     super::sources_named(&mixture, &args.source)?;
-    ensure_outside_sources(&mixture, &args.out.join("mixture.toml"))?;
+    ensure_outside_sources(&mixture, &args.out)?;
     let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     let request =
         ExportRequest { verdicts, unified: args.unified, trim: args.trim, sources: args.source.clone() };

@@ -307,7 +307,10 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let fail_on = parse_fail_on(&args.fail_on)?;
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), args.config.as_deref())?;
-    ensure_outside_sources(&mixture, &args.out.join("index.html"))?;
+    ensure_outside_sources(&mixture, &args.out)?;
+    if let Some(sarif) = &args.sarif {
+        ensure_outside_sources(&mixture, sarif)?;
+    }
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
