@@ -26,6 +26,9 @@ fn main() -> ExitCode {
 /// Exit status: 0 success, 1 a quality gate failed, 2 bad input or usage (SPEC §11).
 fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        None if cli.headless => anyhow::bail!(
+            "--headless renders offscreen for a command: `acego-view --headless report [PATH] --out DIR`"
+        ),
         None => gui::run(cli.path),
         Some(cli::Command::Graph(args)) => commands::graph::run(&args),
         Some(cli::Command::Demo(args)) => commands::demo::run(&args),

@@ -36,3 +36,28 @@ fn demo_writes_a_mixture_replaces_its_own_output_and_spares_user_folders() {
     assert_eq!(std::fs::read(user.join("notes.txt")).unwrap(), b"keep me");
     std::fs::remove_dir_all(&base).ok();
 }
+
+/// Without a display the GUI says so in one line before any window is tried (winit's error
+/// named its own source file); a PATH that does not exist and a bare `--headless` are named.
+#[test]
+fn the_gui_without_a_display_names_what_is_missing() {
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_acego-view"))
+            .args(args)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .expect("run acego-view");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        err
+    };
+    let err = run(&[]);
+    assert!(err.starts_with("error: no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"), "{err}");
+    assert!(!err.contains(".rs:"), "{err}");
+    let err = run(&["/nonexistent/mixture.toml"]);
+    assert!(err.contains("/nonexistent/mixture.toml: not found"), "{err}");
+    let err = run(&["--headless"]);
+    assert!(err.contains("`acego-view --headless report [PATH] --out DIR`"), "{err}");
+}

@@ -257,6 +257,17 @@ impl eframe::App for GuiApp {
 
 /// `acego-view [PATH]`: the GUI window.
 pub fn run(path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    // Said before a window is tried: winit's own errors name its source files, not the fix.
+    if let Some(p) = path.as_ref().filter(|p| std::fs::metadata(p).is_err()) {
+        anyhow::bail!("{}: not found (a LeRobot folder or a mixture TOML)", p.display());
+    }
+    #[cfg(target_os = "linux")]
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        anyhow::bail!(
+            "no display (neither DISPLAY nor WAYLAND_DISPLAY is set) for the GUI; `acego-view qc` \
+             and `acego-view --headless report --out DIR` need none"
+        );
+    }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default().with_inner_size([1480.0, 920.0]).with_title("acego-view"),
         renderer: eframe::Renderer::Wgpu,
