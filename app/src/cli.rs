@@ -170,8 +170,8 @@ pub struct StatsArgs {
     /// Scan every episode: no statistics table.
     #[arg(long, conflicts_with = "stats")]
     pub no_stats: bool,
-    /// Scan threads (default: one per core).
-    #[arg(long, value_name = "N")]
+    /// Scan threads, 1 to 256 (default: one per core).
+    #[arg(long, value_name = "N", value_parser = scan_threads)]
     pub threads: Option<usize>,
 }
 
@@ -188,8 +188,8 @@ pub struct ScanArgs {
     /// Skip the video checks (`sync`, `sync.window`): no video is opened.
     #[arg(long)]
     pub no_video: bool,
-    /// Scan threads (default: one per core).
-    #[arg(long, value_name = "N")]
+    /// Scan threads, 1 to 256 (default: one per core).
+    #[arg(long, value_name = "N", value_parser = scan_threads)]
     pub threads: Option<usize>,
 }
 
@@ -249,4 +249,12 @@ pub struct GraphArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `--threads`: a pool of thousands only spends its time starting threads.
+fn scan_threads(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n @ 1..=256) => Ok(n),
+        _ => Err(format!("{text} is not a thread count from 1 to 256")),
+    }
 }

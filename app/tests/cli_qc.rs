@@ -50,6 +50,31 @@ fn table_gate_manifest_and_bad_input() {
     }
     assert!(text.lines().any(|l| l.starts_with("ego_demo ") && l.contains("human_video")));
     assert_eq!(qc(&["--fail-on", "spike"]).status.code(), Some(1));
+    // A failed gate names each rule with the episodes that fail it, as `--json` lists them.
+    let gated = qc(&["--fail-on", "spike", "duration", "sync"]);
+    assert_eq!(gated.status.code(), Some(1));
+    let json: serde_json::Value = serde_json::from_slice(&qc(&["--json"]).stdout).unwrap();
+    let mut want = Vec::new();
+    for rule in ["spike", "duration"] {
+        let fired: Vec<String> = json["episodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["reasons"].as_array().unwrap().iter().any(|r| r["rule"] == rule))
+            .map(|e| format!("{} {}", e["source"].as_str().unwrap(), e["episode_index"]))
+            .collect();
+        assert!(!fired.is_empty(), "{rule} fires in the demo");
+        want.push(format!("gate: `{rule}` fired on {}", fired.join(", ")));
+    }
+    let err = String::from_utf8(gated.stderr).unwrap();
+    assert_eq!(err.lines().filter(|l| l.starts_with("gate: ")).collect::<Vec<_>>(), want, "{err}");
+    // `--threads` out of its range, and a `--stats` folder without a table, are said.
+    assert_eq!(qc(&["--threads", "1000"]).status.code(), Some(2));
+    let nowhere = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("qc-no-table-here");
+    let out = qc(&["--stats", nowhere.to_str().unwrap()]);
+    assert!(out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("no statistics table there; every episode is scanned"), "{err}");
     assert_eq!(qc(&["--fail-on", "sync"]).status.code(), Some(0), "sync never fires on image cameras");
     let bad_rule = qc(&["--fail-on", "nonsense"]);
     assert_eq!(bad_rule.status.code(), Some(2));
@@ -173,6 +198,10 @@ fn calibrate_prints_agreement_and_the_threshold_the_labels_ask_for() {
     assert!(static_line.contains("FP   1"), "{static_line}");
     assert!(text.contains("suggest [qc.source.ego_demo] static_energy = "), "{text}");
     assert!(text.contains("flips 1 episode(s), 0 disagreement(s) left"), "{text}");
+    // Beside `--json` the calibration goes to stderr: stdout stays one JSON document.
+    let out = qc(&[toml.to_str().unwrap(), "--calibrate", "--json"]);
+    serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("one JSON document");
+    assert!(String::from_utf8(out.stderr).unwrap().contains("calibration against 13 labelled episodes"));
 }
 
 /// A source named longer than the table's usual column (the LeRobot-written dataset's folder

@@ -43,7 +43,9 @@ pub fn check(mixture: Mixture, options: &ScanOptions, stats: &StatsArgs, opened:
     session
 }
 
-/// 1 when any `fail_on` rule fired on an episode no reviewer has decided to keep, else 0.
+/// 1 when any `fail_on` rule fired on an episode no reviewer has decided to keep, else 0;
+/// each failing rule is named on stderr with the episodes that fail it, so a red CI log says
+/// why.
 pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
     let overruled = |e: &acego_session::EpisodeRef| {
         session
@@ -51,10 +53,24 @@ pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
             .and_then(acego_session::EpisodeReview::verdict)
             .is_some_and(|v| v != Verdict::Reject)
     };
-    let hit = session
-        .episodes()
-        .iter()
-        .any(|e| fail_on.iter().any(|r| session.evaluation().rows[e.row].fired(*r)) && !overruled(e));
+    let mut hit = false;
+    for &rule in fail_on {
+        let failing: Vec<String> = session
+            .episodes()
+            .iter()
+            .filter(|e| session.evaluation().rows[e.row].fired(rule) && !overruled(e))
+            .map(|e| format!("{} {}", session.source_name(e.source), session.table().episode_index[e.row]))
+            .collect();
+        if failing.is_empty() {
+            continue;
+        }
+        hit = true;
+        let mut named = failing[..failing.len().min(NAMED_EPISODES)].join(", ");
+        if failing.len() > NAMED_EPISODES {
+            named += &format!(", … ({} in all)", failing.len());
+        }
+        eprintln!("gate: `{}` fired on {named}", rule.id());
+    }
     if hit { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }
 
@@ -195,15 +211,18 @@ pub fn unreadable_lines(mixture: &Mixture, table: &StatsTable) -> Vec<String> {
     lines
 }
 
-fn print_calibration(session: &Session) {
+/// The calibration against the reviewers' labels, into `out` (stderr beside `--json`, so
+/// stdout stays one JSON document).
+fn print_calibration(session: &Session, out: &mut dyn Write) -> std::io::Result<()> {
     let percent = |v: Option<f64>| v.map_or("—".to_owned(), |x| format!("{:.0}%", 100.0 * x));
-    println!();
+    writeln!(out)?;
     let labelled: usize = (0..session.mixture().sources.len()).map(|s| session.labelled_rows(s).len()).sum();
-    println!("calibration against {labelled} labelled episodes");
+    writeln!(out, "calibration against {labelled} labelled episodes")?;
     let name_w = name_width(session.mixture());
     for r in session.calibration() {
         let c = r.confusion;
-        println!(
+        writeln!(
+            out,
             "{:<name_w$} {:<20} TP {:>3} FP {:>3} FN {:>3} TN {:>3}  precision {:>4}  recall {:>4}",
             session.source_name(r.source),
             r.rule.id(),
@@ -213,9 +232,10 @@ fn print_calibration(session: &Session) {
             c.true_negative,
             percent(c.precision()),
             percent(c.recall())
-        );
+        )?;
         for s in &r.suggestions {
-            println!(
+            writeln!(
+                out,
                 "    suggest [qc.source.{}] {} = {} (now {}; flips {} episode(s), {} disagreement(s) left)",
                 session.source_name(r.source),
                 s.key,
@@ -223,18 +243,20 @@ fn print_calibration(session: &Session) {
                 s.current,
                 s.flips.len(),
                 s.confusion.disagreements()
-            );
+            )?;
         }
     }
     for o in session.over_flagging() {
-        println!(
+        writeln!(
+            out,
             "warning: `{}` rejects {:.0}% of {} (more than {:.0}%)",
             o.rule.id(),
             100.0 * o.share,
             session.source_name(o.source),
             100.0 * session.mixture().config.review.over_flag_share
-        );
+        )?;
     }
+    Ok(())
 }
 
 /// `--triage`: the metadata's verdicts, per source and (with `--json`) per episode; exit 1
@@ -300,7 +322,9 @@ pub fn run(args: &QcArgs) -> anyhow::Result<ExitCode> {
         print_table(&session);
     }
     if args.calibrate {
-        print_calibration(&session);
+        let (mut stdout, mut stderr) = (std::io::stdout(), std::io::stderr());
+        let out: &mut dyn Write = if args.json { &mut stderr } else { &mut stdout };
+        print_calibration(&session, out)?;
     }
     Ok(gate(&session, &fail_on))
 }
