@@ -330,3 +330,43 @@ fn without_an_adapter_the_report_renders_on_the_cpu() {
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("--renderer cpu"));
 }
+
+/// `--episodes` is checked before any work: a malformed item or a source the mixture lacks is
+/// exit 2 naming it (all were taken silently, as if they named nothing); a spec that matches
+/// no episode is said.
+#[test]
+fn a_bad_episodes_spec_is_named() {
+    let out = out_dir("report-bad-episodes");
+    std::fs::remove_dir_all(&out).ok();
+    let report = |spec: &str| {
+        acego(&[
+            "--headless",
+            "report",
+            "--out",
+            out.to_str().unwrap(),
+            "--renderer",
+            "cpu",
+            "--episodes",
+            spec,
+        ])
+    };
+    for (spec, words) in [
+        ("garbage", "--episodes garbage: `garbage` is not I,J-K or SOURCE:I,J-K"),
+        ("ego_demo:1-x", "`ego_demo:1-x` is not"),
+        ("ego_demo:9-3", "`ego_demo:9-3` is not"),
+        (
+            "ego_demo:3 nope:1",
+            "--episodes ego_demo:3 nope:1: no source `nope` (sources: ego_demo, robot_demo)",
+        ),
+    ] {
+        let run = report(spec);
+        assert_eq!(run.status.code(), Some(2), "{spec}");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains(words) && err.lines().count() == 1, "{spec}: {err}");
+        assert!(!out.exists(), "{spec}: nothing written");
+    }
+    let run = report("ego_demo:99");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("warning: --episodes ego_demo:99: no episode of the mixture matches"), "{err}");
+}

@@ -234,21 +234,41 @@ fn num(v: f64) -> String {
     if v.is_finite() { format!("{v:.4}") } else { "—".to_owned() }
 }
 
-/// `--episodes` filter: `SOURCE:I,J-K` items separated by spaces or commas of one source
-/// (`ego_demo:3,7-9`), or plain indices for every source.
-fn episode_filter(spec: Option<&str>) -> impl Fn(&str, u32) -> bool + '_ {
-    move |source: &str, index: u32| {
-        let Some(spec) = spec else { return true };
-        spec.split_whitespace().any(|item| {
-            let (src, list) = item.split_once(':').map_or((None, item), |(s, l)| (Some(s), l));
-            src.is_none_or(|s| s == source)
-                && list.split(',').any(|r| match r.split_once('-') {
-                    Some((a, b)) => {
-                        a.parse::<u32>().is_ok_and(|a| a <= index)
-                            && b.parse::<u32>().is_ok_and(|b| index <= b)
+/// `--episodes`: `SOURCE:I,J-K` items separated by spaces (`ego_demo:3,7-9 robot_demo:2`),
+/// or plain indices for every source; checked before any work.
+struct EpisodeSpec(Vec<(Option<String>, Vec<std::ops::RangeInclusive<u32>>)>);
+
+impl EpisodeSpec {
+    fn parse(spec: &str, mixture: &acego_loaders::mixture::Mixture) -> anyhow::Result<Self> {
+        let bad = |item: &str| anyhow::anyhow!("--episodes {spec}: `{item}` is not I,J-K or SOURCE:I,J-K");
+        let mut items = Vec::new();
+        for item in spec.split_whitespace() {
+            let (source, list) = item.split_once(':').map_or((None, item), |(s, l)| (Some(s), l));
+            if let Some(name) = source.filter(|n| !mixture.sources.iter().any(|s| s.config.name == *n)) {
+                let known: Vec<&str> = mixture.sources.iter().map(|s| s.config.name.as_str()).collect();
+                anyhow::bail!("--episodes {spec}: no source `{name}` (sources: {})", known.join(", "));
+            }
+            let ranges = list
+                .split(',')
+                .map(|r| {
+                    let (a, b) = r.split_once('-').unwrap_or((r, r));
+                    match (a.parse::<u32>(), b.parse::<u32>()) {
+                        (Ok(a), Ok(b)) if a <= b => Ok(a..=b),
+                        _ => Err(bad(item)),
                     }
-                    None => r.parse::<u32>().is_ok_and(|i| i == index),
                 })
+                .collect::<anyhow::Result<_>>()?;
+            items.push((source.map(str::to_owned), ranges));
+        }
+        if items.is_empty() {
+            return Err(bad(spec));
+        }
+        Ok(Self(items))
+    }
+
+    fn holds(&self, source: &str, index: u32) -> bool {
+        self.0.iter().any(|(s, ranges)| {
+            s.as_deref().is_none_or(|s| s == source) && ranges.iter().any(|r| r.contains(&index))
         })
     }
 }
@@ -311,6 +331,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     if let Some(sarif) = &args.sarif {
         ensure_outside_sources(&mixture, sarif)?;
     }
+    let named = args.episodes.as_deref().map(|spec| EpisodeSpec::parse(spec, &mixture)).transpose()?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
@@ -344,7 +365,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     for (name, bytes) in robot_renders(&session, &renderer) {
         files.add(&name, &bytes)?;
     }
-    let keep = episode_filter(args.episodes.as_deref());
+    let keep = |source: &str, index: u32| named.as_ref().is_none_or(|spec| spec.holds(source, index));
     let mut frames = FrameReader::new();
     let mut kept_samples: BTreeMap<usize, usize> = BTreeMap::new();
     // Pictures given per (source, rule), and which rows have them.
@@ -352,6 +373,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let mut paged = vec![false; session.table().len()];
     let mut sections = String::new();
     let total = session.episodes().len();
+    let mut matched = 0;
     let mut progress = crate::progress::Progress::new("rendering");
     for (k, e) in session.episodes().iter().copied().enumerate() {
         progress.update(k + 1, total);
@@ -360,6 +382,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         if !keep(&name, index) {
             continue;
         }
+        matched += 1;
         // Reviewed and named episodes always; the first flagged ones per source and rule; a
         // few kept ones per source so reviewers see good data. Rendering is the report's
         // cost, so it is bounded however many episodes are flagged.
@@ -384,6 +407,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         paged[e.row] = true;
         let row = session.manifest_row(e.row);
         sections += &episode_section(&mut off, &session, e, &row, &mut frames, &mut files)?;
+    }
+    if let Some(spec) = args.episodes.as_deref().filter(|_| matched == 0) {
+        eprintln!("warning: --episodes {spec}: no episode of the mixture matches");
     }
     let doctor = doctor_section(&mut off, &session, &mut frames, &mut files)?;
     let unpaged =
