@@ -66,12 +66,6 @@ pub fn scan(
     warnings: &mut Vec<String>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Scanned {
-    if let Some(named) = args.stats.as_ref().filter(|d| !d.join(STATS_FILE).exists()) {
-        warnings.push(format!(
-            "--stats {}: no statistics table there; every episode is scanned (`acego-view scan --out {0}` writes one)",
-            named.display()
-        ));
-    }
     let previous = dir(args, opened).and_then(|d| load(&d, mixture, options, warnings));
     scan_incremental(mixture, options, previous.as_ref(), progress)
 }
@@ -88,6 +82,12 @@ pub fn open_session(
     progress: &mut dyn FnMut(usize, usize),
 ) -> (Session, usize, Vec<String>) {
     let mut problems = Vec::new();
+    if let Some(named) = args.stats.as_ref().filter(|d| !d.join(STATS_FILE).exists()) {
+        problems.push(format!(
+            "--stats {}: no statistics table there; every episode is scanned (`acego-view scan --out {0}` writes one)",
+            named.display()
+        ));
+    }
     let options = ScanOptions { threads: args.threads, ..*options };
     let scanned = scan(&mixture, &options, args, opened, &mut problems, progress);
     let mut session = Session::scanned(mixture, &options, scanned.table);

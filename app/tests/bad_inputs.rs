@@ -926,6 +926,10 @@ fn output_cases(out: &mut Vec<Case>) {
         (Cmd::Qc, "robot_demo/manifest.jsonl", "inside"),
         (Cmd::Qc, "link_into_dataset/manifest.jsonl", "inside"),
         (Cmd::Qc, "mixture.review.jsonl", "is review file mixture.review.jsonl"),
+        // Where nothing can be created: the error names the path asked for, once.
+        (Cmd::ExportRrd, "/proc/acego/x.rrd", "/proc/acego: cannot create the folder"),
+        (Cmd::ExportRrd, "/proc/acego.rrd", "/proc/acego.rrd: cannot write (No such file"),
+        (Cmd::Report, "/proc/acego-report", "/proc/acego-report: No such file"),
     ] {
         out.push(Case {
             name: format!("{cmd:?} --out {target}"),

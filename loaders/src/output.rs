@@ -86,7 +86,8 @@ impl TreeWriter {
         }
         let tmp = sibling(dir, "tmp");
         std::fs::remove_dir_all(&tmp).ok();
-        std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, &e))?;
+        // Named by the folder asked for: the temporary sibling is ours, not the user's.
+        std::fs::create_dir_all(&tmp).map_err(|e| io(dir, &e))?;
         Ok(Self { dir: dir.to_path_buf(), tmp, done: false })
     }
 

@@ -38,11 +38,11 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let mixture = crate::open::open(Some(&path), None)?;
     super::sources_named(&mixture, args.source.as_slice())?;
     ensure_outside_sources(&mixture, &args.out)?;
-    let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     }
+    let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     // Written beside the target and renamed; a failure leaves nothing behind.
     let tmp = args.out.with_extension(format!("rrd.partial-{}", std::process::id()));
     let (selected, exported) = match write(args, &session, &tmp) {
@@ -70,9 +70,15 @@ fn write(
     session: &acego_session::Session,
     tmp: &std::path::Path,
 ) -> anyhow::Result<(usize, usize)> {
-    let rec = re_sdk::RecordingStreamBuilder::new("acego-view")
-        .save(tmp)
-        .with_context(|| format!("{}", tmp.display()))?;
+    // The SDK's error repeats its cause and names the temporary file: the cause alone, with
+    // the file asked for.
+    let rec = re_sdk::RecordingStreamBuilder::new("acego-view").save(tmp).map_err(|e| {
+        let mut cause: &dyn std::error::Error = &e;
+        while let Some(next) = cause.source() {
+            cause = next;
+        }
+        anyhow::anyhow!("{}: cannot write ({cause})", args.out.display())
+    })?;
     let mut videos = Videos::default();
     let (mut selected, mut exported) = (0, 0);
     for &e in session.episodes() {

@@ -4,6 +4,8 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
+use anyhow::Context;
+
 use acego_loaders::output::{ensure_outside_sources, write_file_atomic};
 use acego_loaders::scan::ScanOptions;
 use acego_loaders::stats_file::{self, STATS_FILE};
@@ -31,7 +33,7 @@ pub fn run(args: &ScanArgs) -> anyhow::Result<ExitCode> {
         eprintln!("warning: {}", super::one_line(w));
     }
     let bytes = stats_file::encode(&mixture, &options, &scanned).map_err(anyhow::Error::msg)?;
-    std::fs::create_dir_all(&out)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the folder", out.display()))?;
     write_file_atomic(&file, &bytes)?;
     let rows = scanned.table.len();
     let frames: u64 = scanned.table.length.iter().map(|&l| u64::from(l)).sum();
