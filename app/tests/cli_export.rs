@@ -207,6 +207,21 @@ fn the_demo_exports_with_unified_columns_and_reopens_with_the_same_rows_and_rule
     lerobot_frames(&dir.join("demo/robot_demo"));
     lerobot_frames(&out.join("ego_demo"));
     lerobot_frames(&out.join("robot_demo"));
+    // Opened by a relative path, the export's robots still point at their files (they were
+    // written relative to the current folder, which the exported TOML does not resolve from).
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_acego-view"))
+        .current_dir(&dir)
+        .args(["export", "demo/mixture.toml", "--out", "out-relative"])
+        .output()
+        .unwrap();
+    ok(&run);
+    let text = std::fs::read_to_string(dir.join("out-relative/mixture.toml")).unwrap();
+    let urdfs: Vec<&str> =
+        text.lines().filter_map(|l| l.strip_prefix("urdf = \"").and_then(|l| l.strip_suffix('"'))).collect();
+    assert!(!urdfs.is_empty(), "{text}");
+    for urdf in urdfs {
+        assert!(Path::new(urdf).is_absolute() && Path::new(urdf).is_file(), "{urdf}");
+    }
 }
 
 #[test]

@@ -167,7 +167,12 @@ impl Session {
             .collect();
         let used: Vec<&str> = config.sources.iter().filter_map(|s| s.robot.as_deref()).collect();
         config.robots.retain(|id, e| used.iter().any(|u| *u == id || e.aliases.iter().any(|a| a == u)));
-        let absolute = |p: &str| std::path::Path::new(&base).join(p).display().to_string();
+        // Absolute even when the mixture was opened by a relative path (`demo/mixture.toml`),
+        // which the exported TOML, read from its own folder, would resolve elsewhere.
+        let absolute = |p: &str| {
+            let joined = std::path::Path::new(&base).join(p);
+            std::path::absolute(&joined).unwrap_or(joined).display().to_string()
+        };
         for e in config.robots.values_mut() {
             e.urdf = absolute(&e.urdf);
             e.package_roots = e.package_roots.iter().map(|r| absolute(r)).collect();
