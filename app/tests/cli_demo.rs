@@ -27,6 +27,23 @@ fn demo_writes_a_mixture_replaces_its_own_output_and_spares_user_folders() {
     assert!(demo(&out).status.success());
     assert!(!out.join("stray.txt").exists());
     assert_eq!(std::fs::read(out.join("mixture.toml")).unwrap(), toml);
+    // The demo's folder is no dataset: opening it says which file to open, and the folder of
+    // its datasets says which datasets it holds.
+    let run = Command::new(env!("CARGO_BIN_EXE_acego-view")).arg("qc").arg(&out).output().unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&run.stderr);
+    let hint = format!("a folder of mixtures: open one of {}", out.join("mixture.toml").display());
+    assert!(err.contains("not a LeRobot dataset (no meta/info.json); ") && err.contains(&hint), "{err}");
+    let moved = base.join("datasets");
+    std::fs::create_dir_all(&moved).unwrap();
+    std::fs::rename(out.join("ego_demo"), moved.join("ego_demo")).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_acego-view")).arg("qc").arg(&moved).output().unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains(&format!("a folder of datasets: open one of {}", moved.join("ego_demo").display())),
+        "{err}"
+    );
+    std::fs::rename(moved.join("ego_demo"), out.join("ego_demo")).unwrap();
     let user = base.join("mine");
     std::fs::create_dir_all(&user).unwrap();
     std::fs::write(user.join("notes.txt"), b"keep me").unwrap();

@@ -412,6 +412,37 @@ fn resolve_camera(
     })
 }
 
+#[cfg(feature = "native")]
+/// A folder that is no dataset (no `meta/info.json`) but holds mixture TOMLs or datasets:
+/// the error says which to open instead of only that `info.json` is missing.
+fn folder_hint(path: &std::path::Path, e: LoadError) -> LoadError {
+    if path.join("meta/info.json").exists() {
+        return e;
+    }
+    let mut tomls = Vec::new();
+    let mut datasets = Vec::new();
+    for entry in std::fs::read_dir(path).into_iter().flatten().flatten().take(10_000) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".toml") && entry.path().is_file() {
+            tomls.push(name);
+        } else if entry.path().join("meta/info.json").is_file() {
+            datasets.push(name);
+        }
+    }
+    tomls.sort();
+    datasets.sort();
+    let shown = |names: &[String]| {
+        let list: Vec<String> = names.iter().take(5).map(|n| path.join(n).display().to_string()).collect();
+        list.join(", ") + if names.len() > 5 { ", …" } else { "" }
+    };
+    let hint = match (tomls.is_empty(), datasets.is_empty()) {
+        (false, _) => format!("a folder of mixtures: open one of {}", shown(&tomls)),
+        (true, false) => format!("a folder of datasets: open one of {}", shown(&datasets)),
+        (true, true) => return e,
+    };
+    LoadError::file(path.display().to_string(), format!("not a LeRobot dataset (no meta/info.json); {hint}"))
+}
+
 /// Open what a user points at: a mixture TOML file, or a LeRobot folder (local files).
 #[cfg(feature = "native")]
 pub fn open_path(path: &std::path::Path) -> Result<Mixture, LoadError> {
@@ -420,7 +451,8 @@ pub fn open_path(path: &std::path::Path) -> Result<Mixture, LoadError> {
     if path.is_dir() {
         let name =
             path.file_name().map_or_else(|| "dataset".to_owned(), |n| n.to_string_lossy().into_owned());
-        return Mixture::open_folder(Arc::new(LocalSource::new(path)), "", &name);
+        return Mixture::open_folder(Arc::new(LocalSource::new(path)), "", &name)
+            .map_err(|e| folder_hint(path, e));
     }
     if !path.exists() {
         return Err(LoadError::file(shown, "not found"));
