@@ -209,7 +209,7 @@ fn the_demo_exports_with_unified_columns_and_reopens_with_the_same_rows_and_rule
     lerobot_frames(&out.join("robot_demo"));
     // Opened by a relative path, the export's robots still point at their files (they were
     // written relative to the current folder, which the exported TOML does not resolve from).
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_acego-view"))
+    let run = Command::new(env!("CARGO_BIN_EXE_acego-view"))
         .current_dir(&dir)
         .args(["export", "demo/mixture.toml", "--out", "out-relative"])
         .output()
