@@ -113,3 +113,31 @@ fn doctor_finds_a_lagging_av1_video_written_by_lerobot() {
     assert_eq!(best["edits"], serde_json::json!(["camera.frame_offset = 3"]), "{v}");
     assert!(v["sources"][0]["frames_decoded"].as_u64().unwrap() > 100);
 }
+
+/// A dataset whose columns match no action layout (the LeRobot-written one) has nothing
+/// projected: the doctor says so instead of "the rule passes", `--all` or not, and `qc`
+/// prints its coverage as n/a rather than 0 m².
+#[test]
+fn a_source_without_a_layout_is_named_as_such() {
+    let Some(v30) = common::shared("synthetic_bimanual_v30") else { return };
+    let path = v30.to_str().unwrap();
+    let unlaid = "without an action layout, nothing is projected for synthetic_bimanual_v30";
+    for (args, first) in [
+        (vec!["doctor", "projection", path], "no source to diagnose: the projection rule rejects no episode"),
+        (vec!["doctor", "projection", path, "--all"], "no source could be diagnosed (see the warnings)"),
+    ] {
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.starts_with(first) && text.contains(unlaid), "{args:?}: {text}");
+    }
+    let qc = String::from_utf8(run(&["qc", path]).stdout).unwrap();
+    assert!(
+        qc.contains("synthetic_bimanual_v30 f = 30 Hz, H_d = 60 steps, coverage n/a (no action layout)"),
+        "{qc}"
+    );
+    assert!(
+        String::from_utf8(run(&["qc"]).stdout).unwrap().contains("coverage L/R = "),
+        "the demo has layouts"
+    );
+}

@@ -23,6 +23,29 @@ fn open(path: Option<&std::path::Path>) -> anyhow::Result<Session> {
     Ok(super::qc::check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path))
 }
 
+/// Why no diagnosis was made: no source needs one (`none_chosen`), or none chosen could be
+/// diagnosed; sources without an action layout are named, as their trajectories are not
+/// projected at all (the rule cannot reject them).
+pub fn nothing_to_diagnose(session: &Session, none_chosen: bool) -> String {
+    let mut text = if none_chosen {
+        "no source to diagnose: the projection rule rejects no episode (`--all` or `--source` diagnose anyway)"
+            .to_owned()
+    } else {
+        "no source could be diagnosed (see the warnings)".to_owned()
+    };
+    let unlaid: Vec<&str> = session
+        .mixture()
+        .sources
+        .iter()
+        .filter(|s| s.layout.is_none())
+        .map(|s| s.config.name.as_str())
+        .collect();
+    if !unlaid.is_empty() {
+        text += &format!("; without an action layout, nothing is projected for {}", unlaid.join(", "));
+    }
+    text
+}
+
 /// The sources to diagnose: named, all, or those the projection rule rejects episodes of.
 pub fn chosen_sources(session: &Session, names: &[String], all: bool) -> anyhow::Result<Vec<usize>> {
     if !names.is_empty() {
@@ -52,7 +75,7 @@ fn projection(args: &DoctorProjectionArgs) -> anyhow::Result<ExitCode> {
         let list: Vec<serde_json::Value> = diagnoses.iter().map(|d| d.to_json(&session)).collect();
         println!("{}", serde_json::json!({ "sources": list }));
     } else if diagnoses.is_empty() {
-        println!("no source to diagnose: the projection rule passes everywhere (use --all or --source)");
+        println!("{}", nothing_to_diagnose(&session, sources.is_empty()));
     } else {
         for d in &diagnoses {
             print_diagnosis(&session, d);

@@ -132,7 +132,7 @@ fn print_table(session: &Session) {
     }
     let summary = session.summary();
     println!();
-    for s in &summary.sources {
+    for (s, source) in summary.sources.iter().zip(&session.mixture().sources) {
         let mut line = format!("{:<name_w$} f = {} Hz, H_d = {} steps", s.name, s.fps_hz, s.horizon_steps);
         if let Some(r) = &s.reliability {
             line += &format!(
@@ -143,8 +143,12 @@ fn print_table(session: &Session) {
                 100.0 * r.signal_share
             );
         }
-        let areas = s.coverage.each_ref().map(|c| c.area_m2);
-        line += &format!(", coverage L/R = {:.4}/{:.4} m²", areas[0], areas[1]);
+        if source.layout.is_some() {
+            let areas = s.coverage.each_ref().map(|c| c.area_m2);
+            line += &format!(", coverage L/R = {:.4}/{:.4} m²", areas[0], areas[1]);
+        } else {
+            line += ", coverage n/a (no action layout)";
+        }
         println!("{line}");
     }
     println!(

@@ -524,7 +524,8 @@ fn doctor_section<'a>(
 ) -> anyhow::Result<String> {
     let mut html = String::new();
     let mut diagnoses = Vec::new();
-    for s in crate::commands::doctor::chosen_sources(session, &[], false)? {
+    let chosen = crate::commands::doctor::chosen_sources(session, &[], false)?;
+    for &s in &chosen {
         let name = session.source_name(s).to_owned();
         let d = match session.doctor_projection(s) {
             Ok(d) => d,
@@ -578,7 +579,12 @@ fn doctor_section<'a>(
         diagnoses.push(d.to_json(session));
     }
     if diagnoses.is_empty() {
-        html += "<p>The projection rule passes for every source: no calibration to diagnose.</p>";
+        write!(
+            html,
+            "<p>{}.</p>",
+            esc(&crate::commands::doctor::nothing_to_diagnose(session, chosen.is_empty()))
+        )
+        .ok();
     }
     let windows = session.window_findings();
     if windows.is_empty() {
