@@ -54,6 +54,11 @@ impl MixtureConfig {
             if message.contains("`tau_grip_m`") {
                 message += " (τ_grip is the QC threshold `gripper_spread_min_m`: set it in [qc] or [qc.source.NAME])";
             }
+            // A threshold table's own check reports at the table's header: the key it names,
+            // in the table that holds it, at its line.
+            if let Some((field, line, why)) = e.span().and_then(|s| key_in_table(text, s.start, &message)) {
+                return LoadError::field(file, field, format!("{why} (line {line})"));
+            }
             let at =
                 e.span().map(|s| line_of(text, s.start)).map(|l| format!(" (line {l})")).unwrap_or_default();
             // toml names the expected type, not the key: the key written on that line.
@@ -166,6 +171,35 @@ impl MixtureConfig {
             .get(source)
             .map_or_else(|| self.qc.global.clone(), |o| self.qc.global.with_overrides(o))
     }
+}
+
+/// For an error the threshold tables' check reports at a table header (`from`): the key it
+/// names (``qc.source: unknown field `KEY`…`` or `qc: KEY: …`) as the first line after the
+/// header that sets it: (the key's full name, its line, what is wrong).
+fn key_in_table(text: &str, from: usize, message: &str) -> Option<(String, usize, String)> {
+    let word = |w: &str| {
+        !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+    };
+    let (named, why) = match message.find("unknown field `") {
+        Some(at) => (message[at..].split('`').nth(1)?, &message[at..]),
+        None => {
+            let (_, rest) = message.split_once(": ")?;
+            rest.split_once(": ").filter(|(k, _)| word(k))?
+        }
+    };
+    let mut header = "";
+    let mut offset = from;
+    for line in text.get(from..)?.split_inclusive('\n') {
+        let trimmed = line.trim();
+        if let Some(h) = trimmed.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+            header = h.trim();
+        } else if line.split_once('=').is_some_and(|(k, _)| k.trim().trim_matches('"') == named) {
+            let field = if header.is_empty() { named.to_owned() } else { format!("{header}.{named}") };
+            return Some((field, line_of(text, offset), why.to_owned()));
+        }
+        offset += line.len();
+    }
+    None
 }
 
 fn line_of(text: &str, offset: usize) -> usize {

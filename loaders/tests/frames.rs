@@ -152,7 +152,9 @@ fn mixture_keys_are_a_contract() {
         ("[mixture]\nname = \"x\"\n".to_owned(), "mixture"),
     ] {
         let e = parse(&text).unwrap_err();
-        let LoadError::File { file, message } = &e else { panic!("{e:?}") };
+        let (LoadError::File { file, message } | LoadError::Field { file, message, .. }) = &e else {
+            panic!("{e:?}")
+        };
         assert_eq!(file, "mix.toml");
         assert!(message.contains(key), "{key}: {message}");
     }
@@ -184,7 +186,16 @@ fn absurd_values_are_refused_with_the_key_and_its_line() {
             6,
             "in force for source `a`",
         ),
-        (format!("{source}[qc]\ndupe = 1\n[qc.source.a]\n"), "dupe", 0, "unknown field"),
+        (format!("{source}[qc]\ndupe = 1\n[qc.source.a]\n"), "`qc.dupe`", 6, "unknown field"),
+        // The threshold tables' own errors at the key's line, in the table that holds it (they
+        // were reported at the `[qc]` header, as `qc` or `qc.source`).
+        (
+            format!("{source}[qc]\nspike_sigma = 3.0\n\n[qc.source.a]\nduration_min_s = 2.0\nstatik = 3\n"),
+            "`qc.source.a.statik`",
+            10,
+            "unknown field `statik`",
+        ),
+        (format!("{source}[qc]\n\nspike_sigma = \"x\"\n"), "`qc.spike_sigma`", 7, "expected a number"),
         (format!("{source}weight = -0.5\n"), "source.0.weight", 5, "valid range"),
         (format!("{source}\n[chunking]\ntarget_s = 1e308\n"), "chunking.target_s", 7, "valid range"),
         (format!("{source}[chunking]\nphase_buckets = 0\n"), "chunking.phase_buckets", 6, "valid range"),
