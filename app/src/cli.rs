@@ -134,8 +134,8 @@ pub struct ReportArgs {
     /// Mixture TOML whose [qc], [reliability] and [chunking] apply instead of PATH's.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Exit 1 when any of these rules fired.
-    #[arg(long, value_name = "RULE", num_args = 1..)]
+    /// Exit 1 when any of these rules fired (spaces or commas between them).
+    #[arg(long, value_name = "RULE", num_args = 1.., value_delimiter = ',')]
     pub fail_on: Vec<String>,
     /// Scan at most this many episodes per source.
     #[arg(long, value_name = "N")]
@@ -206,8 +206,8 @@ pub struct QcArgs {
     /// Write the manifest as OUT.jsonl and OUT.parquet.
     #[arg(long, value_name = "OUT")]
     pub manifest: Option<PathBuf>,
-    /// Exit 1 when any of these rules fired (e.g. spike, complete.finite).
-    #[arg(long, value_name = "RULE", num_args = 1..)]
+    /// Exit 1 when any of these rules fired (e.g. spike,complete.finite; spaces or commas).
+    #[arg(long, value_name = "RULE", num_args = 1.., value_delimiter = ',')]
     pub fail_on: Vec<String>,
     /// Print how each rule agrees with the review labels and the thresholds that would agree
     /// best (and rules that reject too much of a source).

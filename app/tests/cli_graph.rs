@@ -70,6 +70,31 @@ fn tables_on_the_bundled_robot() {
     assert!(text.contains("actuated       12"));
     assert!(text.contains("left   chain   6 joints: torso_joint → left_shoulder_pan"));
     assert_eq!(text.lines().filter(|l| l.starts_with("right_")).count(), 6);
+    // Every feature's heading whole, each value ending under its heading's last letter.
+    let ends = |line: &str| -> Vec<(usize, String)> {
+        let mut out = Vec::new();
+        let mut start = None;
+        for (i, c) in line.char_indices().chain(std::iter::once((line.len(), ' '))) {
+            match (c == ' ', start) {
+                (false, None) => start = Some(i),
+                (true, Some(s)) => {
+                    out.push((i, line[s..i].to_owned()));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        out
+    };
+    let header = ends(text.lines().find(|l| l.starts_with("joint ")).unwrap());
+    let row = ends(text.lines().find(|l| l.starts_with("right_")).unwrap());
+    let names: Vec<&str> = header[2..].iter().map(|(_, n)| n.as_str()).collect();
+    assert_eq!(names, acego_core::morphology::FEATURE_NAMES);
+    let at = |cells: &[(usize, String)]| cells[2..].iter().map(|c| c.0).collect::<Vec<_>>();
+    assert_eq!(at(&row), at(&header), "{text}");
+    // Without end effectors the chains say what is missing.
+    let bare = String::from_utf8(graph(&[urdf.to_str().unwrap()]).stdout).unwrap();
+    assert!(bare.contains("left   chain   0 joints: (none: give --left-ee LINK)"), "{bare}");
 }
 
 #[test]

@@ -78,6 +78,9 @@ fn table_gate_manifest_and_bad_input() {
     assert_eq!(qc(&["--fail-on", "sync"]).status.code(), Some(0), "sync never fires on image cameras");
     let bad_rule = qc(&["--fail-on", "nonsense"]);
     assert_eq!(bad_rule.status.code(), Some(2));
+    assert_eq!(qc(&["--fail-on", "sync,spike"]).status.code(), Some(1), "a comma-separated list");
+    let swallowed = qc(&["--fail-on", "spike", env!("CARGO_MANIFEST_DIR")]);
+    assert!(String::from_utf8_lossy(&swallowed.stderr).contains("give PATH before --fail-on"));
     let missing = qc(&["/definitely/not/here"]);
     assert_eq!(missing.status.code(), Some(2));
     let err = String::from_utf8(missing.stderr).unwrap();

@@ -75,7 +75,21 @@ impl MixtureConfig {
         })?;
         config.validate().map_err(|(path, message)| at_key(file, text, &path, message))?;
         let mut seen = std::collections::BTreeSet::new();
-        for s in &config.sources {
+        for (i, s) in config.sources.iter().enumerate() {
+            // A source's name is a folder and file name in every output (report pages, exports).
+            let n = s.name.as_str();
+            if n.is_empty()
+                || n == "."
+                || n == ".."
+                || n.contains(['/', '\\'])
+                || n.contains(char::is_control)
+            {
+                let path = [KeyPart::Key("source".into()), KeyPart::Index(i), KeyPart::Key("name".into())];
+                let why = format!(
+                    "{n:?} cannot name the source's output folders (not empty, `.` or `..`; no `/`, `\\` or control characters)"
+                );
+                return Err(at_key(file, text, &path, why));
+            }
             if !seen.insert(s.name.as_str()) {
                 return Err(LoadError::field(
                     file,

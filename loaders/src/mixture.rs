@@ -349,8 +349,10 @@ fn resolve_camera(
     let key = match &c.key {
         Some(k) => {
             if ds.info.feature(k).is_none_or(|f| !f.is_camera()) {
+                let cameras: Vec<&str> = ds.info.cameras().map(|(k, _)| k).collect();
+                let has = if cameras.is_empty() { "none".to_owned() } else { cameras.join(", ") };
                 notices.push(format!(
-                    "source `{source}`: camera.key `{k}` is not a camera feature of the dataset"
+                    "source `{source}`: camera.key `{k}` is not a camera feature of the dataset (its cameras: {has})"
                 ));
             }
             k.clone()

@@ -197,6 +197,9 @@ fn absurd_values_are_refused_with_the_key_and_its_line() {
         ),
         (format!("{source}[qc]\n\nspike_sigma = \"x\"\n"), "`qc.spike_sigma`", 7, "expected a number"),
         (format!("{source}weight = -0.5\n"), "source.0.weight", 5, "valid range"),
+        (source.replace("name = \"a\"", "name = \"a b/c\""), "source.0.name", 2, "\"a b/c\" cannot name"),
+        (source.replace("name = \"a\"", "name = \"..\""), "source.0.name", 2, "\"..\" cannot name"),
+        (source.replace("name = \"a\"", "name = \"\""), "source.0.name", 2, "\"\" cannot name"),
         (format!("{source}\n[chunking]\ntarget_s = 1e308\n"), "chunking.target_s", 7, "valid range"),
         (format!("{source}[chunking]\nphase_buckets = 0\n"), "chunking.phase_buckets", 6, "valid range"),
         (format!("{source}[reliability]\nw_min = 1.5\n"), "reliability.w_min", 6, "valid range"),
@@ -217,4 +220,27 @@ fn absurd_values_are_refused_with_the_key_and_its_line() {
     .unwrap();
     assert_eq!(c.qc.global.bimanual_speed_correlation_min, Some(0.3));
     assert_eq!(c.thresholds_for("a").bimanual_speed_correlation_min, None);
+}
+
+/// A `camera.key` the dataset lacks is a notice that lists the cameras it has, so a typo is
+/// seen before the projection rule rejects every episode for it.
+#[test]
+fn a_misspelt_camera_key_names_the_cameras_there_are() {
+    let Some(dir) = shared("synthetic_bimanual_v30") else { return };
+    let at = Path::new(env!("CARGO_TARGET_TMPDIR")).join("camera-typo");
+    std::fs::create_dir_all(&at).unwrap();
+    let toml = at.join("mix.toml");
+    let text = format!(
+        "[[source]]\nname = \"v30\"\nkind = \"robot\"\npath = \"{}\"\n[source.camera]\nkey = \"observation.images.cam_hgh\"\n",
+        dir.display()
+    );
+    std::fs::write(&toml, text).unwrap();
+    let m = acego_loaders::mixture::open_path(&toml).unwrap();
+    let notice = m.sources[0].notices.join("\n");
+    assert!(
+        notice.contains(&format!(
+            "camera.key `observation.images.cam_hgh` is not a camera feature of the dataset (its cameras: {CAM})"
+        )),
+        "{notice}"
+    );
 }

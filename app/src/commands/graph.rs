@@ -87,19 +87,26 @@ fn print_tables(g: &MorphologyGraph) {
     println!("nodes          {} joints", g.nodes.len());
     println!("actuated       {}", g.actuated_joints().count());
     for (side, chain) in [("left", &g.left_chain), ("right", &g.right_chain)] {
-        println!("{side:<6} chain   {} joints: {}", chain.len(), chain_names(g, chain).join(" → "));
+        let names = if chain.is_empty() {
+            format!("(none: give --{side}-ee LINK)")
+        } else {
+            chain_names(g, chain).join(" → ")
+        };
+        println!("{side:<6} chain   {} joints: {names}", chain.len());
     }
     println!();
     let width = g.nodes.iter().map(|n| n.name.len()).max().unwrap_or(4).max(5);
     print!("{:<width$} {:<10}", "joint", "type");
-    for name in FEATURE_NAMES {
-        print!(" {name:>8.8}");
+    // Each feature's column as wide as its name: no heading is cut.
+    let widths: Vec<usize> = FEATURE_NAMES.iter().map(|n| n.len().max(8)).collect();
+    for (name, w) in FEATURE_NAMES.iter().zip(&widths) {
+        print!(" {name:>w$}");
     }
     println!();
     for (node, row) in g.nodes.iter().zip(&g.features) {
         print!("{:<width$} {:<10}", node.name, node.kind.name());
-        for v in row {
-            print!(" {v:>8.3}");
+        for (v, w) in row.iter().zip(&widths) {
+            print!(" {v:>w$.3}");
         }
         println!();
     }

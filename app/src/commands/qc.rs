@@ -21,7 +21,9 @@ pub fn parse_fail_on(ids: &[String]) -> anyhow::Result<Vec<Rule>> {
         .map(|id| {
             Rule::from_id(id).ok_or_else(|| {
                 let known: Vec<&str> = Rule::ALL.iter().map(|r| r.id()).collect();
-                anyhow::anyhow!("--fail-on {id}: unknown rule (rules: {})", known.join(", "))
+                // `--fail-on` takes every word after it: a PATH there reads as a rule.
+                let path = if Path::new(id).exists() { "; give PATH before --fail-on" } else { "" };
+                anyhow::anyhow!("--fail-on {id}: unknown rule (rules: {}){path}", known.join(", "))
             })
         })
         .collect()
