@@ -359,3 +359,19 @@ fn unreadable_episodes_are_named_with_their_file_and_error() {
     assert!(lines[0].contains("/fi\\nle\\u{1b}[31m-000.parquet: not found"), "{text}");
     assert!(!text.contains('\x1b'), "{text}");
 }
+
+/// A robot that does not load is said on the command line (only the report and the GUI said
+/// it); its source is still audited.
+#[test]
+fn a_robot_that_does_not_load_is_a_note() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("qc-robot-missing");
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(qc_demo(&dir));
+    std::fs::remove_file(dir.join("robots/acego_bimanual/acego_bimanual.urdf")).unwrap();
+    let out = qc(&[dir.join("mixture.toml").to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let note = text.lines().find(|l| l.starts_with("note: the robot of `robot_demo` did not load: "));
+    assert!(note.is_some_and(|l| l.contains("acego_bimanual.urdf") && l.contains("not found")), "{text}");
+    assert!(text.lines().any(|l| l.starts_with("robot_demo ")), "{text}");
+}

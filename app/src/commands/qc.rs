@@ -158,9 +158,12 @@ fn print_table(session: &Session) {
         100.0 * summary.padding_naive,
         100.0 * summary.padding_grouped
     );
-    for s in &session.mixture().sources {
+    for (i, s) in session.mixture().sources.iter().enumerate() {
         for n in &s.notices {
             println!("note: {n}");
+        }
+        if let Some(Err(e)) = session.robot(i) {
+            println!("note: the robot of `{}` did not load: {}", s.config.name, super::one_line(e));
         }
     }
     for line in unreadable_lines(session.mixture(), session.table()) {
