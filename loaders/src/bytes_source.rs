@@ -92,7 +92,8 @@ pub fn join(base: &str, rel: &str) -> Result<String, ByteError> {
             "" | "." => {}
             ".." => {
                 if parts.pop().is_none() {
-                    return Err(ByteError::Escapes { path: format!("{base}/{rel}") });
+                    let path = if base.is_empty() { rel.to_owned() } else { format!("{base}/{rel}") };
+                    return Err(ByteError::Escapes { path });
                 }
             }
             p => parts.push(p),

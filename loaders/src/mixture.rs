@@ -144,12 +144,7 @@ impl Mixture {
                 .chain(entry.package_roots.iter().map(|r| ("package_roots", r)));
             for (field, path) in paths {
                 if let (false, Err(e)) = (is_absolute(path), join(&base, path)) {
-                    return Err(at_key(
-                        &file,
-                        &text,
-                        &key(&["robots", name, field]),
-                        format!("`{path}`: {e}"),
-                    ));
+                    return Err(at_key(&file, &text, &key(&["robots", name, field]), outside(path, &e)));
                 }
             }
         }
@@ -165,7 +160,7 @@ impl Mixture {
             let mut source = if !is_absolute(&sc.path) {
                 match join(&base, &sc.path) {
                     Ok(root) => Source::open(files.clone(), &root, sc.clone()),
-                    Err(e) => path_error(format!("`{}`: {e}", sc.path)),
+                    Err(e) => path_error(outside(&sc.path, &e)),
                 }
             } else if let Some(tree) = files.absolute(&sc.path) {
                 Source::open(tree, "", sc.clone())
@@ -443,6 +438,17 @@ fn folder_hint(path: &std::path::Path, e: LoadError) -> LoadError {
         (true, true) => return e,
     };
     LoadError::file(path.display().to_string(), format!("not a LeRobot dataset (no meta/info.json); {hint}"))
+}
+
+/// Why a mixture's relative `path` cannot be used: one climbing above the mixture's folder
+/// is refused (a mixture must not reach files its folder does not hold), with the way out.
+fn outside(path: &str, e: &crate::bytes_source::ByteError) -> String {
+    match e {
+        crate::bytes_source::ByteError::Escapes { .. } => {
+            format!("`{path}` climbs out of the mixture's folder; give an absolute path for files elsewhere")
+        }
+        e => format!("`{path}`: {e}"),
+    }
 }
 
 /// Open what a user points at: a mixture TOML file, or a LeRobot folder (local files).

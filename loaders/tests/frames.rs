@@ -244,3 +244,21 @@ fn a_misspelt_camera_key_names_the_cameras_there_are() {
         "{notice}"
     );
 }
+
+/// A relative `path` climbing out of the mixture's folder is refused with the way out (it said
+/// "`/../x`: escapes the dataset root").
+#[test]
+fn a_path_above_the_mixture_names_the_absolute_way() {
+    let at = Path::new(env!("CARGO_TARGET_TMPDIR")).join("path-above/configs");
+    std::fs::create_dir_all(&at).unwrap();
+    let toml = at.join("mix.toml");
+    std::fs::write(&toml, "[[source]]\nname = \"v30\"\nkind = \"robot\"\npath = \"../data/v30\"\n").unwrap();
+    let m = acego_loaders::mixture::open_path(&toml).unwrap();
+    let e = m.sources[0].dataset.as_ref().unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "`source.0.path`: `../data/v30` climbs out of the mixture's folder; give an absolute path"
+        ),
+        "{e}"
+    );
+}
