@@ -89,7 +89,8 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
         }
         let provenance = session.provenance(*s, &request, selected, &exported.mapping);
         out.add(&format!("{name}/meta/acego.json"), &serde_json::to_vec_pretty(&provenance)?)?;
-        eprintln!("{name}: {} episodes → {}", exported.mapping.len(), args.out.join(&name).display());
+        let (n, folder) = (exported.mapping.len(), args.out.join(&name));
+        eprintln!("{name}: {n} {} → {}", if n == 1 { "episode" } else { "episodes" }, folder.display());
         written.push((*s, name));
     }
     if written.is_empty() {

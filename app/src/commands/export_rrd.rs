@@ -60,7 +60,8 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
         }
     }
     std::fs::rename(&tmp, &args.out).with_context(|| format!("{}", args.out.display()))?;
-    eprintln!("exported {exported} episodes to {}", args.out.display());
+    let noun = if exported == 1 { "episode" } else { "episodes" };
+    eprintln!("exported {exported} {noun} to {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
