@@ -189,25 +189,29 @@ impl MixtureConfig {
 
 /// For an error the threshold tables' check reports at a table header (`from`): the key it
 /// names (``qc.source: unknown field `KEY`…`` or `qc: KEY: …`) as the first line after the
-/// header that sets it: (the key's full name, its line, what is wrong).
+/// header, in the table the message names, that sets it: (the key's full name, its line,
+/// what is wrong).
 fn key_in_table(text: &str, from: usize, message: &str) -> Option<(String, usize, String)> {
     let word = |w: &str| {
         !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
     };
-    let (named, why) = match message.find("unknown field `") {
-        Some(at) => (message[at..].split('`').nth(1)?, &message[at..]),
-        None => {
-            let (_, rest) = message.split_once(": ")?;
-            rest.split_once(": ").filter(|(k, _)| word(k))?
-        }
+    // The message starts with the table's path: `qc`, or `qc.source` for any source's table.
+    let (table, rest) = message.split_once(": ")?;
+    let (named, why) = match rest.find("unknown field `") {
+        Some(at) => (rest[at..].split('`').nth(1)?, &rest[at..]),
+        None => rest.split_once(": ").filter(|(k, _)| word(k))?,
     };
+    let in_table =
+        |header: &str| header == table || (table == "qc.source" && header.starts_with("qc.source."));
     let mut header = "";
     let mut offset = from;
     for line in text.get(from..)?.split_inclusive('\n') {
         let trimmed = line.trim();
         if let Some(h) = trimmed.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
             header = h.trim();
-        } else if line.split_once('=').is_some_and(|(k, _)| k.trim().trim_matches('"') == named) {
+        } else if in_table(header)
+            && line.split_once('=').is_some_and(|(k, _)| k.trim().trim_matches('"') == named)
+        {
             let field = if header.is_empty() { named.to_owned() } else { format!("{header}.{named}") };
             return Some((field, line_of(text, offset), why.to_owned()));
         }

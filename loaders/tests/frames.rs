@@ -196,6 +196,13 @@ fn absurd_values_are_refused_with_the_key_and_its_line() {
             "unknown field `statik`",
         ),
         (format!("{source}[qc]\n\nspike_sigma = \"x\"\n"), "`qc.spike_sigma`", 7, "expected a number"),
+        // The same key valid in [qc] and mistyped in a source's table: the source's line.
+        (
+            format!("{source}[qc]\nspike_sigma = 3.0\n[qc.source.a]\nspike_sigma = \"x\"\n"),
+            "`qc.source.a.spike_sigma`",
+            8,
+            "expected a number",
+        ),
         (format!("{source}weight = -0.5\n"), "source.0.weight", 5, "valid range"),
         (source.replace("name = \"a\"", "name = \"a b/c\""), "source.0.name", 2, "\"a b/c\" cannot name"),
         (source.replace("name = \"a\"", "name = \"..\""), "source.0.name", 2, "\"..\" cannot name"),

@@ -57,19 +57,23 @@ pub fn gate(session: &Session, fail_on: &[Rule]) -> ExitCode {
     };
     let mut hit = false;
     for &rule in fail_on {
-        let failing: Vec<String> = session
+        let mut failing = session
             .episodes()
             .iter()
-            .filter(|e| session.evaluation().rows[e.row].fired(rule) && !overruled(e))
+            .filter(|e| session.evaluation().rows[e.row].fired(rule) && !overruled(e));
+        let shown: Vec<String> = failing
+            .by_ref()
+            .take(NAMED_EPISODES)
             .map(|e| format!("{} {}", session.source_name(e.source), session.table().episode_index[e.row]))
             .collect();
-        if failing.is_empty() {
+        if shown.is_empty() {
             continue;
         }
         hit = true;
-        let mut named = failing[..failing.len().min(NAMED_EPISODES)].join(", ");
-        if failing.len() > NAMED_EPISODES {
-            named += &format!(", … ({} in all)", failing.len());
+        let mut named = shown.join(", ");
+        let rest = failing.count();
+        if rest > 0 {
+            named += &format!(", … ({} in all)", shown.len() + rest);
         }
         eprintln!("gate: `{}` fired on {named}", rule.id());
     }
