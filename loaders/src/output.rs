@@ -164,6 +164,16 @@ impl Drop for TreeWriter {
 /// canonicalized, the rest appended, so neither a link in the path nor a folder not created
 /// yet gets around it.
 pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> Result<(), LoadError> {
+    check_outside(mixture, out, true)
+}
+
+/// [`ensure_outside_sources`] for the one output that is also an input: the reviewers' file
+/// beside the mixture, which the GUI appends to (still never inside a dataset or package).
+pub fn ensure_review_file_outside_sources(mixture: &Mixture, out: &Path) -> Result<(), LoadError> {
+    check_outside(mixture, out, false)
+}
+
+fn check_outside(mixture: &Mixture, out: &Path, with_own_files: bool) -> Result<(), LoadError> {
     let target = resolve(out);
     let mut protected: Vec<(String, PathBuf)> = Vec::new();
     for s in &mixture.sources {
@@ -186,7 +196,9 @@ pub fn ensure_outside_sources(mixture: &Mixture, out: &Path) -> Result<(), LoadE
             }
         }
     }
-    protected.extend(own_files(mixture));
+    if with_own_files {
+        protected.extend(own_files(mixture));
+    }
     for (what, root) in protected {
         // Only trees on disk can be written into.
         let Ok(root) = std::fs::canonicalize(&root) else { continue };

@@ -136,7 +136,8 @@ impl Platform for Desktop {
     ) -> Result<(), String> {
         let opened = self.opened.as_ref().ok_or("nothing is open")?;
         let (file, _) = crate::reviews::review_file(opened);
-        acego_loaders::output::ensure_outside_sources(session.mixture(), &file).map_err(|e| e.to_string())?;
+        acego_loaders::output::ensure_review_file_outside_sources(session.mixture(), &file)
+            .map_err(|e| e.to_string())?;
         crate::reviews::append(&file, line)
     }
 }
