@@ -55,9 +55,9 @@ impl MixtureConfig {
                 message += " (τ_grip is the QC threshold `gripper_spread_min_m`: set it in [qc] or [qc.source.NAME])";
             }
             // A threshold table's own check reports at the table's header: the key it names,
-            // in the table that holds it, at its line.
-            if let Some((field, line, why)) = e.span().and_then(|s| key_in_table(text, s.start, &message)) {
-                return LoadError::field(file, field, format!("{why} (line {line})"));
+            // in the table that holds it, at its own line.
+            if let Some((path, why)) = key_in_table(text, &message) {
+                return at_key(file, text, &path, why);
             }
             let at =
                 e.span().map(|s| line_of(text, s.start)).map(|l| format!(" (line {l})")).unwrap_or_default();
@@ -187,37 +187,31 @@ impl MixtureConfig {
     }
 }
 
-/// For an error the threshold tables' check reports at a table header (`from`): the key it
-/// names (``qc.source: unknown field `KEY`…`` or `qc: KEY: …`) as the first line after the
-/// header, in the table the message names, that sets it: (the key's full name, its line,
-/// what is wrong).
-fn key_in_table(text: &str, from: usize, message: &str) -> Option<(String, usize, String)> {
+/// For an error the threshold tables' check reports at a table's header (``qc.source:
+/// unknown field `KEY`…`` or `qc: KEY: …`): the key's path, in the table the message names
+/// (for `qc.source`, the first source's table that sets it), and what is wrong.
+fn key_in_table(text: &str, message: &str) -> Option<(Vec<KeyPart>, String)> {
     let word = |w: &str| {
         !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
     };
-    // The message starts with the table's path: `qc`, or `qc.source` for any source's table.
     let (table, rest) = message.split_once(": ")?;
     let (named, why) = match rest.find("unknown field `") {
         Some(at) => (rest[at..].split('`').nth(1)?, &rest[at..]),
         None => rest.split_once(": ").filter(|(k, _)| word(k))?,
     };
-    let in_table =
-        |header: &str| header == table || (table == "qc.source" && header.starts_with("qc.source."));
-    let mut header = "";
-    let mut offset = from;
-    for line in text.get(from..)?.split_inclusive('\n') {
-        let trimmed = line.trim();
-        if let Some(h) = trimmed.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
-            header = h.trim();
-        } else if in_table(header)
-            && line.split_once('=').is_some_and(|(k, _)| k.trim().trim_matches('"') == named)
-        {
-            let field = if header.is_empty() { named.to_owned() } else { format!("{header}.{named}") };
-            return Some((field, line_of(text, offset), why.to_owned()));
+    let key = |parts: &[&str]| parts.iter().map(|p| KeyPart::Key((*p).into())).collect::<Vec<_>>();
+    let path = match table {
+        "qc" => key(&["qc", named]),
+        "qc.source" => {
+            let doc = toml_edit::Document::parse(text).ok()?;
+            let sources = doc.get("qc")?.get("source")?.as_table_like()?;
+            let (source, _) = sources.iter().find(|(_, t)| t.get(named).is_some())?;
+            key(&["qc", "source", source, named])
         }
-        offset += line.len();
-    }
-    None
+        _ => return None,
+    };
+    key_line(text, &path)?;
+    Some((path, why.to_owned()))
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
