@@ -15,7 +15,7 @@ use crate::columns::EpisodeColumns;
 use crate::config::{
     ConventionName, EulerConfig, ExtrinsicConfig, LayoutName, OrientationFormat, SourceConfig,
 };
-use crate::lerobot::DatasetInfo;
+use crate::lerobot::{BOOKKEEPING, DatasetInfo};
 
 /// Roles each layout reads, with the preset column names.
 pub fn preset_columns(layout: LayoutName) -> Vec<(String, String)> {
@@ -159,6 +159,55 @@ impl Layout {
             v.push(c);
         }
         v
+    }
+
+    /// What this layout reads that `info` does not list, as one sentence, or `None` when
+    /// it finds its columns: every episode would be unreadable, so the open says why once.
+    pub fn missing_features(&self, info: &DatasetInfo) -> Option<String> {
+        let has = |role: &str| self.columns.get(role).is_some_and(|c| info.feature(c).is_some());
+        let name = |role: &str| format!("`{}`", self.columns[role]);
+        let either =
+            |role: &str| format!("{} or {}", name(&format!("left_{role}")), name(&format!("right_{role}")));
+        let mut needs: Vec<String> = match self.name {
+            LayoutName::Ace16 | LayoutName::Arx20 => {
+                let role = if self.name == LayoutName::Ace16 { "action" } else { "actions" };
+                if has(role) { vec![] } else { vec![name(role)] }
+            }
+            LayoutName::HandPose if has("left_joints") || has("right_joints") => vec![],
+            LayoutName::HandPose => vec![either("joints")],
+            LayoutName::EefCam | LayoutName::EefPose => {
+                let rot = if self.name == LayoutName::EefCam { "rot6d" } else { "orientation" };
+                let arms: Vec<&str> =
+                    ["left", "right"].into_iter().filter(|h| has(&format!("{h}_position"))).collect();
+                if arms.is_empty() {
+                    vec![either("position")]
+                } else {
+                    arms.iter().map(|h| format!("{h}_{rot}")).filter(|r| !has(r)).map(|r| name(&r)).collect()
+                }
+            }
+        };
+        if let Extrinsic::Column(c) = &self.extrinsic
+            && info.feature(c).is_none()
+        {
+            needs.push(format!("`{c}`"));
+        }
+        if needs.is_empty() {
+            return None;
+        }
+        let features =
+            info.features.iter().filter(|(n, f)| !f.is_camera() && !BOOKKEEPING.contains(&n.as_str()));
+        let features: Vec<&str> = features.map(|(n, _)| n.as_str()).collect();
+        let listed = match features.len() {
+            0 => "none".to_owned(),
+            n if n > 12 => format!("{}, … ({n} in all)", features[..12].join(", ")),
+            _ => features.join(", "),
+        };
+        Some(format!(
+            "layout {} reads {}, which the dataset does not have (its features: {listed}), so every episode is \
+             unreadable; set `[source.columns]` for other names, or another `layout`",
+            self.name.as_str(),
+            needs.join(", ")
+        ))
     }
 
     /// Convert one episode into the OpenCV head-camera frame. `Err((column, message))` when

@@ -324,7 +324,12 @@ fn resolve(
     let mut layout = None;
     let name = config.layout.or_else(|| layout::detect_layout(&ds.info));
     match name.map(|n| Layout::resolve(n, config)) {
-        Some(Ok(l)) => layout = Some(l),
+        Some(Ok(l)) => {
+            if let Some(m) = l.missing_features(&ds.info) {
+                notices.push(format!("source `{}`: {m}", config.name));
+            }
+            layout = Some(l);
+        }
         Some(Err(m)) => notices.push(format!("source `{}`: {m}", config.name)),
         None => notices.push(layout::no_layout_notice(&config.name)),
     }

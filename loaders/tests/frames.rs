@@ -252,6 +252,35 @@ fn a_misspelt_camera_key_names_the_cameras_there_are() {
     );
 }
 
+/// A layout whose columns the dataset lacks is one notice naming them and the features there
+/// are, instead of only the same "column not found" for every episode; a layout that finds
+/// its columns says nothing of the kind.
+#[test]
+fn a_layout_the_dataset_cannot_feed_names_what_it_lacks() {
+    let Some(dir) = shared("synthetic_bimanual_v30") else { return };
+    let at = Path::new(env!("CARGO_TARGET_TMPDIR")).join("layout-lacks");
+    std::fs::create_dir_all(&at).unwrap();
+    let toml = at.join("mix.toml");
+    let source = format!("[[source]]\nname = \"v30\"\nkind = \"robot\"\npath = \"{}\"\n", dir.display());
+    for (extra, lacks) in [
+        ("layout = \"eef_cam\"\n", "`action.left_eef_pos_cam` or `action.right_eef_pos_cam`"),
+        ("layout = \"ace16\"\n[source.columns]\naction = \"act\"\n", "`act`"),
+        ("layout = \"eef_pose\"\n[source.columns]\nleft_position = \"action\"\n", "`action.left_eef_quat`"),
+    ] {
+        std::fs::write(&toml, format!("{source}{extra}")).unwrap();
+        let m = acego_loaders::mixture::open_path(&toml).unwrap();
+        let notice = m.sources[0].notices.join("\n");
+        assert!(
+            notice.contains(&format!("reads {lacks}, which the dataset does not have")),
+            "{extra}: {notice}"
+        );
+        assert!(notice.contains("(its features: action, observation.state), so every episode"), "{notice}");
+    }
+    std::fs::write(&toml, format!("{source}layout = \"ace16\"\n")).unwrap();
+    let m = acego_loaders::mixture::open_path(&toml).unwrap();
+    assert!(m.sources[0].notices.iter().all(|n| !n.contains("does not have")), "{:?}", m.sources[0].notices);
+}
+
 /// A relative `path` climbing out of the mixture's folder is refused with the way out (it said
 /// "`/../x`: escapes the dataset root").
 #[test]

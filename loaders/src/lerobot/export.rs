@@ -19,7 +19,7 @@ use serde_json::{Value, json};
 
 use super::stats::{FeatureStats, sample_indices};
 use super::write::{self, EpisodeEntry, InfoTotals, VideoRef};
-use super::{CodebaseVersion, Dataset};
+use super::{BOOKKEEPING, CodebaseVersion, Dataset};
 use crate::columns::{self, Column};
 use crate::error::LoadError;
 use crate::mixture::{LoadedEpisode, Source};
@@ -73,9 +73,6 @@ pub struct Exported {
     pub files: Vec<(String, OutFile)>,
     pub mapping: Vec<Mapped>,
 }
-
-/// Columns LeRobot writes itself and the export renumbers.
-const BOOKKEEPING: [&str; 5] = ["timestamp", "frame_index", "episode_index", "index", "task_index"];
 
 /// A column like `template` (Int64, Int32, or a one-item list of them) holding `values`.
 fn int_column(template: &dyn Array, values: &[i64], file: &str, name: &str) -> Result<ArrayRef, LoadError> {

@@ -72,6 +72,9 @@ impl FeatureSpec {
 }
 
 /// Frame rates outside this range are typos or hostile (loops and durations derive from it).
+/// Columns LeRobot writes itself in every dataset (the export renumbers them).
+pub const BOOKKEEPING: [&str; 5] = ["timestamp", "frame_index", "episode_index", "index", "task_index"];
+
 pub const MIN_FPS: f64 = 1e-3;
 pub const MAX_FPS: f64 = 1e5;
 /// Values per row of one feature at most (2^28: a 16K x 16K RGB frame fits).

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::sync::Arc;
 
-pub use info::{CodebaseVersion, DatasetInfo, FeatureSpec, TemplateValue, expand_template};
+pub use info::{BOOKKEEPING, CodebaseVersion, DatasetInfo, FeatureSpec, TemplateValue, expand_template};
 use serde_json::Value;
 
 use crate::bytes_source::{ByteSource, join};
