@@ -2,7 +2,13 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
+
+/// The exit statuses every command keeps (SPEC §11), so that scripts can tell a gate from a
+/// mistake.
+const EXIT_STATUS: &str = "Exit status: 0 done; 1 a quality gate failed (`--fail-on` rules fired, a doctor \
+finding); 2 the command could not do its job (bad arguments, an unreadable PATH or config, an output \
+refused or not written, nothing matched to export).";
 
 #[derive(Debug, Parser)]
 #[command(
@@ -19,6 +25,17 @@ pub struct Cli {
     /// `acego-view --headless report ...`).
     #[arg(long, global = true)]
     pub headless: bool,
+}
+
+impl Cli {
+    /// The arguments of this process, with every command's help ending in the exit statuses.
+    pub fn parse_args() -> Self {
+        fn with_status(c: clap::Command) -> clap::Command {
+            c.after_help(EXIT_STATUS).mut_subcommands(with_status)
+        }
+        let matches = with_status(Self::command()).get_matches();
+        Self::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -131,7 +148,7 @@ pub struct ReportArgs {
     /// Output folder (replaced if it holds an earlier acego-view output).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Mixture TOML whose [qc], [reliability] and [chunking] apply instead of PATH's.
+    /// Mixture TOML whose [qc], [reliability], [chunking] and [review] apply instead of PATH's.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Exit 1 when any of these rules fired (spaces or commas between them).
@@ -197,7 +214,7 @@ pub struct ScanArgs {
 pub struct QcArgs {
     /// LeRobot folder or mixture TOML (default: the built-in demo).
     pub path: Option<PathBuf>,
-    /// Mixture TOML whose [qc], [reliability] and [chunking] apply instead of PATH's.
+    /// Mixture TOML whose [qc], [reliability], [chunking] and [review] apply instead of PATH's.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Print summary.json (SPEC §11) instead of the table.

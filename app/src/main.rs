@@ -5,11 +5,9 @@ use acego_view::{cli, commands, gui};
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 fn main() -> ExitCode {
     default_sigpipe();
-    let cli = cli::Cli::parse();
+    let cli = cli::Cli::parse_args();
     if cli.command.is_some() {
         quiet_device_select();
     }

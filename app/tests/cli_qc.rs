@@ -375,3 +375,29 @@ fn a_robot_that_does_not_load_is_a_note() {
     assert!(note.is_some_and(|l| l.contains("acego_bimanual.urdf") && l.contains("not found")), "{text}");
     assert!(text.lines().any(|l| l.starts_with("robot_demo ")), "{text}");
 }
+
+/// Every command's help ends with the exit statuses scripts rely on, and a usage mistake
+/// exits with the one it promises for it.
+#[test]
+fn every_help_names_the_exit_statuses() {
+    for command in [
+        &[][..],
+        &["qc"],
+        &["report"],
+        &["scan"],
+        &["export"],
+        &["export-rrd"],
+        &["graph"],
+        &["demo"],
+        &["doctor"],
+        &["doctor", "projection"],
+        &["doctor", "windows"],
+    ] {
+        let out = common::acego(&[command, &["--help"]].concat());
+        assert!(out.status.success(), "{command:?}");
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(help.trim_end().ends_with("nothing matched to export)."), "{command:?}: {help}");
+        assert!(help.contains("Exit status: 0 done; 1 a quality gate failed"), "{command:?}");
+    }
+    assert_eq!(qc(&["--no-such-flag"]).status.code(), Some(2));
+}
