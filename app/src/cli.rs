@@ -133,9 +133,10 @@ pub struct ExportRrdArgs {
     /// The .rrd file to write.
     #[arg(long, value_name = "FILE.rrd")]
     pub out: PathBuf,
-    /// Only these episode indices (comma-separated).
-    #[arg(long, value_name = "I,J,...", value_delimiter = ',')]
-    pub episodes: Option<Vec<u32>>,
+    /// Only these episodes, as `report --episodes` takes them: "3,7-9" of every source, or
+    /// "ego_demo:3,7-9 robot_demo:2".
+    #[arg(long, value_name = "SPEC")]
+    pub episodes: Option<String>,
     /// Only this source.
     #[arg(long, value_name = "NAME")]
     pub source: Option<String>,

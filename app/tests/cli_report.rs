@@ -356,7 +356,7 @@ fn a_bad_episodes_spec_is_named() {
         ("ego_demo:9-3", "`ego_demo:9-3` is not"),
         (
             "ego_demo:3 nope:1",
-            "--episodes ego_demo:3 nope:1: no source `nope` (sources: ego_demo, robot_demo)",
+            "--episodes ego_demo:3 nope:1: `nope`: no such source (sources: ego_demo, robot_demo)",
         ),
     ] {
         let run = report(spec);

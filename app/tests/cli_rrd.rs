@@ -253,4 +253,26 @@ fn an_unreadable_episode_is_skipped_with_a_warning() {
     assert!(err.contains("no episode matches --source/--episodes; nothing exported"), "{err}");
     let err = only(&["--episodes", "1"]);
     assert!(err.contains("none of the 1 selected episodes could be read; nothing exported"), "{err}");
+    // `--episodes` takes report's grammar: a source's ranges, checked before the scan.
+    let err = only(&["--episodes", "synthetic_bimanual_v21:1-x"]);
+    assert!(err.contains("`synthetic_bimanual_v21:1-x` is not I,J-K or SOURCE:I,J-K"), "{err}");
+    let err = only(&["--episodes", "v21:0"]);
+    assert!(
+        err.contains("--episodes v21:0: `v21`: no such source (sources: synthetic_bimanual_v21)"),
+        "{err}"
+    );
+    let picked = copy.with_extension("picked.rrd");
+    let run = acego(&[
+        "export-rrd",
+        copy.to_str().unwrap(),
+        "--out",
+        picked.to_str().unwrap(),
+        "--episodes",
+        "synthetic_bimanual_v21:0-2",
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("exported 2 episodes"));
+    let rows = read_back(&picked);
+    assert!(rows.contains_key("/synthetic_bimanual_v21/episode_000000/qc"));
+    assert!(rows.contains_key("/synthetic_bimanual_v21/episode_000002/qc"));
 }

@@ -37,6 +37,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let path = crate::open::resolve(args.path.as_deref())?;
     let mixture = crate::open::open(Some(&path), None)?;
     super::sources_named(&mixture, args.source.as_slice())?;
+    let named = args.episodes.as_deref().map(|spec| super::EpisodeSpec::parse(spec, &mixture)).transpose()?;
     ensure_outside_sources(&mixture, &args.out)?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
@@ -45,7 +46,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
     let session = check(mixture, &ScanOptions::default(), &crate::cli::StatsArgs::default(), &path);
     // Written beside the target and renamed; a failure leaves nothing behind.
     let tmp = args.out.with_extension(format!("rrd.partial-{}", std::process::id()));
-    let (selected, exported) = match write(args, &session, &tmp) {
+    let (selected, exported) = match write(args, named.as_ref(), &session, &tmp) {
         Ok(n) => n,
         Err(e) => {
             std::fs::remove_file(&tmp).ok();
@@ -68,6 +69,7 @@ pub fn run(args: &ExportRrdArgs) -> anyhow::Result<ExitCode> {
 /// Log the selected episodes into `tmp`: how many were selected and how many exported.
 fn write(
     args: &ExportRrdArgs,
+    named: Option<&super::EpisodeSpec>,
     session: &acego_session::Session,
     tmp: &std::path::Path,
 ) -> anyhow::Result<(usize, usize)> {
@@ -86,7 +88,7 @@ fn write(
         let source = session.source_name(e.source).to_owned();
         let index = session.table().episode_index[e.row];
         if args.source.as_deref().is_some_and(|s| s != source)
-            || args.episodes.as_ref().is_some_and(|list| !list.contains(&index))
+            || named.is_some_and(|spec| !spec.holds(&source, index))
         {
             continue;
         }

@@ -234,45 +234,6 @@ fn num(v: f64) -> String {
     if v.is_finite() { format!("{v:.4}") } else { "—".to_owned() }
 }
 
-/// `--episodes`: `SOURCE:I,J-K` items separated by spaces (`ego_demo:3,7-9 robot_demo:2`),
-/// or plain indices for every source; checked before any work.
-struct EpisodeSpec(Vec<(Option<String>, Vec<std::ops::RangeInclusive<u32>>)>);
-
-impl EpisodeSpec {
-    fn parse(spec: &str, mixture: &acego_loaders::mixture::Mixture) -> anyhow::Result<Self> {
-        let bad = |item: &str| anyhow::anyhow!("--episodes {spec}: `{item}` is not I,J-K or SOURCE:I,J-K");
-        let mut items = Vec::new();
-        for item in spec.split_whitespace() {
-            let (source, list) = item.split_once(':').map_or((None, item), |(s, l)| (Some(s), l));
-            if let Some(name) = source.filter(|n| !mixture.sources.iter().any(|s| s.config.name == *n)) {
-                let known: Vec<&str> = mixture.sources.iter().map(|s| s.config.name.as_str()).collect();
-                anyhow::bail!("--episodes {spec}: no source `{name}` (sources: {})", known.join(", "));
-            }
-            let ranges = list
-                .split(',')
-                .map(|r| {
-                    let (a, b) = r.split_once('-').unwrap_or((r, r));
-                    match (a.parse::<u32>(), b.parse::<u32>()) {
-                        (Ok(a), Ok(b)) if a <= b => Ok(a..=b),
-                        _ => Err(bad(item)),
-                    }
-                })
-                .collect::<anyhow::Result<_>>()?;
-            items.push((source.map(str::to_owned), ranges));
-        }
-        if items.is_empty() {
-            return Err(bad(spec));
-        }
-        Ok(Self(items))
-    }
-
-    fn holds(&self, source: &str, index: u32) -> bool {
-        self.0.iter().any(|(s, ranges)| {
-            s.as_deref().is_none_or(|s| s == source) && ranges.iter().any(|r| r.contains(&index))
-        })
-    }
-}
-
 /// SARIF 2.1.0: one result per rule that fired on an episode, serialized as the session's
 /// rows are read (at 50,000 episodes the document built as one value took ~600 MB). Keys in
 /// sorted order, as a `serde_json::Value` writes them.
@@ -331,7 +292,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     if let Some(sarif) = &args.sarif {
         ensure_outside_sources(&mixture, sarif)?;
     }
-    let named = args.episodes.as_deref().map(|spec| EpisodeSpec::parse(spec, &mixture)).transpose()?;
+    let named = args.episodes.as_deref().map(|spec| super::EpisodeSpec::parse(spec, &mixture)).transpose()?;
     let options = ScanOptions { max_episodes: args.max_episodes, ..ScanOptions::default() };
     let session = check(mixture, &options, &args.stats, &path);
     // Files stream into a temporary folder swapped in at the end: memory stays bounded
