@@ -30,6 +30,7 @@ fn source_index(mixture: &acego_loaders::mixture::Mixture, name: &str) -> anyhow
 
 /// `--episodes`: `SOURCE:I,J-K` items separated by spaces (`ego_demo:3,7-9 robot_demo:2`),
 /// or plain indices for every source (`report` and `export-rrd`); checked before any work.
+#[derive(Debug)]
 pub struct EpisodeSpec(Vec<(Option<String>, Vec<std::ops::RangeInclusive<u32>>)>);
 
 impl EpisodeSpec {
