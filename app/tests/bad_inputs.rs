@@ -503,6 +503,15 @@ fn video_cases(out: &mut Vec<Case>) {
             "a box claiming 4 GiB",
             write(V21_VIDEO, [&[0xFF, 0xFF, 0xFF, 0xF0][..], b"moov", &[0u8; 64]].concat()),
         ),
+        // re_mp4 reads a child of size 0 inside `moov` for ever: the scan's reader stops it,
+        // and `export-rrd`, whose SDK parses the file again, spun until it was killed.
+        (
+            "a box tree that loops",
+            write(
+                V21_VIDEO,
+                [&[0, 0, 0, 16][..], b"ftypisom", &[0; 4], &[0, 0, 0, 24], b"moov", &[0; 16]].concat(),
+            ),
+        ),
     ] {
         out.push(case(
             format!("v2.1 mp4 {what}"),

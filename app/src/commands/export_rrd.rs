@@ -246,9 +246,14 @@ impl Videos {
 /// Log one mp4 as a static asset at `/{source}/{file}`.
 fn log_video(rec: &re_sdk::RecordingStream, source: &Source, file: &str) -> anyhow::Result<LoggedVideo> {
     let ds = source.dataset.as_ref().map_err(Clone::clone)?;
+    // Our demuxer first, with its read budget: the SDK parses the same bytes with no bound,
+    // and a box tree that points back at itself kept `export-rrd` spinning for ever.
+    acego_loaders::video::VideoIndex::open(ds.source().clone(), file)?;
     let bytes = ds.source().read_all(file)?;
     let asset = AssetVideo::from_file_contents(bytes, Some(MediaType::mp4()));
-    let times_ns = asset.read_frame_timestamps_nanos().with_context(|| ds.source().describe(file))?;
+    let times_ns = acego_loaders::guard::guarded(|| asset.read_frame_timestamps_nanos())
+        .map_err(|m| anyhow::anyhow!("the SDK's demuxer gave up: {m}"))?
+        .with_context(|| ds.source().describe(file))?;
     let entity = format!("{}/{file}", source.config.name);
     rec.log_static(entity.as_str(), &asset)?;
     let times_s = times_ns.iter().map(|&ns| ns as f64 * 1e-9).collect();
