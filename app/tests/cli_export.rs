@@ -328,6 +328,15 @@ fn a_v21_dataset_exports_as_v30_and_as_v21() {
         if format == "v3.0" {
             lerobot_frames(&exported);
         }
+        // The folder's `robot_type` names no registered robot: the exported mixture leaves it
+        // out rather than make every open of it say "not in [robots]".
+        let mixture = open_path(&out.join("mixture.toml")).unwrap();
+        assert_eq!(mixture.sources[0].config.robot, None);
+        assert!(
+            mixture.sources[0].notices.iter().all(|n| !n.contains("[robots]")),
+            "{:?}",
+            mixture.sources[0].notices
+        );
     }
     // A misspelt `--source` is named as such (it said "no episode has one of the selected
     // verdicts"), and nothing is written.

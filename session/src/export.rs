@@ -162,6 +162,9 @@ impl Session {
             .map(|(s, folder)| {
                 let mut c = self.mixture().sources[*s].config.clone();
                 c.path.clone_from(folder);
+                // A bare folder's `robot_type` names a robot no `[robots]` holds: written
+                // out, it would be a notice on every open of the export.
+                c.robot = c.robot.filter(|id| self.mixture().registry.lookup(id).is_some());
                 c
             })
             .collect();
