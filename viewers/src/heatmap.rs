@@ -43,7 +43,7 @@ pub fn show(
         return;
     };
     let tex = texture.get_or_insert_with(|| {
-        ui.ctx().load_texture("heatmap", heatmap_image(weights), TextureOptions::NEAREST)
+        crate::texture::load(ui.ctx(), "heatmap", heatmap_image(weights), TextureOptions::NEAREST)
     });
     let label_w = 90.0;
     let row_h = 9.0;

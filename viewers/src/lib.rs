@@ -22,6 +22,7 @@ pub mod scene3d;
 pub mod series;
 pub mod sources_panel;
 pub mod style;
+pub mod texture;
 pub mod timeline;
 pub mod triage_view;
 pub mod workbench;

@@ -473,7 +473,7 @@ impl Workbench {
             Ok(Some(f)) => {
                 let image = egui::ColorImage::from_rgb([f.width as usize, f.height as usize], &f.rgb);
                 let name = format!("camera-{}-{}-{camera}", episode.reference.source, episode.reference.row);
-                let tex = ctx.load_texture(name, image, egui::TextureOptions::LINEAR);
+                let tex = crate::texture::load(ctx, name, image, egui::TextureOptions::LINEAR);
                 self.frame_textures.insert(key, (step, tex.clone()));
                 Some(tex)
             }

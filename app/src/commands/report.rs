@@ -19,7 +19,7 @@ use acego_session::{Episode, EpisodeRef, Session, TOOL_VERSION};
 use acego_viewers::compare_view;
 use acego_viewers::episode_view::{self, ImageView};
 use acego_viewers::scene3d::{OrbitCamera, Primitives};
-use acego_viewers::{chunking_view, coverage_view, heatmap, qc_panel};
+use acego_viewers::{chunking_view, coverage_view, heatmap, qc_panel, texture};
 use egui_kittest::Harness;
 use image::RgbaImage;
 
@@ -118,7 +118,7 @@ fn contact_sheet(
         let tile = off.render(FRAME_SIZE, move |ui| {
             if texture.is_none() {
                 texture =
-                    image.clone().map(|i| ui.ctx().load_texture("frame", i, egui::TextureOptions::LINEAR));
+                    image.clone().map(|i| texture::load(ui.ctx(), "frame", i, egui::TextureOptions::LINEAR));
             }
             ui.label(format!("step {t}  (t = {:.2} s)", t as f64 / data.fps_hz));
             episode_view::show(ui, &data, t, texture.as_ref(), &mut ImageView::default());
@@ -171,7 +171,7 @@ fn compare_strip<'a>(
                 images
                     .iter()
                     .map(|i| {
-                        i.clone().map(|i| ui.ctx().load_texture("compare", i, egui::TextureOptions::LINEAR))
+                        i.clone().map(|i| texture::load(ui.ctx(), "compare", i, egui::TextureOptions::LINEAR))
                     })
                     .collect()
             });
@@ -596,7 +596,7 @@ fn doctor_png<'a>(
     let mut texture: Option<Option<egui::TextureHandle>> = None;
     off.render([1100.0, 520.0], move |ui| {
         let t = texture.get_or_insert_with(|| {
-            image.clone().map(|i| ui.ctx().load_texture("doctor", i, egui::TextureOptions::LINEAR))
+            image.clone().map(|i| texture::load(ui.ctx(), "doctor", i, egui::TextureOptions::LINEAR))
         });
         acego_viewers::doctor_view::show(ui, session, &mut state, &ep, step, t.as_ref());
     })
