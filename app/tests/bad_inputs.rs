@@ -892,6 +892,31 @@ fn urdf_cases(out: &mut Vec<Case>) {
             "<mesh filename=\"package://acego_bimanual/bad.dae\"/>".into(),
             Some(("robots/acego_bimanual/bad.dae", b"<COLLADA><library_geometries><geometry>".to_vec())),
         ),
+        // The mesh parser aborts (a stack overflow, a failed allocation) where a check before
+        // it does not refuse: both took every command down with exit 134.
+        (
+            "a DAE nesting 3,000 deep",
+            "<mesh filename=\"package://acego_bimanual/deep.dae\"/>".into(),
+            Some((
+                "robots/acego_bimanual/deep.dae",
+                dae(&format!(
+                    "{}<instance_geometry url=\"#g\"/>{}",
+                    "<node>".repeat(3000),
+                    "</node>".repeat(3000)
+                ))
+                .into_bytes(),
+            )),
+        ),
+        (
+            "a DAE claiming 4 billion triangles",
+            "<mesh filename=\"package://acego_bimanual/count.dae\"/>".into(),
+            Some((
+                "robots/acego_bimanual/count.dae",
+                dae("<node><instance_geometry url=\"#g\"/></node>")
+                    .replace("triangles count=\"1\"", "triangles count=\"4000000000\"")
+                    .into_bytes(),
+            )),
+        ),
         (
             "a mesh with NaN scale",
             "<mesh filename=\"package://acego_bimanual/none.stl\" scale=\"nan 1 1\"/>".into(),
@@ -914,6 +939,19 @@ fn urdf_cases(out: &mut Vec<Case>) {
         c.cmds.push((Cmd::Report, Accepted));
         out.push(c);
     }
+}
+
+/// A one-triangle COLLADA file with `scene` as its visual scene.
+fn dae(scene: &str) -> String {
+    let geometry = "<geometry id=\"g\"><mesh><source id=\"p\"><float_array id=\"a\" count=\"9\">0 0 0 1 0 0 0 1 0</float_array>\
+        <technique_common><accessor source=\"#a\" count=\"3\" stride=\"3\"/></technique_common></source>\
+        <vertices id=\"v\"><input semantic=\"POSITION\" source=\"#p\"/></vertices><triangles count=\"1\">\
+        <input semantic=\"VERTEX\" source=\"#v\" offset=\"0\"/><p>0 1 2</p></triangles></mesh></geometry>";
+    format!(
+        "<?xml version=\"1.0\"?><COLLADA><library_geometries>{geometry}</library_geometries><library_visual_scenes>\
+         <visual_scene id=\"s\">{scene}</visual_scene></library_visual_scenes><scene><instance_visual_scene url=\"#s\"/>\
+         </scene></COLLADA>"
+    )
 }
 
 /// Output paths that would write into an input, or replace a folder holding one: refused

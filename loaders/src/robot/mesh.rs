@@ -208,6 +208,7 @@ pub fn load_mesh(
         let warnings = notes.into_iter().map(|n| format!("{shown}: {n}")).collect();
         return Ok(LoadedMesh { parts, warnings });
     }
+    bounded_for_the_parser(&ext, &bytes).map_err(|m| LoadError::file(shown.clone(), m))?;
     let loader = mesh_loader::Loader::default();
     let mut warnings = Vec::new();
     let scene = crate::guard::guarded(|| match ext.as_str() {
@@ -223,6 +224,63 @@ pub fn load_mesh(
     let (mesh, rgba) = convert_scene(&scene, ext == "stl");
     mesh.validate().map_err(|m| LoadError::file(shown, m))?;
     Ok(LoadedMesh { parts: vec![MeshPart { mesh, rgba }], warnings })
+}
+
+/// COLLADA elements nesting deeper than this are refused: the XML parser recurses per
+/// element, and 2,000 levels overflowed the stack (real scene graphs nest a few dozen).
+const MAX_DAE_DEPTH: usize = 256;
+/// `mtllib` statements an OBJ may hold: the parser reads and keeps the library again for
+/// each (a 13 KB file naming one 450 KB library 1,000 times grew past 7 GB).
+const MAX_OBJ_MTLLIBS: usize = 16;
+/// Largest `<input offset>` taken (inputs per primitive: a handful in real files); the parser
+/// reserves `count` × 3 × (offset + 1) indices before reading them.
+const MAX_DAE_INPUTS: u64 = 64;
+
+/// What the mesh parser would not survive, checked before it runs: an abort (stack
+/// overflow, a failed allocation) cannot be caught as a panic is.
+fn bounded_for_the_parser(ext: &str, bytes: &[u8]) -> Result<(), String> {
+    match ext {
+        "dae" => {
+            let text = std::str::from_utf8(bytes).map_err(|e| format!("not UTF-8 XML: {e}"))?;
+            if let Some(line) = super::too_deep(text, MAX_DAE_DEPTH) {
+                return Err(format!("elements nest deeper than {MAX_DAE_DEPTH} (line {line}); refused"));
+            }
+            // Every counted item takes at least two bytes of the file ("0 "); an `<input>`'s
+            // offset is its place among a handful of inputs.
+            let len = bytes.len() as u64;
+            for name in ["count", "offset", "stride"] {
+                let pattern = format!(" {name}=\"");
+                for (at, _) in text.match_indices(&pattern) {
+                    let tag = text[..at].rfind('<').map_or("", |open| &text[open + 1..at]);
+                    let (limit, what) = if name == "offset" && tag.starts_with("input") {
+                        (MAX_DAE_INPUTS, format!("the {MAX_DAE_INPUTS} inputs a primitive may have"))
+                    } else {
+                        (len / 2, format!("what a {len}-byte file can hold"))
+                    };
+                    let value = &text[at + pattern.len()..];
+                    let digits = value.find('"').map_or(value, |end| &value[..end]).trim();
+                    if digits.parse::<u64>().is_ok_and(|v| v > limit) {
+                        let line = text[..at].matches('\n').count() + 1;
+                        return Err(format!(
+                            "{name}=\"{digits}\" (line {line}) is more than {what}; refused"
+                        ));
+                    }
+                }
+            }
+            Ok(())
+        }
+        "obj" => {
+            let libs =
+                bytes.split(|b| *b == b'\n').filter(|l| l.trim_ascii_start().starts_with(b"mtllib")).count();
+            if libs > MAX_OBJ_MTLLIBS {
+                return Err(format!(
+                    "{libs} `mtllib` statements (at most {MAX_OBJ_MTLLIBS} are read); refused"
+                ));
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
 }
 
 /// A file an OBJ refers to (its `.mtl`), read through the source and never outside it.
@@ -315,6 +373,34 @@ mod tests {
         assert_eq!(s.normals[0], [0.0, 0.0, -1.0]);
         let geometric = area_weighted_normals(&s.positions, &s.indices);
         assert_eq!(geometric[0], [0.0, 0.0, -1.0]);
+    }
+
+    #[test]
+    fn what_would_abort_the_parser_is_refused_before_it() {
+        let deep = format!("<COLLADA>{}{}</COLLADA>", "<node>".repeat(300), "</node>".repeat(300));
+        let e = bounded_for_the_parser("dae", deep.as_bytes()).unwrap_err();
+        assert!(e.contains("nest deeper than 256 (line 1)"), "{e}");
+        let shallow = format!("<COLLADA>{}{}</COLLADA>", "<node>".repeat(200), "</node>".repeat(200));
+        assert_eq!(bounded_for_the_parser("dae", shallow.as_bytes()), Ok(()));
+        let counted = "<COLLADA>\n<triangles count=\"4000000000\"><p>0 1 2</p></triangles></COLLADA>";
+        let e = bounded_for_the_parser("dae", counted.as_bytes()).unwrap_err();
+        assert!(
+            e.contains("count=\"4000000000\" (line 2) is more than what a 74-byte file can hold; refused"),
+            "{e}"
+        );
+        let input = "<triangles count=\"1\"><input semantic=\"VERTEX\" offset=\"4000000000\"/></triangles>";
+        let e = bounded_for_the_parser("dae", input.as_bytes()).unwrap_err();
+        assert!(
+            e.contains("offset=\"4000000000\" (line 1) is more than the 64 inputs a primitive may have"),
+            "{e}"
+        );
+        // An accessor's offset into a shared array may be large; an input's may not.
+        let accessor = format!("<accessor source=\"#a\" offset=\"90\" count=\"3\"/>{}", " ".repeat(200));
+        assert_eq!(bounded_for_the_parser("dae", accessor.as_bytes()), Ok(()));
+        let obj = format!("{}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "mtllib m.mtl\n".repeat(17));
+        let e = bounded_for_the_parser("obj", obj.as_bytes()).unwrap_err();
+        assert_eq!(e, "17 `mtllib` statements (at most 16 are read); refused");
+        assert_eq!(bounded_for_the_parser("obj", b"mtllib m.mtl\nv 0 0 0\n"), Ok(()));
     }
 
     #[test]

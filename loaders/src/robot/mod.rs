@@ -333,7 +333,7 @@ const MAX_URDF_DEPTH: usize = 128;
 
 /// The line where XML elements first nest deeper than `max`, by a linear scan of the tags
 /// (comments, declarations, CDATA and processing instructions do not nest).
-fn too_deep(text: &str, max: usize) -> Option<usize> {
+pub(crate) fn too_deep(text: &str, max: usize) -> Option<usize> {
     let mut depth = 0usize;
     let mut rest = text;
     while let Some(open) = rest.find('<') {
