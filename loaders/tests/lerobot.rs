@@ -353,3 +353,39 @@ fn a_large_written_dataset_spans_several_data_files() {
         assert_eq!(values, &[pos as f64], "episode {pos}");
     }
 }
+
+/// A v3.0 video window that is not a finite, non-negative, ordered range is refused with the
+/// column and the episode (NaN reached the doctor as "spans NaN frames").
+#[test]
+fn absurd_video_windows_are_refused_with_their_episode() {
+    use arrow_array::{Array, Float64Array, RecordBatch};
+    let Some(dir) = shared("synthetic_bimanual_v30") else { return };
+    let episodes = "meta/episodes/chunk-000/file-000.parquet";
+    let column = "videos/observation.images.cam_high/from_timestamp";
+    let bytes = bytes::Bytes::from(std::fs::read(dir.join(episodes)).unwrap());
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(bytes)
+        .unwrap()
+        .build()
+        .unwrap();
+    let batches: Vec<RecordBatch> = reader.map(Result::unwrap).collect();
+    assert_eq!(batches.len(), 1);
+    let batch = &batches[0];
+    let at = batch.schema().index_of(column).unwrap();
+    for bad in [f64::NAN, f64::INFINITY, -1.0, 1e9] {
+        let old = batch.column(at).as_any().downcast_ref::<Float64Array>().unwrap();
+        let values: Float64Array =
+            (0..old.len()).map(|r| Some(if r == 1 { bad } else { old.value(r) })).collect();
+        let mut columns = batch.columns().to_vec();
+        columns[at] = Arc::new(values);
+        let changed = RecordBatch::try_new(batch.schema(), columns).unwrap();
+        let mut out = Vec::new();
+        let mut writer = parquet::arrow::ArrowWriter::try_new(&mut out, batch.schema(), None).unwrap();
+        writer.write(&changed).unwrap();
+        writer.close().unwrap();
+        let mut files = in_memory(&dir);
+        files.insert(episodes, out);
+        let e = Dataset::open(Arc::new(files), "").unwrap_err().to_string();
+        assert!(e.contains(column) && e.contains("episode 1: window"), "{bad}: {e}");
+        assert!(e.contains("is not a finite, non-negative, ordered range"), "{bad}: {e}");
+    }
+}

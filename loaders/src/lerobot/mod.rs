@@ -578,6 +578,19 @@ fn read_episodes_v3(
                     ]);
                     let rel = expand_template(vp, &values)
                         .map_err(|m| LoadError::field(&info_file, "video_path", m))?;
+                    // NaN or reversed windows reached the doctor's arithmetic ("spans NaN
+                    // frames", a 300-digit offset).
+                    if !(vfrom[r].is_finite() && vto[r].is_finite() && 0.0 <= vfrom[r] && vfrom[r] <= vto[r])
+                    {
+                        return Err(LoadError::field(
+                            &file,
+                            &format!("videos/{key}/from_timestamp"),
+                            format!(
+                                "episode {}: window {}–{} s is not a finite, non-negative, ordered range",
+                                index[r], vfrom[r], vto[r]
+                            ),
+                        ));
+                    }
                     let window = VideoWindow {
                         path: interned.get(&join(root, &rel)?),
                         from_timestamp_s: vfrom[r],
