@@ -68,8 +68,8 @@ pub enum DoctorCommand {
     /// of the named ones) and rank them by what the episodes show. Exit 1 when a source
     /// needs a change.
     Projection(DoctorProjectionArgs),
-    /// List every episode whose video window disagrees with its metadata (`sync.window`).
-    /// Exit 1 when there is one.
+    /// List every episode whose video window disagrees with its metadata (`sync.window`), and
+    /// those that could not be read. Exit 1 when there is one of either.
     Windows(DoctorWindowsArgs),
 }
 

@@ -75,6 +75,23 @@ fn doctor_windows_passes_the_demo_and_refuses_outputs_inside_a_dataset() {
     let out = run(&["doctor", "windows"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("every video window matches"));
+    // A video that does not open leaves its windows unchecked: said, and exit 1 (it said
+    // every window matched).
+    if let Some(shared) = common::shared("synthetic_bimanual_v21") {
+        let copy = tmp("windows-unreadable").join("v21");
+        common::copy_dir(&shared, &copy);
+        std::fs::write(copy.join("videos/chunk-000/observation.images.cam_high/episode_000001.mp4"), b"")
+            .unwrap();
+        let out = run(&["doctor", "windows", copy.to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(1), "{text}");
+        assert!(!text.contains("every video window matches"), "{text}");
+        assert!(text.contains("1 episode could not be read, so their windows are unchecked:"), "{text}");
+        assert!(text.contains("unreadable: `v21` episode 1: camera"), "{text}");
+        let json = run(&["doctor", "windows", copy.to_str().unwrap(), "--json"]);
+        let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+        assert_eq!(v["unreadable_episodes"], 1);
+    }
     let dir = tmp("alignment-inside");
     assert!(run(&["demo", "--alignment", "--out", dir.to_str().unwrap()]).status.success());
     let inside = dir.join("correct/meta/fixed.toml");

@@ -139,12 +139,16 @@ fn print_diagnosis(session: &Session, d: &Diagnosis) {
 fn windows(args: &DoctorWindowsArgs) -> anyhow::Result<ExitCode> {
     let session = open(args.path.as_deref())?;
     let found = session.window_findings();
+    // An episode whose video did not open has no window to compare: the doctor says so
+    // instead of calling every window fine.
+    let unreadable = session.table().unreadable.iter().filter(|u| **u).count();
     if args.json {
         let list: Vec<serde_json::Value> = found.iter().map(|f| f.to_json(&session)).collect();
-        println!("{}", serde_json::json!({ "windows": list }));
-    } else if found.is_empty() {
-        println!("every video window matches its metadata");
+        println!("{}", serde_json::json!({ "windows": list, "unreadable_episodes": unreadable }));
     } else {
+        if found.is_empty() && unreadable == 0 {
+            println!("every video window matches its metadata");
+        }
         for f in &found {
             println!(
                 "{} episode {}: off by {:.1} frames: {}",
@@ -154,6 +158,13 @@ fn windows(args: &DoctorWindowsArgs) -> anyhow::Result<ExitCode> {
                 f.what
             );
         }
+        if unreadable > 0 {
+            let noun = if unreadable == 1 { "episode" } else { "episodes" };
+            println!("{unreadable} {noun} could not be read, so their windows are unchecked:");
+            for line in super::qc::unreadable_lines(session.mixture(), session.table()) {
+                println!("  {line}");
+            }
+        }
     }
-    Ok(if found.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if found.is_empty() && unreadable == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
