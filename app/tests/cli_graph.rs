@@ -122,5 +122,23 @@ fn bad_input_exits_2_with_one_line() {
     ]);
     assert_eq!(ee.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&ee.stderr).contains("right end-effector link `ghost`"));
+    // A star of 2,100 joints: its dense adjacency is refused as JSON (10,000 took 1.6 GB and a
+    // minute), and the tables still print.
+    let star = dir.join("star.urdf");
+    let links: String = (0..2101).map(|i| format!("<link name=\"l{i}\"/>")).collect();
+    let joints: String = (1..2101)
+        .map(|i| {
+            format!("<joint name=\"j{i}\" type=\"fixed\"><parent link=\"l0\"/><child link=\"l{i}\"/></joint>")
+        })
+        .collect();
+    std::fs::write(&star, format!("<robot name=\"star\">{links}{joints}</robot>")).unwrap();
+    let out = graph(&[star.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("star.urdf: 2100 joints: --json writes the dense 2100×2100 adjacency, for at most 2048"),
+        "{err}"
+    );
+    assert!(graph(&[star.to_str().unwrap()]).status.success());
     std::fs::remove_dir_all(&dir).ok();
 }

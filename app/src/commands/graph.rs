@@ -30,6 +30,10 @@ struct GraphJson<'a> {
     normalized_adjacency: Vec<Vec<f64>>,
 }
 
+/// Joints `--json` writes: its adjacency is dense, so 10,000 joints took 1.6 GB and a minute
+/// (real robots have tens).
+const MAX_JSON_NODES: usize = 2048;
+
 pub fn run(args: &GraphArgs) -> anyhow::Result<ExitCode> {
     let path = &args.urdf;
     // The loaders' URDF reader: size, depth and finite-number checks before the graph.
@@ -46,6 +50,14 @@ pub fn run(args: &GraphArgs) -> anyhow::Result<ExitCode> {
     };
     let graph = MorphologyGraph::build(&robot, chains).with_context(|| format!("{}", path.display()))?;
     if args.json {
+        let n = graph.nodes.len();
+        if n > MAX_JSON_NODES {
+            anyhow::bail!(
+                "{}: {n} joints: --json writes the dense {n}×{n} adjacency, for at most {MAX_JSON_NODES} joints \
+                 (the tables have no such limit)",
+                path.display()
+            );
+        }
         println!("{}", serde_json::to_string(&to_json(&graph))?);
     } else {
         print_tables(&graph);
