@@ -584,7 +584,7 @@ fn read_episodes_v3(
                     {
                         return Err(LoadError::field(
                             &file,
-                            &format!("videos/{key}/from_timestamp"),
+                            format!("videos/{key}/from_timestamp"),
                             format!(
                                 "episode {}: window {}–{} s is not a finite, non-negative, ordered range",
                                 index[r], vfrom[r], vto[r]
