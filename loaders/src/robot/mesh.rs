@@ -241,7 +241,8 @@ const MAX_DAE_INPUTS: u64 = 64;
 fn bounded_for_the_parser(ext: &str, bytes: &[u8]) -> Result<(), String> {
     match ext {
         "dae" => {
-            let text = std::str::from_utf8(bytes).map_err(|e| format!("not UTF-8 XML: {e}"))?;
+            let text = xml_text(bytes)?;
+            let text = text.as_str();
             if let Some(line) = super::too_deep(text, MAX_DAE_DEPTH) {
                 return Err(format!("elements nest deeper than {MAX_DAE_DEPTH} (line {line}); refused"));
             }
@@ -280,6 +281,19 @@ fn bounded_for_the_parser(ext: &str, bytes: &[u8]) -> Result<(), String> {
             Ok(())
         }
         _ => Ok(()),
+    }
+}
+
+/// A COLLADA file's text as the parser reads it: UTF-8, or UTF-16 after its byte-order mark.
+fn xml_text(bytes: &[u8]) -> Result<String, String> {
+    let utf16 = |rest: &[u8], unit: fn([u8; 2]) -> u16| {
+        let units: Vec<u16> = rest.chunks_exact(2).map(|c| unit([c[0], c[1]])).collect();
+        String::from_utf16(&units).map_err(|e| format!("not UTF-16 XML: {e}"))
+    };
+    match bytes {
+        [0xFF, 0xFE, rest @ ..] => utf16(rest, u16::from_le_bytes),
+        [0xFE, 0xFF, rest @ ..] => utf16(rest, u16::from_be_bytes),
+        _ => String::from_utf8(bytes.to_vec()).map_err(|e| format!("not UTF-8 XML: {e}")),
     }
 }
 
@@ -382,6 +396,16 @@ mod tests {
         assert!(e.contains("nest deeper than 256 (line 1)"), "{e}");
         let shallow = format!("<COLLADA>{}{}</COLLADA>", "<node>".repeat(200), "</node>".repeat(200));
         assert_eq!(bounded_for_the_parser("dae", shallow.as_bytes()), Ok(()));
+        // UTF-16 with its byte-order mark, which the parser reads too.
+        let utf16 = |text: &str| {
+            [0xFF, 0xFE]
+                .into_iter()
+                .chain(text.encode_utf16().flat_map(u16::to_le_bytes))
+                .collect::<Vec<u8>>()
+        };
+        assert_eq!(bounded_for_the_parser("dae", &utf16(&shallow)), Ok(()));
+        let e = bounded_for_the_parser("dae", &utf16(&deep)).unwrap_err();
+        assert!(e.contains("nest deeper than 256"), "{e}");
         let counted = "<COLLADA>\n<triangles count=\"4000000000\"><p>0 1 2</p></triangles></COLLADA>";
         let e = bounded_for_the_parser("dae", counted.as_bytes()).unwrap_err();
         assert!(
