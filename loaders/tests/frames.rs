@@ -229,21 +229,24 @@ fn absurd_values_are_refused_with_the_key_and_its_line() {
     assert_eq!(c.thresholds_for("a").bimanual_speed_correlation_min, None);
 }
 
+/// The notices of the first source of a mixture TOML `text`, written as `FOLDER/mix.toml`.
+fn first_source_notices(folder: &str, text: &str) -> Vec<String> {
+    let at = Path::new(env!("CARGO_TARGET_TMPDIR")).join(folder);
+    std::fs::create_dir_all(&at).unwrap();
+    std::fs::write(at.join("mix.toml"), text).unwrap();
+    acego_loaders::mixture::open_path(&at.join("mix.toml")).unwrap().sources.swap_remove(0).notices
+}
+
 /// A `camera.key` the dataset lacks is a notice that lists the cameras it has, so a typo is
 /// seen before the projection rule rejects every episode for it.
 #[test]
 fn a_misspelt_camera_key_names_the_cameras_there_are() {
     let Some(dir) = shared("synthetic_bimanual_v30") else { return };
-    let at = Path::new(env!("CARGO_TARGET_TMPDIR")).join("camera-typo");
-    std::fs::create_dir_all(&at).unwrap();
-    let toml = at.join("mix.toml");
     let text = format!(
         "[[source]]\nname = \"v30\"\nkind = \"robot\"\npath = \"{}\"\n[source.camera]\nkey = \"observation.images.cam_hgh\"\n",
         dir.display()
     );
-    std::fs::write(&toml, text).unwrap();
-    let m = acego_loaders::mixture::open_path(&toml).unwrap();
-    let notice = m.sources[0].notices.join("\n");
+    let notice = first_source_notices("camera-typo", &text).join("\n");
     assert!(
         notice.contains(&format!(
             "camera.key `observation.images.cam_hgh` is not a camera feature of the dataset (its cameras: {CAM})"
@@ -258,27 +261,21 @@ fn a_misspelt_camera_key_names_the_cameras_there_are() {
 #[test]
 fn a_layout_the_dataset_cannot_feed_names_what_it_lacks() {
     let Some(dir) = shared("synthetic_bimanual_v30") else { return };
-    let at = Path::new(env!("CARGO_TARGET_TMPDIR")).join("layout-lacks");
-    std::fs::create_dir_all(&at).unwrap();
-    let toml = at.join("mix.toml");
     let source = format!("[[source]]\nname = \"v30\"\nkind = \"robot\"\npath = \"{}\"\n", dir.display());
     for (extra, lacks) in [
         ("layout = \"eef_cam\"\n", "`action.left_eef_pos_cam` or `action.right_eef_pos_cam`"),
         ("layout = \"ace16\"\n[source.columns]\naction = \"act\"\n", "`act`"),
         ("layout = \"eef_pose\"\n[source.columns]\nleft_position = \"action\"\n", "`action.left_eef_quat`"),
     ] {
-        std::fs::write(&toml, format!("{source}{extra}")).unwrap();
-        let m = acego_loaders::mixture::open_path(&toml).unwrap();
-        let notice = m.sources[0].notices.join("\n");
+        let notice = first_source_notices("layout-lacks", &format!("{source}{extra}")).join("\n");
         assert!(
             notice.contains(&format!("reads {lacks}, which the dataset does not have")),
             "{extra}: {notice}"
         );
         assert!(notice.contains("(its features: action, observation.state), so every episode"), "{notice}");
     }
-    std::fs::write(&toml, format!("{source}layout = \"ace16\"\n")).unwrap();
-    let m = acego_loaders::mixture::open_path(&toml).unwrap();
-    assert!(m.sources[0].notices.iter().all(|n| !n.contains("does not have")), "{:?}", m.sources[0].notices);
+    let notices = first_source_notices("layout-lacks", &format!("{source}layout = \"ace16\"\n"));
+    assert!(notices.iter().all(|n| !n.contains("does not have")), "{notices:?}");
 }
 
 /// A relative `path` climbing out of the mixture's folder is refused with the way out (it said
